@@ -1,0 +1,24 @@
+//! # guppy-control
+//!
+//! The pure chassis-controller core of guppy-control: no I/O, no threads, no clocks and no heap
+//! allocation on the per-tick path.
+//!
+//! Brief overview:
+//! - [`params`]: [`params::ChassisControllerParams`], loaded from typed ROS 2 parameters
+//!   ([`params::ParamMap`]) and validated with errors that name the parameter.
+//! - [`geometry`]: motor poses to the 6 x N motor coefficient matrix (torque = r x F).
+//! - [`allocation`]: the exact box-constrained least-squares thrust allocator.
+//!
+//! Conventions: ROS REP-103. Body frame `base_link` is FLU (X forward, Y left, Z up) with its
+//! origin at the centre of mass; wrenches are ordered `[Fx, Fy, Fz, Tx, Ty, Tz]` in N and N m.
+//! SI units everywhere except motor angles, which the params file gives in degrees.
+
+pub mod allocation;
+pub mod geometry;
+pub mod params;
+
+/// Most motors a vehicle may have; fixed so the allocator needs no heap.
+pub const MAX_MOTORS: usize = 16;
+
+/// Names of the six wrench axes, in order.
+pub const AXIS_NAMES: [&str; 6] = ["Fx", "Fy", "Fz", "Tx", "Ty", "Tz"];

@@ -1,0 +1,87 @@
+//! Proves that a solve never touches the heap: a counting global allocator records every
+//! allocation made on this thread while the allocator solves thousands of wrenches.
+
+use guppy_control::allocation::Allocator;
+use guppy_control::geometry::{MotorPose, motor_coefficients};
+use nalgebra::{Matrix6, Vector6};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+struct CountingAllocator;
+
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+// SAFETY: forwards to the system allocator; only counts.
+unsafe impl GlobalAlloc for CountingAllocator {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.with(|count| count.set(count.get() + 1));
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.with(|count| count.set(count.get() + 1));
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: CountingAllocator = CountingAllocator;
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(Cell::get)
+}
+
+#[test]
+fn solve_does_not_allocate() {
+    let rows = [
+        [0.2789, 0.2461, -0.0191, 0.0, -45.0],
+        [0.2789, -0.2461, -0.0191, 0.0, 45.0],
+        [-0.2789, -0.2461, -0.0191, 0.0, 135.0],
+        [-0.2789, 0.2461, -0.0191, 0.0, -135.0],
+        [0.290, 0.0, -0.0243, -90.0, 0.0],
+        [0.0, -0.2649, -0.0243, -90.0, 0.0],
+        [-0.290, 0.0, -0.0243, -90.0, 0.0],
+        [0.0, 0.2649, -0.0243, -90.0, 0.0],
+    ];
+    let poses: Vec<MotorPose> = rows.iter().map(|r| MotorPose::from_row(*r)).collect();
+    let a = motor_coefficients(&poses);
+    let mut allocator = Allocator::new(&a, &Matrix6::identity(), 0.1, &[-49.4; 8], &[64.2; 8])
+        .expect("valid problem");
+
+    // Deterministic wrenches from small (unsaturated) to far beyond reach, plus a NaN.
+    let mut state = 0x2545_f491_4f6c_dd1d_u64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    let wrenches: Vec<Vector6<f64>> = (0..10_000)
+        .map(|i| {
+            let scale = [5.0, 80.0, 400.0][i % 3];
+            Vector6::from_fn(|_, _| next() * scale)
+        })
+        .chain(std::iter::once(Vector6::repeat(f64::NAN)))
+        .collect();
+
+    let probe = allocations();
+    drop(std::hint::black_box(vec![0u8; 16]));
+    assert!(allocations() > probe, "the counter must see allocations");
+
+    let before = allocations();
+    let mut saturated = 0;
+    for wrench in &wrenches {
+        let result = allocator.solve(wrench);
+        saturated += usize::from(result.any_saturated());
+    }
+    let after = allocations();
+    assert_eq!(after - before, 0, "solve() allocated {} times", after - before);
+    assert!(saturated > 3000, "the workload must exercise the active set");
+}
