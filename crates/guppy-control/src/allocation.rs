@@ -34,6 +34,7 @@
 pub mod enumeration;
 
 use crate::MAX_MOTORS;
+use crate::params::ChassisControllerParams;
 use nalgebra::{DMatrix, Matrix6, Matrix6xX, Vector6};
 
 const M: usize = MAX_MOTORS;
@@ -285,6 +286,18 @@ impl Allocator {
         Ok(allocator)
     }
 
+    /// Builds the allocator of a validated parameter set: its coefficient matrix, axis weights,
+    /// thrust regularisation and motor bounds.
+    pub fn from_params(params: &ChassisControllerParams) -> Result<Self, AllocationError> {
+        Self::new(
+            &params.motor_coefficients,
+            &params.axis_weight_matrix,
+            params.thrust_regularization,
+            params.motor_lower_bounds.as_slice(),
+            params.motor_upper_bounds.as_slice(),
+        )
+    }
+
     /// Number of motors N.
     pub fn motor_count(&self) -> usize {
         self.motor_count
@@ -343,8 +356,7 @@ impl Allocator {
     ///
     /// Never allocates and never panics; the thrusts are always within the bounds and finite.
     pub fn solve(&mut self, wrench: &Vector6<f64>) -> Allocation {
-        let s: [f64; 6] = (*wrench).into();
-        if s.iter().any(|v| !v.is_finite()) {
+        if wrench.iter().any(|v| !v.is_finite()) {
             let mut x = [0.0; M];
             let mut state = [BoundState::Free; M];
             for i in 0..self.motor_count {
@@ -374,20 +386,13 @@ impl Allocator {
             multiplier: [0.0; M],
         };
         let n = self.motor_count;
-        for i in 0..n {
-            let (mut g, mut xu) = (0.0, 0.0);
-            for k in 0..6 {
-                g -= self.a_t_w[i][k] * s[k];
-                xu += self.unconstrained_gain[i][k] * s[k];
-            }
-            work.g[i] = g;
-            work.x_unconstrained[i] = xu;
-        }
-
+        work.x_unconstrained = self.unconstrained(wrench);
         let (status, iterations, start) = if self.inside_box(&work.x_unconstrained) {
             work.x = work.x_unconstrained;
             (AllocationStatus::Optimal, 1, StartPoint::Unconstrained)
         } else {
+            // The linear term is only needed off the fast path.
+            work.g = self.linear_term(wrench);
             self.solve_active_set(&mut work)
         };
         self.warm_state = work.state;

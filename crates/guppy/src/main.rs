@@ -1,0 +1,273 @@
+//! `guppy`: the guppy-control command line.
+//!
+//! Exit status: 0 on success, 2 when the input (arguments, params file, stdin) is at fault,
+//! 1 for any other failure.
+
+mod alloc_cmd;
+mod bench;
+mod check;
+mod vehicles;
+mod workload;
+mod wrench_lines;
+
+use anyhow::Context;
+use clap::{Parser, Subcommand};
+use guppy_config::DEFAULT_NODE_NAME;
+use guppy_control::allocation::Allocator;
+use std::io::Write;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use vehicles::Vehicle;
+use workload::Workload;
+
+/// Chassis controller for small underwater vehicles.
+#[derive(Parser)]
+#[command(version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Validate a params file and print what the vehicle can do with it.
+    Check {
+        /// ROS 2 params YAML file.
+        #[arg(long, value_name = "FILE")]
+        params: PathBuf,
+        /// Node whose `ros__parameters` to read.
+        #[arg(long, default_value = DEFAULT_NODE_NAME)]
+        node_name: String,
+    },
+    /// Allocate body wrenches from stdin (`Fx Fy Fz Tx Ty Tz` per line) to motor thrusts.
+    Alloc {
+        /// ROS 2 params YAML file.
+        #[arg(long, value_name = "FILE")]
+        params: PathBuf,
+        /// Node whose `ros__parameters` to read.
+        #[arg(long, default_value = DEFAULT_NODE_NAME)]
+        node_name: String,
+        /// Output format.
+        #[arg(long, value_enum, default_value = "csv")]
+        format: alloc_cmd::Format,
+    },
+    /// Benchmarks.
+    Bench {
+        #[command(subcommand)]
+        what: BenchCommand,
+    },
+}
+
+#[derive(Subcommand)]
+enum BenchCommand {
+    /// Time the allocator per solve on the benchmark workloads (or on wrenches from a file).
+    Alloc {
+        /// Params file; default: every built-in vehicle.
+        #[arg(long, value_name = "FILE", conflicts_with = "vehicle")]
+        params: Option<PathBuf>,
+        /// Built-in vehicle.
+        #[arg(long, value_enum)]
+        vehicle: Option<Vehicle>,
+        /// Wrenches to time, one per line as for `guppy alloc`, instead of the built-in workloads.
+        #[arg(long, value_name = "FILE", conflicts_with = "workload")]
+        input: Option<PathBuf>,
+        /// Built-in workload; default: all.
+        #[arg(long, value_enum)]
+        workload: Option<Workload>,
+        /// Times each workload is solved, in order.
+        #[arg(long, default_value_t = 20)]
+        passes: usize,
+        /// JSON lines instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Write a built-in workload's wrenches as CSV lines to stdout.
+    Workload {
+        /// Params file whose geometry and bounds shape the workload.
+        #[arg(long, value_name = "FILE", conflicts_with = "vehicle")]
+        params: Option<PathBuf>,
+        /// Built-in vehicle (default guppy).
+        #[arg(long, value_enum)]
+        vehicle: Option<Vehicle>,
+        /// Which workload.
+        #[arg(long, value_enum)]
+        workload: Workload,
+    },
+}
+
+/// An error caused by what the user gave us (exit status 2).
+#[derive(Debug)]
+pub struct InputError(pub String);
+
+impl std::fmt::Display for InputError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for InputError {}
+
+fn main() -> ExitCode {
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
+        )
+        .with_writer(std::io::stderr)
+        .with_target(false)
+        .without_time()
+        .init();
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(error) => {
+            if is_broken_pipe(&error) {
+                return ExitCode::SUCCESS;
+            }
+            eprintln!("error: {error:#}");
+            if error.chain().any(|cause| cause.is::<InputError>()) {
+                ExitCode::from(2)
+            } else {
+                ExitCode::FAILURE
+            }
+        }
+    }
+}
+
+fn is_broken_pipe(error: &anyhow::Error) -> bool {
+    error.chain().any(|cause| {
+        cause
+            .downcast_ref::<std::io::Error>()
+            .is_some_and(|e| e.kind() == std::io::ErrorKind::BrokenPipe)
+    })
+}
+
+fn allocator_for(params: &guppy_control::params::ChassisControllerParams) -> anyhow::Result<Allocator> {
+    Allocator::from_params(params).map_err(|e| InputError(format!("allocation problem: {e}")).into())
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Check { params, node_name } => {
+            let loaded = vehicles::load(&params, &node_name)?;
+            check::print_report(
+                &format!("{} (node {node_name})", params.display()),
+                &loaded.params,
+                loaded.warnings.len(),
+            );
+            Ok(())
+        }
+        Command::Alloc {
+            params,
+            node_name,
+            format,
+        } => {
+            let loaded = vehicles::load(&params, &node_name)?;
+            let mut allocator = allocator_for(&loaded.params)?;
+            let stdin = std::io::stdin().lock();
+            let mut stdout = std::io::BufWriter::new(std::io::stdout().lock());
+            alloc_cmd::run(&mut allocator, stdin, &mut stdout, format)
+        }
+        Command::Bench { what } => run_bench(what),
+    }
+}
+
+/// The vehicles a bench command runs on: a params file, one built-in vehicle, or all of them.
+fn bench_vehicles(
+    params: Option<PathBuf>,
+    vehicle: Option<Vehicle>,
+    all_by_default: bool,
+) -> anyhow::Result<Vec<(String, Allocator)>> {
+    if let Some(path) = params {
+        let loaded = vehicles::load(&path, DEFAULT_NODE_NAME)?;
+        return Ok(vec![(path.display().to_string(), allocator_for(&loaded.params)?)]);
+    }
+    let chosen = match vehicle {
+        Some(v) => vec![v],
+        None if all_by_default => Vehicle::ALL.to_vec(),
+        None => vec![Vehicle::Guppy],
+    };
+    chosen
+        .into_iter()
+        .map(|v| Ok((v.name().to_string(), allocator_for(&v.params()?.params)?)))
+        .collect()
+}
+
+fn run_bench(what: BenchCommand) -> anyhow::Result<()> {
+    match what {
+        BenchCommand::Alloc {
+            params,
+            vehicle,
+            input,
+            workload,
+            passes,
+            json,
+        } => {
+            let mut rows = Vec::new();
+            for (name, allocator) in bench_vehicles(params, vehicle, true)? {
+                match &input {
+                    Some(path) => {
+                        let wrenches = read_wrench_file(path)?;
+                        rows.push(bench::BenchRow {
+                            vehicle: name,
+                            workload: path.display().to_string(),
+                            timing: bench::time_allocator(&allocator, &wrenches, passes),
+                        });
+                    }
+                    None => {
+                        let workloads = workload.map_or(Workload::ALL.to_vec(), |w| vec![w]);
+                        rows.extend(bench::workload_rows(&name, &allocator, &workloads, passes));
+                    }
+                }
+            }
+            if json {
+                let mut out = std::io::stdout().lock();
+                for row in &rows {
+                    serde_json::to_writer(&mut out, row)?;
+                    writeln!(out)?;
+                }
+            } else {
+                bench::print_table(&rows);
+            }
+            Ok(())
+        }
+        BenchCommand::Workload {
+            params,
+            vehicle,
+            workload,
+        } => {
+            let (_, allocator) = bench_vehicles(params, vehicle, false)?
+                .into_iter()
+                .next()
+                .context("no vehicle")?;
+            let mut out = std::io::BufWriter::new(std::io::stdout().lock());
+            writeln!(out, "# {} workload: Fx,Fy,Fz,Tx,Ty,Tz (N, N m, body FLU)", workload.name())?;
+            for w in workload::generate(workload, &allocator) {
+                writeln!(
+                    out,
+                    "{:.17e},{:.17e},{:.17e},{:.17e},{:.17e},{:.17e}",
+                    w[0], w[1], w[2], w[3], w[4], w[5]
+                )?;
+            }
+            out.flush()?;
+            Ok(())
+        }
+    }
+}
+
+fn read_wrench_file(path: &std::path::Path) -> anyhow::Result<Vec<nalgebra::Vector6<f64>>> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| InputError(format!("cannot read {}: {e}", path.display())))?;
+    let mut wrenches = Vec::new();
+    for (index, line) in text.lines().enumerate() {
+        match wrench_lines::parse_wrench_line(line, index + 1) {
+            Ok(Some(w)) => wrenches.push(w),
+            Ok(None) => {}
+            Err(e) => return Err(InputError(format!("{}: {e}", path.display())).into()),
+        }
+    }
+    if wrenches.is_empty() {
+        return Err(InputError(format!("{} holds no wrenches", path.display())).into());
+    }
+    Ok(wrenches)
+}

@@ -1,0 +1,111 @@
+//! The `guppy` binary as a user runs it: exit codes, stdout and stderr.
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::process::{Command, Output, Stdio};
+
+fn repo_file(path: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..").join(path)
+}
+
+fn guppy(args: &[&str], stdin: &str) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_guppy"))
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("guppy starts");
+    child
+        .stdin
+        .take()
+        .expect("stdin")
+        .write_all(stdin.as_bytes())
+        .expect("write stdin");
+    child.wait_with_output().expect("guppy ends")
+}
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+fn guppy_params() -> String {
+    repo_file("config/guppy.yaml").display().to_string()
+}
+
+#[test]
+fn check_reports_the_shipped_vehicle() {
+    let out = guppy(&["check", "--params", &guppy_params()], "");
+    let stdout = text(&out.stdout);
+    assert!(out.status.success(), "{stdout}\n{}", text(&out.stderr));
+    for expected in ["8 motors", "Motor coefficient matrix", "condition number", "Largest pure wrench", "Regularisation bias", "OK"] {
+        assert!(stdout.contains(expected), "missing {expected:?} in\n{stdout}");
+    }
+}
+
+#[test]
+fn alloc_csv_writes_one_line_per_wrench_with_full_precision() {
+    let input = "# Fx Fy Fz Tx Ty Tz\n\n10 0 0 0 0 0\n0,0,-45, 0,0,0\n  \n0 0 0 0 0 500\n";
+    let out = guppy(&["alloc", "--params", &guppy_params()], input);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let stdout = text(&out.stdout);
+    let lines: Vec<&str> = stdout.lines().collect();
+    assert_eq!(lines.len(), 3, "{stdout}");
+    for line in &lines {
+        let fields: Vec<&str> = line.split(',').collect();
+        assert_eq!(fields.len(), 8);
+        for field in fields {
+            let mantissa = field.split('e').next().expect("mantissa");
+            let digits = mantissa.chars().filter(char::is_ascii_digit).count();
+            assert!(digits >= 12, "{field} has {digits} significant digits");
+            field.parse::<f64>().expect("a number");
+        }
+    }
+    // 500 N m of yaw is far beyond reach: some motor must sit on a bound.
+    let last: Vec<f64> = lines[2].split(',').map(|f| f.parse().expect("number")).collect();
+    assert!(last.iter().any(|x| (x - 64.23356).abs() < 1e-9 || (x + 49.42552).abs() < 1e-9));
+}
+
+#[test]
+fn alloc_json_has_every_key() {
+    let out = guppy(
+        &["alloc", "--params", &guppy_params(), "--format", "json"],
+        "0 0 -45 0 0 0\n300 0 0 0 0 80\n",
+    );
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let stdout = text(&out.stdout);
+    let lines: Vec<serde_json::Value> = stdout
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("JSON"))
+        .collect();
+    assert_eq!(lines.len(), 2);
+    for line in &lines {
+        assert_eq!(line["thrust"].as_array().expect("thrust").len(), 8);
+        assert_eq!(line["achieved"].as_array().expect("achieved").len(), 6);
+        assert_eq!(line["residual"].as_array().expect("residual").len(), 6);
+        assert!(line["saturated"].is_array());
+        assert!(line["iterations"].as_u64().expect("iterations") >= 1);
+    }
+    assert!(!lines[1]["saturated"].as_array().expect("array").is_empty());
+    // achieved + residual = desired.
+    let fz = lines[0]["achieved"][2].as_f64().expect("number")
+        + lines[0]["residual"][2].as_f64().expect("number");
+    assert!((fz + 45.0).abs() < 1e-9);
+}
+
+#[test]
+fn alloc_stops_at_a_malformed_line_after_writing_the_earlier_ones() {
+    let input = "1 0 0 0 0 0\n2 0 0 0 0 0\n# fine\n3 0 0 zero 0 0\n4 0 0 0 0 0\n";
+    let out = guppy(&["alloc", "--params", &guppy_params()], input);
+    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(text(&out.stdout).lines().count(), 2);
+    let stderr = text(&out.stderr);
+    assert!(stderr.contains("line 4") && stderr.contains("'zero' is not a number"), "{stderr}");
+}
+
+#[test]
+fn missing_params_file_is_a_clear_error() {
+    let out = guppy(&["check", "--params", "/nonexistent/guppy.yaml"], "");
+    assert_eq!(out.status.code(), Some(2));
+    assert!(text(&out.stderr).contains("/nonexistent/guppy.yaml"));
+}
