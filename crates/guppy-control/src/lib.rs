@@ -8,6 +8,7 @@
 //!   ([`params::ParamMap`]) and validated with errors that name the parameter.
 //! - [`geometry`]: motor poses to the 6 x N motor coefficient matrix (torque = r x F).
 //! - [`allocation`]: the exact box-constrained least-squares thrust allocator.
+//! - [`thruster`]: the T200 thrust curve, Newtons <-> throttle.
 //!
 //! Conventions: ROS REP-103. Body frame `base_link` is FLU (X forward, Y left, Z up) with its
 //! origin at the centre of mass; wrenches are ordered `[Fx, Fy, Fz, Tx, Ty, Tz]` in N and N m.
@@ -16,6 +17,7 @@
 pub mod allocation;
 pub mod geometry;
 pub mod params;
+pub mod thruster;
 
 /// Most motors a vehicle may have; fixed so the allocator needs no heap.
 pub const MAX_MOTORS: usize = 16;
