@@ -1,0 +1,911 @@
+//! [`T200Interface`]: throttles to thruster frames, with the safety frames and the bus budget.
+
+use crate::budget::{BusLoad, bus_load};
+use crate::bus::CanBus;
+use crate::codec::{BoardState, Clamp, EstopPolarity, encode_board_state, encode_throttle};
+use crate::error::{CanError, ErrorKind};
+use crate::frame::{
+    BOARD_STATE_ID, CanFrame, ESTOP_ID, HEARTBEAT_ID, StandardId, default_throttle_ids,
+};
+use crate::monitor::{
+    BoardMonitor, DEFAULT_HEARTBEAT_TIMEOUT, DisableReasons, MonitorConfig, MonitorCounters,
+};
+use std::time::{Duration, Instant};
+
+/// Most motors one interface drives.
+pub const MAX_MOTORS: usize = 64;
+
+/// Settings of a [`T200Interface`]. All are fixed at construction.
+#[derive(Debug, Clone, PartialEq)]
+pub struct T200Config {
+    /// Throttle frame id of each motor, in motor order. Default 0x411..=0x418 (`m0..m7`).
+    pub ids: Vec<StandardId>,
+    /// Throttle rounds per second sent by [`T200Interface::update`], whatever its call rate.
+    /// Default 100 Hz (the board zeroes a motor after 500 ms without a frame, and updates PWM
+    /// at 50 Hz).
+    pub tx_hz: f64,
+    /// Bus bit rate in bit/s, for the budget. Default 500 000.
+    pub bitrate: u32,
+    /// Rounds of zero throttle sent at start and at shutdown. Default 3.
+    pub zero_rounds: u32,
+    /// Pause between those rounds. Default 10 ms.
+    pub zero_round_gap: Duration,
+    /// Send the board state frame (0x201) at this rate; `None` (default) sends none.
+    pub board_state_hz: Option<f64>,
+    /// Disable output while the board's e-stop is engaged. Default true.
+    pub estop: bool,
+    /// How the e-stop payload reads. Default non-zero = engaged.
+    pub estop_polarity: EstopPolarity,
+    /// Disable output when the board's heartbeat is missing this long; `None` ignores it.
+    /// Default 2 s.
+    pub heartbeat_timeout: Option<Duration>,
+    /// Most received frames handled per poll, so a flooded bus cannot stall the loop. Default 64.
+    pub max_rx_per_poll: usize,
+}
+
+impl Default for T200Config {
+    fn default() -> T200Config {
+        T200Config {
+            ids: default_throttle_ids(),
+            tx_hz: 100.0,
+            bitrate: 500_000,
+            zero_rounds: 3,
+            zero_round_gap: Duration::from_millis(10),
+            board_state_hz: None,
+            estop: true,
+            estop_polarity: EstopPolarity::default(),
+            heartbeat_timeout: Some(DEFAULT_HEARTBEAT_TIMEOUT),
+            max_rx_per_poll: 64,
+        }
+    }
+}
+
+impl T200Config {
+    /// Frames per second this configuration sends in steady state (throttles + board state).
+    #[must_use]
+    pub fn frames_per_second(&self) -> f64 {
+        self.tx_hz * self.ids.len() as f64 + self.board_state_hz.unwrap_or(0.0)
+    }
+
+    /// The worst-case bus load of this configuration's traffic.
+    #[must_use]
+    pub fn bus_load(&self) -> BusLoad {
+        bus_load(self.frames_per_second(), self.bitrate)
+    }
+
+    /// Checks every setting and the bus budget; returns the bus load (whose verdict may be a
+    /// warning) or the first broken rule.
+    pub fn validate(&self) -> Result<BusLoad, CanError> {
+        let config = |field, value: String, rule| Err(CanError::Config { field, value, rule });
+        if self.ids.is_empty() || self.ids.len() > MAX_MOTORS {
+            return config(
+                "ids",
+                self.ids.len().to_string(),
+                "between 1 and 64 motor ids",
+            );
+        }
+        for (i, id) in self.ids.iter().enumerate() {
+            if self.ids[..i].contains(id) {
+                return config(
+                    "ids",
+                    format!("{:#05x}", id.as_raw()),
+                    "each motor needs its own id",
+                );
+            }
+            if [BOARD_STATE_ID, ESTOP_ID, HEARTBEAT_ID].contains(&id.as_raw()) {
+                return config(
+                    "ids",
+                    format!("{:#05x}", id.as_raw()),
+                    "0x201, 0x01b and 0x010 belong to the board protocol",
+                );
+            }
+        }
+        if !(self.tx_hz.is_finite() && self.tx_hz > 0.0 && self.tx_hz <= 10_000.0) {
+            return config(
+                "can_tx_hz",
+                self.tx_hz.to_string(),
+                "a rate in (0, 10000] Hz",
+            );
+        }
+        if !(10_000..=1_000_000).contains(&self.bitrate) {
+            return config(
+                "can_bitrate",
+                self.bitrate.to_string(),
+                "a classic CAN bit rate, 10000..=1000000 bit/s",
+            );
+        }
+        if !(1..=100).contains(&self.zero_rounds) {
+            return config(
+                "zero_rounds",
+                self.zero_rounds.to_string(),
+                "between 1 and 100",
+            );
+        }
+        if self.zero_round_gap > Duration::from_millis(500) {
+            return config(
+                "zero_round_gap",
+                format!("{:?}", self.zero_round_gap),
+                "at most 500 ms",
+            );
+        }
+        if let Some(hz) = self.board_state_hz
+            && !(hz.is_finite() && hz > 0.0 && hz <= 1000.0)
+        {
+            return config("board_state_hz", hz.to_string(), "a rate in (0, 1000] Hz");
+        }
+        if self.heartbeat_timeout.is_some_and(|t| t.is_zero()) {
+            return config(
+                "heartbeat_timeout",
+                "0".to_string(),
+                "a positive time, or none",
+            );
+        }
+        if self.max_rx_per_poll == 0 {
+            return config("max_rx_per_poll", "0".to_string(), "at least 1");
+        }
+        self.bus_load().check()
+    }
+}
+
+/// What one throttle round did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct WriteReport {
+    /// Frames queued.
+    pub sent: usize,
+    /// Frames that failed.
+    pub failed: usize,
+    /// The kind of the first failure, if any.
+    pub first_error: Option<ErrorKind>,
+    /// The round carried zeros because output was disabled.
+    pub zeros: bool,
+}
+
+/// Counts since construction. Only ever grow.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Counters {
+    /// Throttle rounds attempted, zero rounds included.
+    pub rounds: u64,
+    /// Rounds of zeros sent at start and shutdown.
+    pub safety_zero_rounds: u64,
+    /// Rounds sent as zeros because output was disabled.
+    pub disabled_rounds: u64,
+    /// Frames queued (throttle and board state).
+    pub frames_sent: u64,
+    /// Frames that failed to queue.
+    pub frames_failed: u64,
+    /// Send failures by [`ErrorKind::index`].
+    pub send_errors: [u64; ErrorKind::COUNT],
+    /// Last send failure's kind.
+    pub last_send_error: Option<ErrorKind>,
+    /// Throttles that were NaN and were sent as 0.
+    pub nan_clamped: u64,
+    /// Throttles outside [-1, 1] that were clamped.
+    pub out_of_range_clamped: u64,
+    /// Board state frames queued.
+    pub state_frames_sent: u64,
+    /// Receive failures by [`ErrorKind::index`] (decode errors under [`ErrorKind::Decode`]).
+    pub receive_errors: [u64; ErrorKind::COUNT],
+    /// The board monitor's counts.
+    pub board: MonitorCounters,
+}
+
+impl Counters {
+    /// Send failures of one kind.
+    #[must_use]
+    pub fn send_errors_of(&self, kind: ErrorKind) -> u64 {
+        self.send_errors[kind.index()]
+    }
+
+    /// Non-zero send failure counts, by kind.
+    pub fn send_errors_by_kind(&self) -> impl Iterator<Item = (ErrorKind, u64)> + '_ {
+        nonzero(&self.send_errors)
+    }
+
+    /// Non-zero receive failure counts, by kind.
+    pub fn receive_errors_by_kind(&self) -> impl Iterator<Item = (ErrorKind, u64)> + '_ {
+        nonzero(&self.receive_errors)
+    }
+}
+
+fn nonzero(counts: &[u64; ErrorKind::COUNT]) -> impl Iterator<Item = (ErrorKind, u64)> + '_ {
+    ErrorKind::ALL
+        .iter()
+        .zip(counts.iter())
+        .filter(|(_, n)| **n > 0)
+        .map(|(k, n)| (*k, *n))
+}
+
+/// Drives T200 thrusters through the board: one throttle frame per motor per round.
+///
+/// - **Never blocks in the loop**: [`write`](Self::write), [`poll`](Self::poll) and
+///   [`update`](Self::update) only make non-blocking socket calls and allocate nothing. A failed
+///   send is counted by kind and the other motors still get their frames.
+/// - **Zeros**: `zero_rounds` rounds of zeros are sent by [`new`](Self::new) and by
+///   [`shutdown`](Self::shutdown), which `Drop` calls, so a panic that unwinds stops the motors
+///   too (these may wait a few ms each for a full queue). While output is disabled, rounds carry
+///   zeros.
+/// - **Disabled** when the board's e-stop is engaged, its heartbeat is missing (both
+///   configurable) or the controller says so ([`set_output_enabled`](Self::set_output_enabled));
+///   [`disable_reasons`](Self::disable_reasons) says why.
+/// - **Decimated**: [`update`](Self::update) may be called at the loop rate; it sends a round
+///   only every 1 / `tx_hz`.
+#[derive(Debug)]
+pub struct T200Interface<B: CanBus> {
+    bus: B,
+    config: T200Config,
+    load: BusLoad,
+    monitor: BoardMonitor,
+    reasons: DisableReasons,
+    output_enabled: bool,
+    board_state: BoardState,
+    tx_period: Duration,
+    tx_next: Option<Instant>,
+    state_period: Option<Duration>,
+    state_next: Option<Instant>,
+    counters: Counters,
+    shut_down: bool,
+}
+
+#[cfg(target_os = "linux")]
+impl T200Interface<crate::SocketCanBus> {
+    /// Validates `config`, opens SocketCAN interface `iface` and sends the start zeros.
+    pub fn open(iface: &str, config: T200Config) -> Result<Self, CanError> {
+        config.validate()?;
+        let bus = crate::SocketCanBus::open(iface)?;
+        T200Interface::new(bus, config, Instant::now())
+    }
+}
+
+impl<B: CanBus> T200Interface<B> {
+    /// Validates `config` (including the bus budget: above 90 % is refused) and sends
+    /// `zero_rounds` rounds of zeros. `now` starts the heartbeat clock.
+    pub fn new(bus: B, config: T200Config, now: Instant) -> Result<Self, CanError> {
+        let load = config.validate()?;
+        let monitor = BoardMonitor::new(
+            MonitorConfig {
+                estop: config.estop,
+                estop_polarity: config.estop_polarity,
+                heartbeat_timeout: config.heartbeat_timeout,
+            },
+            now,
+        );
+        let mut interface = T200Interface {
+            bus,
+            tx_period: Duration::from_secs_f64(1.0 / config.tx_hz),
+            state_period: config
+                .board_state_hz
+                .map(|hz| Duration::from_secs_f64(1.0 / hz)),
+            config,
+            load,
+            monitor,
+            reasons: DisableReasons::default(),
+            output_enabled: true,
+            board_state: BoardState::Disabled,
+            tx_next: None,
+            state_next: None,
+            counters: Counters::default(),
+            shut_down: false,
+        };
+        interface.reasons = interface.monitor.update(now);
+        interface.safety_zeros();
+        Ok(interface)
+    }
+
+    /// Drains frames from the board (at most `max_rx_per_poll`) and re-evaluates the disabled
+    /// state at `now`.
+    pub fn poll(&mut self, now: Instant) -> DisableReasons {
+        for _ in 0..self.config.max_rx_per_poll {
+            match self.bus.try_receive() {
+                Ok(Some(frame)) => {
+                    if self.monitor.on_frame(now, &frame).is_err() {
+                        self.counters.receive_errors[ErrorKind::Decode.index()] += 1;
+                    }
+                }
+                Ok(None) => break,
+                Err(e) => {
+                    self.counters.receive_errors[e.kind().index()] += 1;
+                    break;
+                }
+            }
+        }
+        self.reasons = DisableReasons {
+            commanded: !self.output_enabled,
+            ..self.monitor.update(now)
+        };
+        self.counters.board = self.monitor.counters();
+        self.reasons
+    }
+
+    /// Sends one round now: each motor's throttle (clamped to [-1, 1], NaN sent as 0), or zeros
+    /// while disabled (as of the last [`poll`](Self::poll)). No decimation; prefer
+    /// [`update`](Self::update) in a loop. The only errors are the caller's: a throttle count
+    /// that differs from the number of ids (a round of zeros is sent instead) or use after
+    /// shutdown.
+    pub fn write(&mut self, throttles: &[f64]) -> Result<WriteReport, CanError> {
+        if self.shut_down {
+            return Err(CanError::ShutDown);
+        }
+        if throttles.len() != self.config.ids.len() {
+            self.send_round(None);
+            return Err(CanError::ThrottleCount {
+                expected: self.config.ids.len(),
+                got: throttles.len(),
+            });
+        }
+        Ok(self.send_round(Some(throttles)))
+    }
+
+    /// The loop's call: [`poll`](Self::poll), then the board state frame if one is due, then a
+    /// throttle round if one is due at `tx_hz` (at once when output has just been disabled).
+    /// Returns the round's report, or `None` when no round was due.
+    pub fn update(
+        &mut self,
+        now: Instant,
+        throttles: &[f64],
+    ) -> Result<Option<WriteReport>, CanError> {
+        if self.shut_down {
+            return Err(CanError::ShutDown);
+        }
+        let was_disabled = self.reasons.is_disabled();
+        let reasons = self.poll(now);
+        if let Some(period) = self.state_period
+            && due(&mut self.state_next, now, period)
+        {
+            self.send_board_state();
+        }
+        let just_disabled = reasons.is_disabled() && !was_disabled;
+        if just_disabled {
+            self.tx_next = None;
+        }
+        if due(&mut self.tx_next, now, self.tx_period) {
+            self.write(throttles).map(Some)
+        } else {
+            Ok(None)
+        }
+    }
+
+    /// Turns output on or off for the controller's own reasons (e.g. its DISABLED state).
+    pub fn set_output_enabled(&mut self, enabled: bool) {
+        self.output_enabled = enabled;
+        self.reasons.commanded = !enabled;
+    }
+
+    /// The state sent in board state frames while output is enabled (DISABLED is sent while it
+    /// is not). Has no effect unless `board_state_hz` is set.
+    pub fn set_board_state(&mut self, state: BoardState) {
+        self.board_state = state;
+    }
+
+    /// Why output is disabled, as of the last poll (all clear = enabled).
+    #[must_use]
+    pub fn disable_reasons(&self) -> DisableReasons {
+        self.reasons
+    }
+
+    /// Whether rounds currently carry the commanded throttles.
+    #[must_use]
+    pub fn is_enabled(&self) -> bool {
+        !self.reasons.is_disabled()
+    }
+
+    /// Counts since construction.
+    #[must_use]
+    pub fn counters(&self) -> &Counters {
+        &self.counters
+    }
+
+    /// The configuration.
+    #[must_use]
+    pub fn config(&self) -> &T200Config {
+        &self.config
+    }
+
+    /// The bus load of this configuration (checked at construction).
+    #[must_use]
+    pub fn bus_load(&self) -> BusLoad {
+        self.load
+    }
+
+    /// The board monitor (last e-stop status and heartbeat).
+    #[must_use]
+    pub fn monitor(&self) -> &BoardMonitor {
+        &self.monitor
+    }
+
+    /// The bus.
+    pub fn bus(&self) -> &B {
+        &self.bus
+    }
+
+    /// The bus, mutably.
+    pub fn bus_mut(&mut self) -> &mut B {
+        &mut self.bus
+    }
+
+    /// Whether [`shutdown`](Self::shutdown) has run.
+    #[must_use]
+    pub fn is_shut_down(&self) -> bool {
+        self.shut_down
+    }
+
+    /// Sends `zero_rounds` rounds of zeros (and DISABLED in a board state frame if those are
+    /// enabled) and stops; later calls do nothing. `Drop` calls this. Returns the final counts.
+    pub fn shutdown(&mut self) -> Counters {
+        if !self.shut_down {
+            self.safety_zeros();
+            if self.state_period.is_some() {
+                self.send_board_state_value(BoardState::Disabled);
+            }
+            self.shut_down = true;
+        }
+        self.counters
+    }
+
+    fn send_round(&mut self, throttles: Option<&[f64]>) -> WriteReport {
+        let zeros = throttles.is_none() || self.reasons.is_disabled();
+        let mut report = WriteReport {
+            zeros,
+            ..WriteReport::default()
+        };
+        for i in 0..self.config.ids.len() {
+            let id = self.config.ids[i];
+            let throttle = match throttles {
+                Some(t) if !zeros => t[i],
+                _ => 0.0,
+            };
+            let (frame, clamp) = encode_throttle(id, throttle);
+            match clamp {
+                Clamp::None => {}
+                Clamp::Nan => self.counters.nan_clamped += 1,
+                Clamp::OutOfRange => self.counters.out_of_range_clamped += 1,
+            }
+            match self.send(&frame) {
+                Ok(()) => report.sent += 1,
+                Err(kind) => {
+                    report.failed += 1;
+                    report.first_error.get_or_insert(kind);
+                }
+            }
+        }
+        self.counters.rounds += 1;
+        if zeros && throttles.is_some() {
+            self.counters.disabled_rounds += 1;
+        }
+        report
+    }
+
+    fn send(&mut self, frame: &CanFrame) -> Result<(), ErrorKind> {
+        match self.bus.try_send(frame) {
+            Ok(()) => {
+                self.counters.frames_sent += 1;
+                Ok(())
+            }
+            Err(e) => Err(self.count_failure(e.kind())),
+        }
+    }
+
+    fn count_failure(&mut self, kind: ErrorKind) -> ErrorKind {
+        self.counters.frames_failed += 1;
+        self.counters.send_errors[kind.index()] += 1;
+        self.counters.last_send_error = Some(kind);
+        kind
+    }
+
+    fn send_board_state(&mut self) {
+        let state = if self.reasons.is_disabled() {
+            BoardState::Disabled
+        } else {
+            self.board_state
+        };
+        self.send_board_state_value(state);
+    }
+
+    fn send_board_state_value(&mut self, state: BoardState) {
+        if self.send(&encode_board_state(state)).is_ok() {
+            self.counters.state_frames_sent += 1;
+        }
+    }
+
+    /// Zero rounds at start and shutdown. Outside the loop, so a full queue is retried for a
+    /// little while rather than dropped.
+    fn safety_zeros(&mut self) {
+        const RETRY_FOR: Duration = Duration::from_millis(20);
+        for round in 0..self.config.zero_rounds {
+            if round > 0 && !self.config.zero_round_gap.is_zero() {
+                std::thread::sleep(self.config.zero_round_gap);
+            }
+            for i in 0..self.config.ids.len() {
+                let (frame, _) = encode_throttle(self.config.ids[i], 0.0);
+                let started = Instant::now();
+                loop {
+                    match self.bus.try_send(&frame) {
+                        Ok(()) => {
+                            self.counters.frames_sent += 1;
+                            break;
+                        }
+                        Err(e)
+                            if matches!(
+                                e.kind(),
+                                ErrorKind::WouldBlock | ErrorKind::NoBufferSpace
+                            ) && started.elapsed() < RETRY_FOR =>
+                        {
+                            std::thread::sleep(Duration::from_millis(1));
+                        }
+                        Err(e) => {
+                            self.count_failure(e.kind());
+                            break;
+                        }
+                    }
+                }
+            }
+            self.counters.rounds += 1;
+            self.counters.safety_zero_rounds += 1;
+        }
+    }
+}
+
+impl<B: CanBus> Drop for T200Interface<B> {
+    fn drop(&mut self) {
+        self.shutdown();
+    }
+}
+
+/// Whether a periodic event is due at `now`; advances the schedule. The first call is due. A
+/// schedule that fell more than a period behind restarts from `now` instead of bursting.
+fn due(next: &mut Option<Instant>, now: Instant, period: Duration) -> bool {
+    match *next {
+        Some(at) if now < at => false,
+        Some(at) => {
+            let following = at + period;
+            *next = Some(if following <= now {
+                now + period
+            } else {
+                following
+            });
+            true
+        }
+        None => {
+            *next = Some(now + period);
+            true
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bus::LoopbackBus;
+    use crate::codec::{EstopStatus, decode_throttle, encode_estop, encode_heartbeat};
+
+    const MS: Duration = Duration::from_millis(1);
+
+    fn quiet_config() -> T200Config {
+        T200Config {
+            zero_round_gap: Duration::ZERO,
+            heartbeat_timeout: None,
+            ..T200Config::default()
+        }
+    }
+
+    fn throttles_of(frames: &[CanFrame]) -> Vec<(u16, f32)> {
+        frames
+            .iter()
+            .map(|f| (f.raw_id(), decode_throttle(f).unwrap()))
+            .collect()
+    }
+
+    fn round(values: [f32; 8]) -> Vec<(u16, f32)> {
+        (0x411..=0x418).zip(values).collect()
+    }
+
+    #[test]
+    fn start_sends_zero_rounds_then_throttles() {
+        let probe = LoopbackBus::new();
+        let t0 = Instant::now();
+        let mut iface = T200Interface::new(probe.clone(), quiet_config(), t0).unwrap();
+        let start = throttles_of(&probe.take_sent());
+        assert_eq!(start.len(), 24);
+        assert!(start.iter().all(|&(_, t)| t == 0.0));
+        assert_eq!(&start[..8], &round([0.0; 8])[..]);
+        let cmd = [0.1, -0.2, 0.3, -0.4, 0.5, -0.6, 0.7, -0.8];
+        let report = iface.write(&cmd).unwrap();
+        assert_eq!(
+            report,
+            WriteReport {
+                sent: 8,
+                ..WriteReport::default()
+            }
+        );
+        let sent = probe.take_sent();
+        assert!(sent.iter().all(|f| f.data().len() == 4));
+        assert_eq!(throttles_of(&sent), round(cmd.map(|t| t as f32)));
+        assert_eq!(iface.counters().frames_sent, 32);
+        assert_eq!(iface.counters().rounds, 4);
+    }
+
+    #[test]
+    fn clamps_and_counts_nan() {
+        let probe = LoopbackBus::new();
+        let mut iface = T200Interface::new(probe.clone(), quiet_config(), Instant::now()).unwrap();
+        probe.take_sent();
+        iface
+            .write(&[f64::NAN, 2.0, -3.0, 0.0, 1.0, -1.0, f64::INFINITY, f64::NAN])
+            .unwrap();
+        assert_eq!(
+            throttles_of(&probe.take_sent()),
+            round([0.0, 1.0, -1.0, 0.0, 1.0, -1.0, 1.0, 0.0])
+        );
+        assert_eq!(iface.counters().nan_clamped, 2);
+        assert_eq!(iface.counters().out_of_range_clamped, 3);
+    }
+
+    #[test]
+    fn failed_send_is_counted_and_others_still_sent() {
+        let probe = LoopbackBus::new();
+        let mut iface = T200Interface::new(probe.clone(), quiet_config(), Instant::now()).unwrap();
+        probe.take_sent();
+        probe.state().failing_ids.push((0x413, libc::ENOBUFS));
+        let report = iface.write(&[0.5; 8]).unwrap();
+        assert_eq!(report.sent, 7);
+        assert_eq!(report.failed, 1);
+        assert_eq!(report.first_error, Some(ErrorKind::NoBufferSpace));
+        let ids: Vec<u16> = probe.take_sent().iter().map(CanFrame::raw_id).collect();
+        assert_eq!(ids, vec![0x411, 0x412, 0x414, 0x415, 0x416, 0x417, 0x418]);
+        assert_eq!(iface.counters().send_errors_of(ErrorKind::NoBufferSpace), 1);
+        probe.state().failing_ids.clear();
+        probe.set_send_errno(Some(libc::ENETDOWN));
+        let report = iface.write(&[0.5; 8]).unwrap();
+        assert_eq!((report.sent, report.failed), (0, 8));
+        probe.set_send_errno(None);
+        assert_eq!(iface.write(&[0.5; 8]).unwrap().sent, 8);
+        let c = iface.counters();
+        assert_eq!(c.send_errors_of(ErrorKind::NetworkDown), 8);
+        assert_eq!(c.frames_failed, 9);
+        assert_eq!(c.last_send_error, Some(ErrorKind::NetworkDown));
+        assert_eq!(
+            c.send_errors_by_kind().collect::<Vec<_>>(),
+            vec![(ErrorKind::NetworkDown, 8), (ErrorKind::NoBufferSpace, 1)]
+        );
+    }
+
+    #[test]
+    fn wrong_throttle_count_sends_zeros() {
+        let probe = LoopbackBus::new();
+        let mut iface = T200Interface::new(probe.clone(), quiet_config(), Instant::now()).unwrap();
+        probe.take_sent();
+        let e = iface.write(&[0.5; 3]).unwrap_err();
+        assert_eq!(e.kind(), ErrorKind::Usage);
+        assert_eq!(throttles_of(&probe.take_sent()), round([0.0; 8]));
+    }
+
+    #[test]
+    fn shutdown_and_drop_send_zeros() {
+        let probe = LoopbackBus::new();
+        let mut iface = T200Interface::new(probe.clone(), quiet_config(), Instant::now()).unwrap();
+        iface.write(&[0.5; 8]).unwrap();
+        probe.take_sent();
+        let counters = iface.shutdown();
+        assert_eq!(counters.safety_zero_rounds, 6);
+        let end = throttles_of(&probe.take_sent());
+        assert_eq!(end.len(), 24);
+        assert!(end.iter().all(|&(_, t)| t == 0.0));
+        assert!(matches!(iface.write(&[0.5; 8]), Err(CanError::ShutDown)));
+        iface.shutdown();
+        drop(iface);
+        assert!(probe.take_sent().is_empty(), "shutdown runs once");
+
+        let iface = T200Interface::new(probe.clone(), quiet_config(), Instant::now()).unwrap();
+        probe.take_sent();
+        drop(iface);
+        assert_eq!(probe.take_sent().len(), 24);
+    }
+
+    #[test]
+    fn panic_path_sends_zeros() {
+        let probe = LoopbackBus::new();
+        let inner = probe.clone();
+        let result = std::panic::catch_unwind(move || {
+            let mut iface = T200Interface::new(inner, quiet_config(), Instant::now()).unwrap();
+            iface.write(&[0.9; 8]).unwrap();
+            panic!("controller bug");
+        });
+        assert!(result.is_err());
+        let sent = throttles_of(&probe.take_sent());
+        assert_eq!(sent.len(), 24 + 8 + 24);
+        assert!(sent[sent.len() - 24..].iter().all(|&(_, t)| t == 0.0));
+    }
+
+    #[test]
+    fn update_decimates_to_tx_hz() {
+        let probe = LoopbackBus::new();
+        let t0 = Instant::now();
+        let mut iface = T200Interface::new(probe.clone(), quiet_config(), t0).unwrap();
+        probe.take_sent();
+        // A 1 kHz loop for 1 s sends 100 rounds at 100 Hz.
+        let mut rounds = 0;
+        for tick in 0..1000u32 {
+            if iface.update(t0 + tick * MS, &[0.2; 8]).unwrap().is_some() {
+                rounds += 1;
+            }
+        }
+        assert_eq!(rounds, 100);
+        assert_eq!(probe.take_sent().len(), 800);
+    }
+
+    #[test]
+    fn due_restarts_after_a_stall() {
+        let t0 = Instant::now();
+        let mut next = None;
+        assert!(due(&mut next, t0, 10 * MS));
+        assert!(!due(&mut next, t0 + 9 * MS, 10 * MS));
+        assert!(due(&mut next, t0 + 11 * MS, 10 * MS));
+        assert_eq!(next, Some(t0 + 20 * MS));
+        assert!(due(&mut next, t0 + 500 * MS, 10 * MS));
+        assert_eq!(next, Some(t0 + 510 * MS), "no burst after a stall");
+    }
+
+    #[test]
+    fn estop_gives_zeros_until_released() {
+        let probe = LoopbackBus::new();
+        let t0 = Instant::now();
+        let mut iface = T200Interface::new(probe.clone(), quiet_config(), t0).unwrap();
+        probe.take_sent();
+        let p = EstopPolarity::default();
+        iface.update(t0, &[0.5; 8]).unwrap();
+        probe.inject(encode_estop(EstopStatus::Engaged, p));
+        // Disabling sends zeros at once, without waiting for the next 10 ms slot.
+        let report = iface.update(t0 + MS, &[0.5; 8]).unwrap().unwrap();
+        assert!(report.zeros);
+        assert!(!iface.is_enabled());
+        assert!(iface.disable_reasons().estop_engaged);
+        for tick in 2..50u32 {
+            iface.update(t0 + tick * MS, &[0.5; 8]).unwrap();
+        }
+        probe.inject(encode_estop(EstopStatus::Released, p));
+        for tick in 50..100u32 {
+            iface.update(t0 + tick * MS, &[0.5; 8]).unwrap();
+        }
+        let sent = throttles_of(&probe.take_sent());
+        let values: Vec<f32> = sent.iter().map(|&(_, t)| t).collect();
+        assert!(values[..8].iter().all(|&t| t == 0.5));
+        assert!(values[8..8 * 6].iter().all(|&t| t == 0.0), "{values:?}");
+        assert!(values[values.len() - 8..].iter().all(|&t| t == 0.5));
+        assert_eq!(iface.counters().board.estop_engagements, 1);
+        assert!(iface.counters().disabled_rounds >= 5);
+    }
+
+    #[test]
+    fn heartbeat_loss_disables() {
+        let probe = LoopbackBus::new();
+        let t0 = Instant::now();
+        let config = T200Config {
+            heartbeat_timeout: Some(2000 * MS),
+            ..quiet_config()
+        };
+        let mut iface = T200Interface::new(probe.clone(), config, t0).unwrap();
+        probe.take_sent();
+        assert!(
+            iface.update(t0, &[0.5; 8]).unwrap().unwrap().zeros,
+            "no heartbeat yet"
+        );
+        probe.inject(encode_heartbeat(10));
+        assert!(
+            !iface
+                .update(t0 + 10 * MS, &[0.5; 8])
+                .unwrap()
+                .unwrap()
+                .zeros
+        );
+        assert!(
+            !iface
+                .update(t0 + 2000 * MS, &[0.5; 8])
+                .unwrap()
+                .unwrap()
+                .zeros
+        );
+        let report = iface.update(t0 + 2020 * MS, &[0.5; 8]).unwrap().unwrap();
+        assert!(report.zeros);
+        assert!(
+            iface
+                .disable_reasons()
+                .to_string()
+                .contains("heartbeat lost")
+        );
+        assert_eq!(iface.counters().board.heartbeat_losses, 1);
+    }
+
+    #[test]
+    fn commanded_disable_and_board_state_frames() {
+        let probe = LoopbackBus::new();
+        let t0 = Instant::now();
+        let config = T200Config {
+            board_state_hz: Some(10.0),
+            ..quiet_config()
+        };
+        let mut iface = T200Interface::new(probe.clone(), config, t0).unwrap();
+        probe.take_sent();
+        iface.set_board_state(BoardState::Teleop);
+        for tick in 0..100u32 {
+            iface.update(t0 + tick * MS, &[0.5; 8]).unwrap();
+        }
+        iface.set_output_enabled(false);
+        for tick in 100..200u32 {
+            iface.update(t0 + tick * MS, &[0.5; 8]).unwrap();
+        }
+        let sent = probe.take_sent();
+        let states: Vec<i32> = sent
+            .iter()
+            .filter(|f| f.raw_id() == BOARD_STATE_ID)
+            .map(|f| crate::codec::decode_board_state(f).unwrap())
+            .collect();
+        assert_eq!(states, vec![4, 5]);
+        let last = throttles_of(&sent[sent.len() - 8..]);
+        assert_eq!(last, round([0.0; 8]));
+        assert!(iface.disable_reasons().commanded);
+        drop(iface);
+        let end = probe.take_sent();
+        assert_eq!(
+            end.last()
+                .map(|f| crate::codec::decode_board_state(f).unwrap()),
+            Some(5)
+        );
+    }
+
+    #[test]
+    fn config_is_validated() {
+        let bad = |config: T200Config| {
+            T200Interface::new(LoopbackBus::new(), config, Instant::now()).unwrap_err()
+        };
+        let id = |raw| StandardId::new(raw).unwrap();
+        let e = bad(T200Config {
+            ids: vec![],
+            ..quiet_config()
+        });
+        assert!(e.to_string().contains("`ids`"), "{e}");
+        let e = bad(T200Config {
+            ids: vec![id(0x411), id(0x411)],
+            ..quiet_config()
+        });
+        assert!(e.to_string().contains("own id"), "{e}");
+        let e = bad(T200Config {
+            ids: vec![id(0x201)],
+            ..quiet_config()
+        });
+        assert!(e.to_string().contains("board protocol"), "{e}");
+        let e = bad(T200Config {
+            tx_hz: 0.0,
+            ..quiet_config()
+        });
+        assert!(e.to_string().contains("can_tx_hz"), "{e}");
+        let e = bad(T200Config {
+            tx_hz: f64::NAN,
+            ..quiet_config()
+        });
+        assert!(e.to_string().contains("can_tx_hz"), "{e}");
+        let e = bad(T200Config {
+            bitrate: 0,
+            ..quiet_config()
+        });
+        assert!(e.to_string().contains("can_bitrate"), "{e}");
+        let e = bad(T200Config {
+            zero_rounds: 0,
+            ..quiet_config()
+        });
+        assert!(e.to_string().contains("zero_rounds"), "{e}");
+        // 8 motors at 1 kHz would need 152 % of a 500 kbit/s bus.
+        let e = bad(T200Config {
+            tx_hz: 1000.0,
+            ..quiet_config()
+        });
+        assert!(matches!(e, CanError::BusOverload { .. }), "{e}");
+        assert!(e.to_string().contains("152.0 %"), "{e}");
+        // 400 Hz is 60.8 %: allowed, with a warning verdict.
+        let load = T200Config {
+            tx_hz: 400.0,
+            ..quiet_config()
+        }
+        .validate()
+        .unwrap();
+        assert_eq!(load.verdict(), crate::BusVerdict::Warn);
+    }
+}
