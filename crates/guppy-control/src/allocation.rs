@@ -68,6 +68,8 @@ pub enum AllocationStatus {
     NumericalError,
     /// The wrench had a non-finite entry; the thrusts are zero clamped into the box.
     InvalidInput,
+    /// No allocation ran (controller disabled or faulted); every thrust is zero.
+    Idle,
 }
 
 /// Which start point a solve used.
@@ -100,6 +102,21 @@ pub struct Allocation {
 }
 
 impl Allocation {
+    /// Zero thrust on every motor, regardless of the bounds: what a disabled or faulted
+    /// controller commands.
+    pub fn idle(motor_count: usize) -> Self {
+        Self {
+            motor_count: motor_count.min(M),
+            thrust_n: [0.0; M],
+            bound_state: [BoundState::Free; M],
+            achieved: Vector6::zeros(),
+            residual: Vector6::zeros(),
+            iterations: 0,
+            status: AllocationStatus::Idle,
+            start: StartPoint::Cold,
+        }
+    }
+
     /// Motor thrusts in Newtons, one per motor in the coefficient matrix's column order.
     pub fn thrust(&self) -> &[f64] {
         &self.thrust_n[..self.motor_count]
@@ -146,7 +163,9 @@ pub enum AllocationError {
         found: usize,
     },
     /// A bound is NaN or infinite, or the lower bound is above the upper.
-    #[error("motor {motor} bounds [{lower}, {upper}] are not a finite interval with lower <= upper")]
+    #[error(
+        "motor {motor} bounds [{lower}, {upper}] are not a finite interval with lower <= upper"
+    )]
     InvalidBounds {
         /// Motor index.
         motor: usize,
@@ -242,11 +261,10 @@ impl Allocator {
         let a_t_w = coefficients.transpose() * weights;
         let hessian = &a_t_w * coefficients + DMatrix::identity(n, n) * regularization;
         let hessian = (&hessian + hessian.transpose()) * 0.5;
-        let cholesky =
-            hessian
-                .clone()
-                .cholesky()
-                .ok_or(AllocationError::NotPositiveDefinite { regularization })?;
+        let cholesky = hessian
+            .clone()
+            .cholesky()
+            .ok_or(AllocationError::NotPositiveDefinite { regularization })?;
         let hessian_inverse = cholesky.inverse();
         let gain = &hessian_inverse * &a_t_w;
         if hessian_inverse.iter().any(|v| !v.is_finite()) {
@@ -434,10 +452,7 @@ impl Allocator {
         let scale = (g_norm + self.hessian_norm * x_norm).max(f64::MIN_POSITIVE);
         let mut violation = 0.0_f64;
         for i in 0..n {
-            let gradient: f64 = g[i]
-                + (0..n)
-                    .map(|j| self.hessian[i][j] * thrust[j])
-                    .sum::<f64>();
+            let gradient: f64 = g[i] + (0..n).map(|j| self.hessian[i][j] * thrust[j]).sum::<f64>();
             let width = (self.upper[i] - self.lower[i]).abs().max(1.0);
             let outside = (self.lower[i] - thrust[i]).max(thrust[i] - self.upper[i]);
             violation = violation.max(outside.max(0.0) / width);
@@ -466,7 +481,10 @@ impl Allocator {
     /// The minimiser of the objective without bounds, `(A'WA + lambda I)^-1 A'W s` (N).
     pub fn unconstrained(&self, wrench: &Vector6<f64>) -> [f64; M] {
         let mut x = [0.0; M];
-        for (i, row) in self.unconstrained_gain[..self.motor_count].iter().enumerate() {
+        for (i, row) in self.unconstrained_gain[..self.motor_count]
+            .iter()
+            .enumerate()
+        {
             x[i] = (0..6).map(|k| row[k] * wrench[k]).sum();
         }
         x
@@ -715,36 +733,25 @@ impl Allocator {
 /// `s` (overwritten by its Cholesky factor); `b` is overwritten by `y`. False if a pivot is not
 /// positive.
 fn cholesky_solve_in_place(s: &mut [[f64; M]; M], b: &mut [f64; M], k: usize) -> bool {
+    let dot = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(a, b)| a * b).sum::<f64>();
     for j in 0..k {
-        let mut pivot = s[j][j];
-        for p in 0..j {
-            pivot -= s[j][p] * s[j][p];
-        }
-        if !(pivot > 0.0) {
+        let pivot = s[j][j] - dot(&s[j][..j], &s[j][..j]);
+        // Also false for NaN.
+        if pivot.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
             return false;
         }
         let diagonal = pivot.sqrt();
         s[j][j] = diagonal;
         for i in j + 1..k {
-            let mut value = s[i][j];
-            for p in 0..j {
-                value -= s[i][p] * s[j][p];
-            }
+            let value = s[i][j] - dot(&s[i][..j], &s[j][..j]);
             s[i][j] = value / diagonal;
         }
     }
     for i in 0..k {
-        let mut value = b[i];
-        for p in 0..i {
-            value -= s[i][p] * b[p];
-        }
-        b[i] = value / s[i][i];
+        b[i] = (b[i] - dot(&s[i][..i], &b[..i])) / s[i][i];
     }
     for i in (0..k).rev() {
-        let mut value = b[i];
-        for p in i + 1..k {
-            value -= s[p][i] * b[p];
-        }
+        let value = b[i] - (i + 1..k).map(|p| s[p][i] * b[p]).sum::<f64>();
         b[i] = value / s[i][i];
     }
     true
@@ -762,8 +769,14 @@ mod tests {
             Vector6::new(1.0, 0.0, 0.0, 0.0, 0.0, 0.0),
             Vector6::new(0.0, 1.0, 0.0, 0.0, 0.0, 0.0),
         ]);
-        Allocator::new(&a, &Matrix6::identity(), 0.1, &[-1.0, -1.0], &[upper, upper])
-            .expect("valid")
+        Allocator::new(
+            &a,
+            &Matrix6::identity(),
+            0.1,
+            &[-1.0, -1.0],
+            &[upper, upper],
+        )
+        .expect("valid")
     }
 
     #[test]
@@ -773,7 +786,10 @@ mod tests {
         assert_eq!(small.start, StartPoint::Unconstrained);
         assert!((small.thrust()[0] - 0.5).abs() < 1e-15);
         assert!((small.thrust()[1] + 0.2).abs() < 1e-15);
-        assert!((small.residual[2] - 3.0).abs() < 1e-15, "Fz cannot be produced");
+        assert!(
+            (small.residual[2] - 3.0).abs() < 1e-15,
+            "Fz cannot be produced"
+        );
 
         let large = allocator.solve(&Vector6::new(5.0, 0.55, 0.0, 0.0, 0.0, 0.0));
         assert_eq!(large.status, AllocationStatus::Optimal);
@@ -787,7 +803,9 @@ mod tests {
     #[test]
     fn equal_bounds_hold_a_motor_fixed() {
         let mut allocator = two_orthogonal_motors(1.0);
-        allocator.set_bounds(&[0.0, -1.0], &[0.0, 1.0]).expect("valid");
+        allocator
+            .set_bounds(&[0.0, -1.0], &[0.0, 1.0])
+            .expect("valid");
         let result = allocator.solve(&Vector6::new(0.5, 0.55, 0.0, 0.0, 0.0, 0.0));
         assert_eq!(result.thrust()[0], 0.0);
         assert!((result.thrust()[1] - 0.5).abs() < 1e-15);
@@ -797,7 +815,9 @@ mod tests {
     #[test]
     fn non_finite_wrench_gives_zero_clamped_into_box() {
         let mut allocator = two_orthogonal_motors(1.0);
-        allocator.set_bounds(&[0.25, -1.0], &[0.75, 1.0]).expect("valid");
+        allocator
+            .set_bounds(&[0.25, -1.0], &[0.75, 1.0])
+            .expect("valid");
         let result = allocator.solve(&Vector6::new(f64::NAN, 0.0, 0.0, 0.0, 0.0, f64::INFINITY));
         assert_eq!(result.status, AllocationStatus::InvalidInput);
         assert_eq!(result.thrust(), &[0.25, 0.0]);

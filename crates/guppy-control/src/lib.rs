@@ -9,14 +9,21 @@
 //! - [`geometry`]: motor poses to the 6 x N motor coefficient matrix (torque = r x F).
 //! - [`allocation`]: the exact box-constrained least-squares thrust allocator.
 //! - [`thruster`]: the T200 thrust curve, Newtons <-> throttle.
+//! - [`controller`]: [`controller::ChassisController`], whose `tick` runs the control law:
+//!   velocity [`pid`], [`feedforward`] (drag, restoring forces), [`station_keeping`], then
+//!   allocation and the thruster curve.
 //!
 //! Conventions: ROS REP-103. Body frame `base_link` is FLU (X forward, Y left, Z up) with its
 //! origin at the centre of mass; wrenches are ordered `[Fx, Fy, Fz, Tx, Ty, Tz]` in N and N m.
 //! SI units everywhere except motor angles, which the params file gives in degrees.
 
 pub mod allocation;
+pub mod controller;
+pub mod feedforward;
 pub mod geometry;
 pub mod params;
+pub mod pid;
+pub mod station_keeping;
 pub mod thruster;
 
 /// Most motors a vehicle may have; fixed so the allocator needs no heap.

@@ -40,9 +40,7 @@ pub fn pwm_from_throttle(throttle: f64) -> f64 {
 #[non_exhaustive]
 pub enum ThrusterError {
     /// The supply voltage is outside the measured range.
-    #[error(
-        "supply_voltage = {volts} V is outside the {min} to {max} V that the T200 data cover"
-    )]
+    #[error("supply_voltage = {volts} V is outside the {min} to {max} V that the T200 data cover")]
     VoltageOutOfRange {
         /// Requested voltage (V).
         volts: f64,
@@ -236,6 +234,95 @@ impl T200Curve {
     }
 }
 
+/// How thrust is turned into throttle (parameter `thruster_model`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum ThrusterModel {
+    /// The T200 curve at `supply_voltage` (`t200`, the default).
+    #[default]
+    T200,
+    /// The original's linear map: throttle = F / |upper bound| for forward thrust and
+    /// F / |lower bound| for reverse (`linear`). Ignores the curve and its dead band.
+    Linear,
+}
+
+impl ThrusterModel {
+    /// From the parameter's string value.
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "t200" => Some(Self::T200),
+            "linear" => Some(Self::Linear),
+            _ => None,
+        }
+    }
+
+    /// The parameter's string value.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::T200 => "t200",
+            Self::Linear => "linear",
+        }
+    }
+}
+
+/// Thrust (N) to throttle ([-1, 1]) for every motor.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ThrottleMap {
+    /// Every motor follows the same T200 curve.
+    T200(T200Curve),
+    /// Linear in the motor's bounds (N).
+    Linear {
+        /// Lower bounds per motor (N).
+        lower: [f64; crate::MAX_MOTORS],
+        /// Upper bounds per motor (N).
+        upper: [f64; crate::MAX_MOTORS],
+    },
+}
+
+impl ThrottleMap {
+    /// The map of `model` for motors with the given bounds, at `supply_voltage` (V).
+    pub fn new(
+        model: ThrusterModel,
+        supply_voltage: f64,
+        lower: &[f64],
+        upper: &[f64],
+    ) -> Result<Self, ThrusterError> {
+        Ok(match model {
+            ThrusterModel::T200 => Self::T200(T200Curve::at_voltage(supply_voltage)?),
+            ThrusterModel::Linear => {
+                let mut map_lower = [0.0; crate::MAX_MOTORS];
+                let mut map_upper = [0.0; crate::MAX_MOTORS];
+                for (i, (lo, hi)) in lower.iter().zip(upper).take(crate::MAX_MOTORS).enumerate() {
+                    map_lower[i] = *lo;
+                    map_upper[i] = *hi;
+                }
+                Self::Linear {
+                    lower: map_lower,
+                    upper: map_upper,
+                }
+            }
+        })
+    }
+
+    /// Throttle for `thrust_n` on `motor`; 0 for zero or NaN thrust, always in [-1, 1].
+    pub fn throttle(&self, motor: usize, thrust_n: f64) -> f64 {
+        match self {
+            Self::T200(curve) => curve.throttle_from_thrust(thrust_n),
+            Self::Linear { lower, upper } => {
+                let scale = if thrust_n > 0.0 {
+                    upper[motor].abs()
+                } else {
+                    lower[motor].abs()
+                };
+                if thrust_n.is_nan() || thrust_n == 0.0 || scale == 0.0 {
+                    0.0
+                } else {
+                    (thrust_n / scale).clamp(-1.0, 1.0)
+                }
+            }
+        }
+    }
+}
+
 type Table = Vec<(f64, Vec<(f64, f64)>)>;
 
 /// Voltage -> [(pwm_us, force_kgf)], voltages ascending, each on the same ascending PWM grid.
@@ -357,7 +444,10 @@ mod tests {
             assert!(throttle >= previous, "not monotone at {thrust} N");
             previous = throttle;
             let back = curve.thrust_from_throttle(throttle);
-            assert!((back - thrust).abs() < 1e-9, "{thrust} N -> {throttle} -> {back} N");
+            assert!(
+                (back - thrust).abs() < 1e-9,
+                "{thrust} N -> {throttle} -> {back} N"
+            );
         }
         assert_eq!(curve.throttle_from_thrust(1e6), 1.0);
         assert_eq!(curve.throttle_from_thrust(-1e6), -1.0);

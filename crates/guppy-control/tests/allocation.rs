@@ -22,41 +22,49 @@ fn problem() -> impl Strategy<Value = Problem> {
             prop::collection::vec(-1.0..1.0f64, 6 * n),
             prop::collection::vec(prop_oneof![1 => Just(0.0), 9 => -2.0..1.0f64], 6),
             -3.0..1.0f64,
-            prop::collection::vec((-60.0..30.0f64, prop_oneof![1 => Just(0.0), 9 => 0.5..90.0f64]), n),
+            prop::collection::vec(
+                (
+                    -60.0..30.0f64,
+                    prop_oneof![1 => Just(0.0), 9 => 0.5..90.0f64],
+                ),
+                n,
+            ),
             prop::collection::vec(
                 (prop::array::uniform6(-150.0..150.0f64), any::<bool>()),
                 1..6,
             ),
         )
-            .prop_map(move |(entries, log_weights, log_lambda, bounds, wrenches)| {
-                let coefficients = Matrix6xX::from_column_slice(&entries);
-                let weights = Matrix6::from_diagonal(&Vector6::from_iterator(
-                    log_weights
-                        .iter()
-                        .map(|&w| if w == 0.0 { 0.0 } else { 10f64.powf(w) }),
-                ));
-                let lower: Vec<f64> = bounds.iter().map(|(lo, _)| *lo).collect();
-                let upper: Vec<f64> = bounds.iter().map(|(lo, width)| lo + width).collect();
-                // Each wrench is either fresh or a small step from the previous one, as in a
-                // control loop.
-                let mut sequence: Vec<Vector6<f64>> = Vec::new();
-                for (values, small_step) in wrenches {
-                    let fresh = Vector6::from(values);
-                    let next = match sequence.last() {
-                        Some(previous) if small_step => previous + fresh * 0.02,
-                        _ => fresh,
-                    };
-                    sequence.push(next);
-                }
-                Problem {
-                    coefficients,
-                    weights,
-                    regularization: 10f64.powf(log_lambda),
-                    lower,
-                    upper,
-                    wrenches: sequence,
-                }
-            })
+            .prop_map(
+                move |(entries, log_weights, log_lambda, bounds, wrenches)| {
+                    let coefficients = Matrix6xX::from_column_slice(&entries);
+                    let weights = Matrix6::from_diagonal(&Vector6::from_iterator(
+                        log_weights
+                            .iter()
+                            .map(|&w| if w == 0.0 { 0.0 } else { 10f64.powf(w) }),
+                    ));
+                    let lower: Vec<f64> = bounds.iter().map(|(lo, _)| *lo).collect();
+                    let upper: Vec<f64> = bounds.iter().map(|(lo, width)| lo + width).collect();
+                    // Each wrench is either fresh or a small step from the previous one, as in a
+                    // control loop.
+                    let mut sequence: Vec<Vector6<f64>> = Vec::new();
+                    for (values, small_step) in wrenches {
+                        let fresh = Vector6::from(values);
+                        let next = match sequence.last() {
+                            Some(previous) if small_step => previous + fresh * 0.02,
+                            _ => fresh,
+                        };
+                        sequence.push(next);
+                    }
+                    Problem {
+                        coefficients,
+                        weights,
+                        regularization: 10f64.powf(log_lambda),
+                        lower,
+                        upper,
+                        wrenches: sequence,
+                    }
+                },
+            )
     })
 }
 

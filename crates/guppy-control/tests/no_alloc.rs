@@ -82,6 +82,14 @@ fn solve_does_not_allocate() {
         saturated += usize::from(result.any_saturated());
     }
     let after = allocations();
-    assert_eq!(after - before, 0, "solve() allocated {} times", after - before);
-    assert!(saturated > 3000, "the workload must exercise the active set");
+    assert_eq!(
+        after - before,
+        0,
+        "solve() allocated {} times",
+        after - before
+    );
+    assert!(
+        saturated > 3000,
+        "the workload must exercise the active set"
+    );
 }

@@ -32,6 +32,7 @@ pub fn status_name(status: AllocationStatus) -> &'static str {
         AllocationStatus::MaxIterations => "max_iterations",
         AllocationStatus::NumericalError => "numerical_error",
         AllocationStatus::InvalidInput => "invalid_input",
+        AllocationStatus::Idle => "idle",
     }
 }
 

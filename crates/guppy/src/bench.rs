@@ -52,7 +52,11 @@ fn percentile(sorted: &[f64], fraction: f64) -> f64 {
 }
 
 /// Times `allocator` on `wrenches`, solved in order `passes` times.
-pub fn time_allocator(allocator: &Allocator, wrenches: &[Vector6<f64>], passes: usize) -> AllocTiming {
+pub fn time_allocator(
+    allocator: &Allocator,
+    wrenches: &[Vector6<f64>],
+    passes: usize,
+) -> AllocTiming {
     let overhead = clock_overhead_ns();
     let mut allocator = allocator.clone();
     allocator.reset_warm_start();
@@ -100,7 +104,12 @@ pub struct BenchRow {
 }
 
 /// Runs the built-in workloads for one vehicle.
-pub fn workload_rows(vehicle: &str, allocator: &Allocator, workloads: &[Workload], passes: usize) -> Vec<BenchRow> {
+pub fn workload_rows(
+    vehicle: &str,
+    allocator: &Allocator,
+    workloads: &[Workload],
+    passes: usize,
+) -> Vec<BenchRow> {
     workloads
         .iter()
         .map(|&w| {
@@ -118,7 +127,15 @@ pub fn workload_rows(vehicle: &str, allocator: &Allocator, workloads: &[Workload
 pub fn print_table(rows: &[BenchRow]) {
     println!(
         "{:<16} {:<12} {:>8} {:>10} {:>10} {:>10} {:>10} {:>7} {:>6}",
-        "vehicle", "workload", "solves", "mean ns", "median ns", "p99 ns", "max ns", "sat %", "iters"
+        "vehicle",
+        "workload",
+        "solves",
+        "mean ns",
+        "median ns",
+        "p99 ns",
+        "max ns",
+        "sat %",
+        "iters"
     );
     for row in rows {
         let t = &row.timing;
@@ -136,6 +153,9 @@ pub fn print_table(rows: &[BenchRow]) {
         );
     }
     if let Some(row) = rows.first() {
-        println!("(clock overhead {:.0} ns per reading pair, subtracted)", row.timing.timer_overhead_ns);
+        println!(
+            "(clock overhead {:.0} ns per reading pair, subtracted)",
+            row.timing.timer_overhead_ns
+        );
     }
 }

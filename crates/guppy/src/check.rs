@@ -2,6 +2,7 @@
 
 use guppy_control::AXIS_NAMES;
 use guppy_control::params::ChassisControllerParams;
+use guppy_control::thruster::{T200Curve, ThrusterModel};
 use microlp::{ComparisonOp, OptimizationDirection, Problem};
 use nalgebra::{DMatrix, Matrix6xX};
 
@@ -65,6 +66,40 @@ pub fn hessian_conditioning(params: &ChassisControllerParams) -> (f64, f64, f64)
     (max / min, min, max)
 }
 
+/// Warnings for motor bounds beyond what the T200 curve delivers at the supply voltage.
+pub fn thruster_curve_warnings(params: &ChassisControllerParams) -> Vec<String> {
+    if params.thruster_model != ThrusterModel::T200 {
+        return Vec::new();
+    }
+    let Ok(curve) = T200Curve::at_voltage(params.supply_voltage) else {
+        return Vec::new(); // validation has already rejected this voltage
+    };
+    let beyond: Vec<String> = (0..params.motor_count())
+        .filter(|&motor| {
+            params.motor_upper_bounds[motor] > curve.max_forward_n()
+                || params.motor_lower_bounds[motor] < curve.max_reverse_n()
+        })
+        .map(|motor| {
+            format!(
+                "m{motor} [{}, {}] N",
+                params.motor_lower_bounds[motor], params.motor_upper_bounds[motor]
+            )
+        })
+        .collect();
+    if beyond.is_empty() {
+        return Vec::new();
+    }
+    vec![format!(
+        "motor bounds exceed what a T200 delivers at supply_voltage {} V ([{:.3}, {:.3}] N): {}; \
+         the allocator would count on thrust the thrusters cannot produce: lower the bounds or \
+         raise the voltage",
+        params.supply_voltage,
+        curve.max_reverse_n(),
+        curve.max_forward_n(),
+        beyond.join(", ")
+    )]
+}
+
 /// Prints the report for a validated parameter set.
 pub fn print_report(source: &str, params: &ChassisControllerParams, warnings: usize) {
     let a = &params.motor_coefficients;
@@ -80,7 +115,9 @@ pub fn print_report(source: &str, params: &ChassisControllerParams, warnings: us
     );
 
     println!();
-    println!("Motor coefficient matrix A (column j = body wrench of 1 N on motor j, torque = r x F):");
+    println!(
+        "Motor coefficient matrix A (column j = body wrench of 1 N on motor j, torque = r x F):"
+    );
     print!("{:>4}", "");
     for j in 0..n {
         print!(" {:>9}", format!("m{j}"));
@@ -89,7 +126,8 @@ pub fn print_report(source: &str, params: &ChassisControllerParams, warnings: us
     for (row, name) in AXIS_NAMES.iter().enumerate() {
         print!("{name:>4}");
         for j in 0..n {
-            print!(" {:>9.5}", a[(row, j)]);
+            // + 0.0 prints -0 as 0.
+            print!(" {:>9.5}", a[(row, j)] + 0.0);
         }
         println!();
     }
@@ -98,7 +136,32 @@ pub fn print_report(source: &str, params: &ChassisControllerParams, warnings: us
     println!("Motor bounds (N):");
     println!("{:>6} {:>11} {:>11}", "motor", "lower", "upper");
     for j in 0..n {
-        println!("{:>6} {:>11.5} {:>11.5}", format!("m{j}"), lower[j], upper[j]);
+        println!(
+            "{:>6} {:>11.5} {:>11.5}",
+            format!("m{j}"),
+            lower[j],
+            upper[j]
+        );
+    }
+
+    if params.thruster_model == ThrusterModel::T200
+        && let Ok(curve) = T200Curve::at_voltage(params.supply_voltage)
+    {
+        let (low, high) = curve.dead_band_us();
+        println!(
+            "Thruster model t200 at {} V: {:.3} to {:.3} N, dead band {low}..{high} us",
+            params.supply_voltage,
+            curve.max_reverse_n(),
+            curve.max_forward_n()
+        );
+    } else {
+        println!("Thruster model {}", params.thruster_model.name());
+    }
+    if !params.disabled_motors.is_empty() {
+        println!(
+            "Disabled motors (held at 0 N): {:?}",
+            params.disabled_motors
+        );
     }
 
     println!();
@@ -156,8 +219,10 @@ mod tests {
             Vector6::new(1.0, 0.0, 0.0, 0.0, 0.0, 0.5),
         ]);
         let (lower, upper) = ([-4.0, -4.0], [10.0, 10.0]);
-        let max = |axis| pure_axis_extreme(&a, &lower, &upper, axis, OptimizationDirection::Maximize);
-        let min = |axis| pure_axis_extreme(&a, &lower, &upper, axis, OptimizationDirection::Minimize);
+        let max =
+            |axis| pure_axis_extreme(&a, &lower, &upper, axis, OptimizationDirection::Maximize);
+        let min =
+            |axis| pure_axis_extreme(&a, &lower, &upper, axis, OptimizationDirection::Minimize);
         assert!((max(0).expect("feasible") - 20.0).abs() < 1e-9);
         assert!((min(0).expect("feasible") + 8.0).abs() < 1e-9);
         assert!((max(5).expect("feasible") - 4.0).abs() < 1e-9);
@@ -165,7 +230,13 @@ mod tests {
         assert!(max(2).expect("feasible").abs() < 1e-9, "no Fz authority");
         // Bounds that exclude zero: no pure Tz is possible at all.
         assert_eq!(
-            pure_axis_extreme(&a, &[1.0, 2.0], &[1.5, 3.0], 5, OptimizationDirection::Maximize),
+            pure_axis_extreme(
+                &a,
+                &[1.0, 2.0],
+                &[1.5, 3.0],
+                5,
+                OptimizationDirection::Maximize
+            ),
             None
         );
     }

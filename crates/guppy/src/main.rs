@@ -6,6 +6,9 @@
 mod alloc_cmd;
 mod bench;
 mod check;
+mod replay_cmd;
+mod sim_cmd;
+mod t200_cmd;
 mod vehicles;
 mod workload;
 mod wrench_lines;
@@ -14,6 +17,7 @@ use anyhow::Context;
 use clap::{Parser, Subcommand};
 use guppy_config::DEFAULT_NODE_NAME;
 use guppy_control::allocation::Allocator;
+use guppy_control::controller::ChassisController;
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -51,11 +55,25 @@ enum Command {
         #[arg(long, value_enum, default_value = "csv")]
         format: alloc_cmd::Format,
     },
+    /// Run the controller offline over JSON-line inputs from stdin; one JSON line out per tick.
+    Replay {
+        /// ROS 2 params YAML file.
+        #[arg(long, value_name = "FILE")]
+        params: PathBuf,
+        /// Node whose `ros__parameters` to read.
+        #[arg(long, default_value = DEFAULT_NODE_NAME)]
+        node_name: String,
+    },
     /// Benchmarks.
     Bench {
         #[command(subcommand)]
         what: BenchCommand,
     },
+    /// Drive T200 thrusters over SocketCAN from throttle lines on stdin (a bench test tool).
+    T200(t200_cmd::Args),
+    /// Simulate a vehicle: open-loop force runs (--open-loop) and the simulator benchmark
+    /// (--bench).
+    Sim(sim_cmd::Args),
 }
 
 #[derive(Subcommand)]
@@ -142,18 +160,25 @@ fn is_broken_pipe(error: &anyhow::Error) -> bool {
     })
 }
 
-fn allocator_for(params: &guppy_control::params::ChassisControllerParams) -> anyhow::Result<Allocator> {
-    Allocator::from_params(params).map_err(|e| InputError(format!("allocation problem: {e}")).into())
+fn allocator_for(
+    params: &guppy_control::params::ChassisControllerParams,
+) -> anyhow::Result<Allocator> {
+    Allocator::from_params(params)
+        .map_err(|e| InputError(format!("allocation problem: {e}")).into())
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Check { params, node_name } => {
             let loaded = vehicles::load(&params, &node_name)?;
+            let curve_warnings = check::thruster_curve_warnings(&loaded.params);
+            for warning in &curve_warnings {
+                tracing::warn!("{}: {warning}", params.display());
+            }
             check::print_report(
                 &format!("{} (node {node_name})", params.display()),
                 &loaded.params,
-                loaded.warnings.len(),
+                loaded.warnings.len() + curve_warnings.len(),
             );
             Ok(())
         }
@@ -168,7 +193,17 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let mut stdout = std::io::BufWriter::new(std::io::stdout().lock());
             alloc_cmd::run(&mut allocator, stdin, &mut stdout, format)
         }
+        Command::Replay { params, node_name } => {
+            let loaded = vehicles::load(&params, &node_name)?;
+            let mut controller = ChassisController::new(&loaded.params)
+                .map_err(|e| InputError(format!("{}: {e}", params.display())))?;
+            let stdin = std::io::stdin().lock();
+            let mut stdout = std::io::BufWriter::new(std::io::stdout().lock());
+            replay_cmd::run(&mut controller, stdin, &mut stdout)
+        }
         Command::Bench { what } => run_bench(what),
+        Command::T200(args) => t200_cmd::run(args),
+        Command::Sim(args) => sim_cmd::run(args),
     }
 }
 
@@ -180,7 +215,10 @@ fn bench_vehicles(
 ) -> anyhow::Result<Vec<(String, Allocator)>> {
     if let Some(path) = params {
         let loaded = vehicles::load(&path, DEFAULT_NODE_NAME)?;
-        return Ok(vec![(path.display().to_string(), allocator_for(&loaded.params)?)]);
+        return Ok(vec![(
+            path.display().to_string(),
+            allocator_for(&loaded.params)?,
+        )]);
     }
     let chosen = match vehicle {
         Some(v) => vec![v],
@@ -241,7 +279,11 @@ fn run_bench(what: BenchCommand) -> anyhow::Result<()> {
                 .next()
                 .context("no vehicle")?;
             let mut out = std::io::BufWriter::new(std::io::stdout().lock());
-            writeln!(out, "# {} workload: Fx,Fy,Fz,Tx,Ty,Tz (N, N m, body FLU)", workload.name())?;
+            writeln!(
+                out,
+                "# {} workload: Fx,Fy,Fz,Tx,Ty,Tz (N, N m, body FLU)",
+                workload.name()
+            )?;
             for w in workload::generate(workload, &allocator) {
                 writeln!(
                     out,

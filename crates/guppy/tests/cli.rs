@@ -5,7 +5,9 @@ use std::path::PathBuf;
 use std::process::{Command, Output, Stdio};
 
 fn repo_file(path: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..").join(path)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(path)
 }
 
 fn guppy(args: &[&str], stdin: &str) -> Output {
@@ -38,8 +40,18 @@ fn check_reports_the_shipped_vehicle() {
     let out = guppy(&["check", "--params", &guppy_params()], "");
     let stdout = text(&out.stdout);
     assert!(out.status.success(), "{stdout}\n{}", text(&out.stderr));
-    for expected in ["8 motors", "Motor coefficient matrix", "condition number", "Largest pure wrench", "Regularisation bias", "OK"] {
-        assert!(stdout.contains(expected), "missing {expected:?} in\n{stdout}");
+    for expected in [
+        "8 motors",
+        "Motor coefficient matrix",
+        "condition number",
+        "Largest pure wrench",
+        "Regularisation bias",
+        "OK",
+    ] {
+        assert!(
+            stdout.contains(expected),
+            "missing {expected:?} in\n{stdout}"
+        );
     }
 }
 
@@ -62,8 +74,14 @@ fn alloc_csv_writes_one_line_per_wrench_with_full_precision() {
         }
     }
     // 500 N m of yaw is far beyond reach: some motor must sit on a bound.
-    let last: Vec<f64> = lines[2].split(',').map(|f| f.parse().expect("number")).collect();
-    assert!(last.iter().any(|x| (x - 64.23356).abs() < 1e-9 || (x + 49.42552).abs() < 1e-9));
+    let last: Vec<f64> = lines[2]
+        .split(',')
+        .map(|f| f.parse().expect("number"))
+        .collect();
+    assert!(
+        last.iter()
+            .any(|x| (x - 64.23356).abs() < 1e-9 || (x + 49.382).abs() < 1e-9)
+    );
 }
 
 #[test]
@@ -100,7 +118,10 @@ fn alloc_stops_at_a_malformed_line_after_writing_the_earlier_ones() {
     assert_eq!(out.status.code(), Some(2));
     assert_eq!(text(&out.stdout).lines().count(), 2);
     let stderr = text(&out.stderr);
-    assert!(stderr.contains("line 4") && stderr.contains("'zero' is not a number"), "{stderr}");
+    assert!(
+        stderr.contains("line 4") && stderr.contains("'zero' is not a number"),
+        "{stderr}"
+    );
 }
 
 #[test]

@@ -1,0 +1,511 @@
+//! The chassis controller: one [`ChassisController::tick`] per control period.
+//!
+//! The body wrench it asks for is the sum of four terms, each reported on its own
+//! (body FLU, `[Fx, Fy, Fz, Tx, Ty, Tz]`, N and N m):
+//! - **velocity**: a PID per axis on commanded minus measured body velocity (linear gains for
+//!   x, y, z; angular for roll, pitch, yaw). Axes inside their deadband get a zero setpoint, so
+//!   a zero command still resists motion;
+//! - **drag**: the feed-forward `E (1/2 rho Cd A v |v|)` at the commanded velocity
+//!   ([`crate::feedforward::drag_feedforward`]);
+//! - **restoring**: minus the gravity and buoyancy wrench at the measured orientation
+//!   ([`crate::feedforward::restoring_wrench`]);
+//! - **hold**: the station keeper's pose PID on the axes that hold ([`crate::station_keeping`]).
+//!
+//! The sum goes to the exact allocator ([`crate::allocation`]), whose thrusts become throttles
+//! through the thruster model ([`crate::thruster`]). When the allocator saturates, an axis
+//! whose wrench fell short (residual of the same sign as the push) stops integrating that way:
+//! anti-windup driven by what the thrusters could actually deliver.
+//!
+//! Inputs are checked every tick. A non-finite or absurd input (NaN, a quaternion whose norm is
+//! far from 1, a dt that is not positive or longer than [`MAX_TICK_DT_S`], speeds or positions
+//! beyond any vehicle's) gives zero thrust and a [`Fault`] in the outputs, never a panic. A
+//! tick does not allocate.
+
+use crate::MAX_MOTORS;
+use crate::allocation::{Allocation, AllocationError, Allocator};
+use crate::feedforward::{drag_feedforward, restoring_wrench};
+use crate::params::ChassisControllerParams;
+use crate::pid::{Pid, PidLimits, Saturation};
+use crate::station_keeping::{HoldCommand, Pose, StationKeeper, StationKeepingSettings};
+use crate::thruster::{ThrottleMap, ThrusterError};
+use nalgebra::{Quaternion, UnitQuaternion, Vector3, Vector6};
+
+/// Longest accepted time step (s). A longer gap means the loop stalled: the PID state would
+/// integrate nonsense, so the tick is refused.
+pub const MAX_TICK_DT_S: f64 = 0.25;
+/// Accepted deviation of the orientation quaternion's norm from 1 (it is then normalised).
+pub const QUATERNION_NORM_TOLERANCE: f64 = 0.05;
+/// Largest accepted speed, linear (m/s) or angular (rad/s), commanded or measured.
+pub const MAX_SPEED: f64 = 100.0;
+/// Largest accepted distance of the vehicle from the world origin (m).
+pub const MAX_POSITION_M: f64 = 1.0e6;
+
+/// Odometry as `nav_msgs/Odometry` carries it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Odometry {
+    /// Position of the body origin in the world frame `odom` (ENU, m).
+    pub position: Vector3<f64>,
+    /// Orientation world <- body, as received (normalised by the controller).
+    pub orientation: Quaternion<f64>,
+    /// Body-frame twist `[u, v, w, p, q, r]` (m/s, rad/s).
+    pub twist: Vector6<f64>,
+}
+
+impl Default for Odometry {
+    fn default() -> Self {
+        Self {
+            position: Vector3::zeros(),
+            orientation: Quaternion::identity(),
+            twist: Vector6::zeros(),
+        }
+    }
+}
+
+/// Everything one tick reads.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Inputs {
+    /// Commanded body twist `[vx, vy, vz, wx, wy, wz]` (m/s, rad/s), as `/cmd_vel` carries it.
+    pub command: Vector6<f64>,
+    /// The latest odometry.
+    pub odometry: Odometry,
+    /// Whether the controller may drive the thrusters.
+    pub enabled: bool,
+    /// A hold-pose request to apply before this tick's control.
+    pub hold_command: Option<HoldCommand>,
+}
+
+/// Which input was rejected.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InputField {
+    /// The commanded twist.
+    Command,
+    /// The odometry position.
+    Position,
+    /// The odometry orientation.
+    Orientation,
+    /// The odometry twist.
+    Twist,
+    /// The hold command's pose.
+    HoldCommand,
+}
+
+impl InputField {
+    /// Its name in messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Command => "command",
+            Self::Position => "position",
+            Self::Orientation => "orientation",
+            Self::Twist => "twist",
+            Self::HoldCommand => "hold command",
+        }
+    }
+}
+
+/// Why a tick gave zero thrust instead of control.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Fault {
+    /// An input held NaN or an infinity.
+    NonFinite(InputField),
+    /// An input was finite but beyond any vehicle's range.
+    OutOfRange(InputField),
+    /// The orientation quaternion's norm was far from 1.
+    QuaternionNorm(f64),
+    /// The time step was not positive or longer than [`MAX_TICK_DT_S`] (s).
+    TimeStep(f64),
+    /// The wrench came out non-finite (gains too large for the inputs); the PIDs were reset.
+    NonFiniteWrench,
+}
+
+impl core::fmt::Display for Fault {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::NonFinite(field) => write!(f, "{} is not finite", field.name()),
+            Self::OutOfRange(field) => write!(f, "{} is out of range", field.name()),
+            Self::QuaternionNorm(norm) => write!(f, "orientation quaternion norm {norm} is not 1"),
+            Self::TimeStep(dt) => write!(f, "time step {dt} s is not in (0, {MAX_TICK_DT_S}]"),
+            Self::NonFiniteWrench => write!(f, "the wrench came out non-finite"),
+        }
+    }
+}
+
+/// Everything one tick produces.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Outputs {
+    /// Velocity PID term (N, N m, body FLU).
+    pub velocity: Vector6<f64>,
+    /// Drag feed-forward term (N, N m, body FLU).
+    pub drag: Vector6<f64>,
+    /// Restoring-force compensation term (N, N m, body FLU).
+    pub restoring: Vector6<f64>,
+    /// Station-keeping term (N, N m, body FLU).
+    pub hold: Vector6<f64>,
+    /// The desired body wrench: the sum of the four terms (N, N m, body FLU).
+    pub wrench: Vector6<f64>,
+    /// The allocation: thrusts (N), achieved wrench, residual, saturated motors.
+    pub allocation: Allocation,
+    throttle: [f64; MAX_MOTORS],
+    /// Which axes hold pose.
+    pub locked: [bool; 6],
+    /// Pose error on the holding axes, body axes (m, rad).
+    pub hold_error: Vector6<f64>,
+    /// The hold target after this tick.
+    pub hold_target: Pose,
+    /// Why this tick gave zero thrust, if an input was rejected.
+    pub fault: Option<Fault>,
+    /// True when the controller drove the thrusters (enabled and no fault).
+    pub active: bool,
+}
+
+impl Outputs {
+    fn idle(motor_count: usize, hold_target: Pose, fault: Option<Fault>) -> Self {
+        Self {
+            velocity: Vector6::zeros(),
+            drag: Vector6::zeros(),
+            restoring: Vector6::zeros(),
+            hold: Vector6::zeros(),
+            wrench: Vector6::zeros(),
+            allocation: Allocation::idle(motor_count),
+            throttle: [0.0; MAX_MOTORS],
+            locked: [false; 6],
+            hold_error: Vector6::zeros(),
+            hold_target,
+            fault,
+            active: false,
+        }
+    }
+
+    /// Motor thrusts (N), in motor order.
+    pub fn thrust(&self) -> &[f64] {
+        self.allocation.thrust()
+    }
+
+    /// Motor throttles in [-1, 1], in motor order.
+    pub fn throttle(&self) -> &[f64] {
+        &self.throttle[..self.allocation.thrust().len()]
+    }
+}
+
+/// Why a controller could not be built or reconfigured.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ControllerError {
+    /// The allocation problem is invalid.
+    #[error("allocation: {0}")]
+    Allocation(#[from] AllocationError),
+    /// The thruster model cannot be built.
+    #[error("thruster model: {0}")]
+    Thruster(#[from] ThrusterError),
+    /// A disabled motor index does not exist.
+    #[error("disabled_motors names motor {index}, but there are only {count} motors (0..{count})")]
+    MotorIndex {
+        /// The index given.
+        index: usize,
+        /// Number of motors.
+        count: usize,
+    },
+}
+
+/// The chassis controller. Build it from validated parameters; call [`Self::tick`] every
+/// control period with the measured dt.
+#[derive(Clone, Debug)]
+pub struct ChassisController {
+    params: ChassisControllerParams,
+    allocator: Allocator,
+    throttle_map: ThrottleMap,
+    velocity_limits: [PidLimits; 6],
+    keeping: StationKeepingSettings,
+    velocity_pids: [Pid; 6],
+    keeper: StationKeeper,
+    saturation: [Saturation; 6],
+    disabled: [bool; MAX_MOTORS],
+    was_enabled: bool,
+}
+
+impl ChassisController {
+    /// A controller for `params` (which the caller has validated).
+    pub fn new(params: &ChassisControllerParams) -> Result<Self, ControllerError> {
+        let mut controller = Self {
+            params: params.clone(),
+            allocator: Allocator::from_params(params)?,
+            throttle_map: throttle_map(params)?,
+            velocity_limits: [PidLimits {
+                integral_limit: 0.0,
+                derivative_filter_s: 0.0,
+            }; 6],
+            keeping: keeping_settings(params),
+            velocity_pids: [Pid::default(); 6],
+            keeper: StationKeeper::default(),
+            saturation: [Saturation::None; 6],
+            disabled: [false; MAX_MOTORS],
+            was_enabled: false,
+        };
+        controller.velocity_limits = velocity_limits(params);
+        controller.set_disabled_motors(&params.disabled_motors)?;
+        Ok(controller)
+    }
+
+    /// Replaces the parameters between ticks, keeping the controller's state (integrals, hold
+    /// target). On error nothing changes.
+    pub fn set_params(&mut self, params: &ChassisControllerParams) -> Result<(), ControllerError> {
+        let mut next = Self::new(params)?;
+        next.velocity_pids = self.velocity_pids;
+        next.keeper = self.keeper;
+        next.saturation = self.saturation;
+        next.was_enabled = self.was_enabled;
+        *self = next;
+        Ok(())
+    }
+
+    /// The parameters in use.
+    pub fn params(&self) -> &ChassisControllerParams {
+        &self.params
+    }
+
+    /// Number of motors.
+    pub fn motor_count(&self) -> usize {
+        self.allocator.motor_count()
+    }
+
+    /// Holds the listed motors at 0 N from the next tick on; the others take over their share.
+    pub fn set_disabled_motors(&mut self, motors: &[usize]) -> Result<(), ControllerError> {
+        let count = self.motor_count();
+        if let Some(&index) = motors.iter().find(|&&m| m >= count) {
+            return Err(ControllerError::MotorIndex { index, count });
+        }
+        let mut lower = [0.0; MAX_MOTORS];
+        let mut upper = [0.0; MAX_MOTORS];
+        let mut disabled = [false; MAX_MOTORS];
+        for i in 0..count {
+            disabled[i] = motors.contains(&i);
+            if !disabled[i] {
+                lower[i] = self.params.motor_lower_bounds[i];
+                upper[i] = self.params.motor_upper_bounds[i];
+            }
+        }
+        self.allocator
+            .set_bounds(&lower[..count], &upper[..count])?;
+        self.disabled = disabled;
+        self.params.disabled_motors = motors.to_vec();
+        Ok(())
+    }
+
+    /// The station keeper's hold target.
+    pub fn hold_target(&self) -> &Pose {
+        self.keeper.target()
+    }
+
+    /// One control period. `dt_s` is the measured time since the previous tick (s).
+    pub fn tick(&mut self, inputs: &Inputs, dt_s: f64) -> Outputs {
+        let n = self.motor_count();
+        let (pose, twist) = match check_inputs(inputs, dt_s) {
+            Ok(checked) => checked,
+            // The state is kept: one bad message must not move the hold target.
+            Err(fault) => return Outputs::idle(n, *self.keeper.target(), Some(fault)),
+        };
+        if !inputs.enabled {
+            self.was_enabled = false;
+            return Outputs::idle(n, *self.keeper.target(), None);
+        }
+        if !self.was_enabled {
+            self.reset_state(&pose);
+            self.was_enabled = true;
+        }
+        if let Some(command) = &inputs.hold_command {
+            self.keeper.apply(command, &pose);
+        }
+
+        let p = &self.params;
+        let hold = self.keeper.update(
+            &self.keeping,
+            &inputs.command,
+            &pose,
+            &twist,
+            dt_s,
+            &self.saturation,
+        );
+        let modes = self.keeper.modes();
+        let setpoint = Vector6::from_fn(|k, _| {
+            if modes[k] == crate::station_keeping::AxisMode::Tracking {
+                inputs.command[k]
+            } else {
+                0.0
+            }
+        });
+        let velocity = Vector6::from_fn(|k, _| {
+            let gains = if k < 3 {
+                &p.pid_gains_vel_linear
+            } else {
+                &p.pid_gains_vel_angular
+            };
+            self.velocity_pids[k]
+                .update(
+                    gains,
+                    &self.velocity_limits[k],
+                    setpoint[k],
+                    twist[k],
+                    dt_s,
+                    self.saturation[k],
+                )
+                .output()
+        });
+        let drag = drag_feedforward(
+            &setpoint,
+            p.water_density,
+            &p.drag_coefficients,
+            &p.drag_areas,
+            &p.drag_effect_matrix,
+        );
+        let restoring = -restoring_wrench(
+            &pose.orientation,
+            p.robot_mass,
+            p.robot_volume,
+            p.water_density,
+            p.gravity,
+            &p.center_of_buoyancy,
+        );
+        let wrench = velocity + drag + restoring + hold.wrench;
+        if wrench.iter().any(|v| !v.is_finite()) {
+            self.reset_state(&pose);
+            return Outputs::idle(n, *self.keeper.target(), Some(Fault::NonFiniteWrench));
+        }
+
+        let allocation = self.allocator.solve(&wrench);
+        self.saturation = axis_saturation(&allocation, &wrench);
+        let mut throttle = [0.0; MAX_MOTORS];
+        for (i, &thrust) in allocation.thrust().iter().enumerate() {
+            if !self.disabled[i] {
+                throttle[i] = self.throttle_map.throttle(i, thrust);
+            }
+        }
+        Outputs {
+            velocity,
+            drag,
+            restoring,
+            hold: hold.wrench,
+            wrench,
+            allocation,
+            throttle,
+            locked: hold.locked,
+            hold_error: hold.error,
+            hold_target: *self.keeper.target(),
+            fault: None,
+            active: true,
+        }
+    }
+
+    fn reset_state(&mut self, pose: &Pose) {
+        self.velocity_pids = [Pid::default(); 6];
+        self.keeper.reset(pose);
+        self.saturation = [Saturation::None; 6];
+    }
+}
+
+/// Per axis, which way the allocation fell short, when any motor saturated: the residual's sign
+/// where it is more than round-off.
+fn axis_saturation(allocation: &Allocation, wrench: &Vector6<f64>) -> [Saturation; 6] {
+    if !allocation.any_saturated() {
+        return [Saturation::None; 6];
+    }
+    std::array::from_fn(|k| {
+        let residual = allocation.residual[k];
+        let significant = 1e-9 * (1.0 + wrench[k].abs());
+        if residual > significant {
+            Saturation::Positive
+        } else if residual < -significant {
+            Saturation::Negative
+        } else {
+            Saturation::None
+        }
+    })
+}
+
+fn check_inputs(inputs: &Inputs, dt_s: f64) -> Result<(Pose, Vector6<f64>), Fault> {
+    if !(dt_s > 0.0 && dt_s <= MAX_TICK_DT_S) {
+        return Err(Fault::TimeStep(dt_s));
+    }
+    let odometry = &inputs.odometry;
+    let finite = |values: &[f64], field| {
+        if values.iter().all(|v| v.is_finite()) {
+            Ok(())
+        } else {
+            Err(Fault::NonFinite(field))
+        }
+    };
+    finite(inputs.command.as_slice(), InputField::Command)?;
+    finite(odometry.position.as_slice(), InputField::Position)?;
+    finite(
+        odometry.orientation.coords.as_slice(),
+        InputField::Orientation,
+    )?;
+    finite(odometry.twist.as_slice(), InputField::Twist)?;
+    if inputs.command.amax() > MAX_SPEED {
+        return Err(Fault::OutOfRange(InputField::Command));
+    }
+    if odometry.twist.amax() > MAX_SPEED {
+        return Err(Fault::OutOfRange(InputField::Twist));
+    }
+    if odometry.position.amax() > MAX_POSITION_M {
+        return Err(Fault::OutOfRange(InputField::Position));
+    }
+    let orientation = unit_quaternion(&odometry.orientation)?;
+    if let Some(command) = &inputs.hold_command {
+        let target = &command.pose;
+        let values = target
+            .position
+            .iter()
+            .chain(target.orientation.coords.iter());
+        if values.clone().any(|v| !v.is_finite()) {
+            return Err(Fault::NonFinite(InputField::HoldCommand));
+        }
+        if target.position.amax() > MAX_POSITION_M {
+            return Err(Fault::OutOfRange(InputField::HoldCommand));
+        }
+    }
+    Ok((
+        Pose {
+            position: odometry.position,
+            orientation,
+        },
+        odometry.twist,
+    ))
+}
+
+/// Normalises a received quaternion whose norm is within tolerance of 1.
+pub fn unit_quaternion(q: &Quaternion<f64>) -> Result<UnitQuaternion<f64>, Fault> {
+    let norm = q.norm();
+    if (norm - 1.0).abs() > QUATERNION_NORM_TOLERANCE {
+        return Err(Fault::QuaternionNorm(norm));
+    }
+    Ok(UnitQuaternion::new_normalize(*q))
+}
+
+fn throttle_map(params: &ChassisControllerParams) -> Result<ThrottleMap, ThrusterError> {
+    ThrottleMap::new(
+        params.thruster_model,
+        params.supply_voltage,
+        params.motor_lower_bounds.as_slice(),
+        params.motor_upper_bounds.as_slice(),
+    )
+}
+
+fn velocity_limits(params: &ChassisControllerParams) -> [PidLimits; 6] {
+    std::array::from_fn(|k| PidLimits {
+        integral_limit: params.velocity_integral_limit[k],
+        derivative_filter_s: params.derivative_filter_s,
+    })
+}
+
+fn keeping_settings(params: &ChassisControllerParams) -> StationKeepingSettings {
+    StationKeepingSettings {
+        linear_gains: params.pid_gains_pose_linear,
+        angular_gains: params.pid_gains_pose_angular,
+        limits: std::array::from_fn(|k| PidLimits {
+            integral_limit: params.pose_integral_limit[k],
+            derivative_filter_s: params.derivative_filter_s,
+        }),
+        deadband: params.pose_lock_deadband,
+        capture_speed: params.hold_capture_speed,
+        capture_timeout_s: params.hold_capture_timeout_s,
+    }
+}

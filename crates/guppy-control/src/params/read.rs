@@ -1,0 +1,167 @@
+//! Typed reads from a [`ParamMap`], with type and length errors that name the parameter.
+//! Values are only shaped here; [`super::ChassisControllerParams::validate`] judges them.
+
+use nalgebra::{Matrix6, Vector3, Vector6};
+
+use super::{ParamError, ParamMap, ParamValue, PidGains, ThrusterModel, names};
+
+const EXPECTED_DOUBLE: &str = "double (an integer is accepted)";
+const EXPECTED_DOUBLE_LIST: &str = "list of doubles (integers are accepted)";
+const EXPECTED_INTEGER: &str = "integer";
+
+fn wrong_type(name: &str, value: &ParamValue, expected: &'static str) -> ParamError {
+    ParamError::WrongType {
+        name: name.to_owned(),
+        value: value.to_string(),
+        found: value.type_name(),
+        expected,
+    }
+}
+
+/// A double parameter, or `default` when it is not set.
+pub(super) fn double(map: &ParamMap, name: &str, default: f64) -> Result<f64, ParamError> {
+    match map.get(name) {
+        None => Ok(default),
+        Some(value) => value
+            .as_f64()
+            .ok_or_else(|| wrong_type(name, value, EXPECTED_DOUBLE)),
+    }
+}
+
+/// An integer parameter, or `default` when it is not set.
+pub(super) fn integer(map: &ParamMap, name: &str, default: i64) -> Result<i64, ParamError> {
+    match map.get(name) {
+        None => Ok(default),
+        Some(value) => value
+            .as_i64()
+            .ok_or_else(|| wrong_type(name, value, EXPECTED_INTEGER)),
+    }
+}
+
+/// A list of doubles of any length, `None` when it is not set.
+pub(super) fn double_list(map: &ParamMap, name: &str) -> Result<Option<Vec<f64>>, ParamError> {
+    match map.get(name) {
+        None => Ok(None),
+        Some(value) => value
+            .as_f64_list()
+            .map(Some)
+            .ok_or_else(|| wrong_type(name, value, EXPECTED_DOUBLE_LIST)),
+    }
+}
+
+/// A list of doubles that must have exactly `length` entries; `layout` explains why.
+pub(super) fn sized_list(
+    map: &ParamMap,
+    name: &str,
+    length: usize,
+    layout: &str,
+) -> Result<Option<Vec<f64>>, ParamError> {
+    let Some(values) = double_list(map, name)? else {
+        return Ok(None);
+    };
+    check_length(name, values.len(), length, layout)?;
+    Ok(Some(values))
+}
+
+/// Error unless `found == expected`.
+pub(super) fn check_length(
+    name: &str,
+    found: usize,
+    expected: usize,
+    layout: &str,
+) -> Result<(), ParamError> {
+    if found == expected {
+        return Ok(());
+    }
+    Err(ParamError::WrongLength {
+        name: name.to_owned(),
+        found,
+        expected: expected.to_string(),
+        layout: layout.to_owned(),
+    })
+}
+
+/// Six doubles, or `default` when not set.
+pub(super) fn vector6(
+    map: &ParamMap,
+    name: &str,
+    default: Vector6<f64>,
+    layout: &str,
+) -> Result<Vector6<f64>, ParamError> {
+    Ok(sized_list(map, name, 6, layout)?.map_or(default, |v| Vector6::from_column_slice(&v)))
+}
+
+/// Three doubles, or `default` when not set.
+pub(super) fn vector3(
+    map: &ParamMap,
+    name: &str,
+    default: Vector3<f64>,
+    layout: &str,
+) -> Result<Vector3<f64>, ParamError> {
+    Ok(sized_list(map, name, 3, layout)?.map_or(default, |v| Vector3::from_column_slice(&v)))
+}
+
+/// A 6 x 6 matrix written as 36 doubles row-major, or `default` when not set.
+pub(super) fn matrix6(
+    map: &ParamMap,
+    name: &str,
+    default: Matrix6<f64>,
+) -> Result<Matrix6<f64>, ParamError> {
+    let layout = "a 6 x 6 matrix flattened row-major (rows and columns Fx, Fy, Fz, Tx, Ty, Tz)";
+    Ok(sized_list(map, name, 36, layout)?.map_or(default, |v| Matrix6::from_row_slice(&v)))
+}
+
+/// `thruster_model`: `t200` (default) or `linear`.
+pub(super) fn thruster_model(map: &ParamMap) -> Result<ThrusterModel, ParamError> {
+    let name = names::THRUSTER_MODEL;
+    match map.get(name) {
+        None => Ok(ThrusterModel::default()),
+        Some(ParamValue::String(text)) => {
+            ThrusterModel::from_name(text).ok_or_else(|| ParamError::Invalid {
+                name,
+                value: format!("{text:?}"),
+                rule: "the thruster model must be \"t200\" (the measured T200 curve) or \
+                       \"linear\" (throttle = thrust / |bound|)"
+                    .to_owned(),
+            })
+        }
+        Some(value) => Err(wrong_type(name, value, "string \"t200\" or \"linear\"")),
+    }
+}
+
+/// A list of motor indices, each 0 to `motors - 1`; empty when not set.
+pub(super) fn motor_indices(
+    map: &ParamMap,
+    name: &'static str,
+    motors: usize,
+) -> Result<Vec<usize>, ParamError> {
+    let Some(value) = map.get(name) else {
+        return Ok(Vec::new());
+    };
+    let indices = value
+        .as_i64_list()
+        .ok_or_else(|| wrong_type(name, value, "list of integers (motor indices)"))?;
+    indices
+        .iter()
+        .map(|&index| {
+            usize::try_from(index)
+                .ok()
+                .filter(|&i| i < motors)
+                .ok_or_else(|| ParamError::Invalid {
+                    name,
+                    value: index.to_string(),
+                    rule: format!(
+                        "a motor index must be 0 to {} (there are {motors} motors)",
+                        motors - 1
+                    ),
+                })
+        })
+        .collect()
+}
+
+/// `[P, I, D]`, or the default gains when not set.
+pub(super) fn pid_gains(map: &ParamMap, name: &str) -> Result<PidGains, ParamError> {
+    let layout = "three gains [P, I, D]";
+    Ok(sized_list(map, name, 3, layout)?
+        .map_or_else(PidGains::default, |v| PidGains::new(v[0], v[1], v[2])))
+}

@@ -1,0 +1,499 @@
+//! Station keeping: a pose PID on the axes whose command is inside its deadband.
+//!
+//! The hold target is a world pose (position in `odom`, ENU, m; orientation world <- body).
+//! Every tick the error is expressed in the body frame:
+//! - position: `R^T (p_target - p)`;
+//! - orientation: the rotation vector of `q^-1 q_target` (the log map of the error quaternion,
+//!   taken along the shortest path, exact for any angle up to 180 degrees), body axes, rad.
+//!
+//! Each body axis is in one of three modes:
+//! - **tracking**: its command is outside the deadband; the velocity loop follows the command
+//!   and the target's part on that axis moves with the vehicle (that error component is zeroed
+//!   and the target rebuilt from it);
+//! - **settling**: the command has just come back inside the deadband; the velocity loop brakes
+//!   to zero and the target still moves with the vehicle, until the vehicle is at rest on that
+//!   axis (speed below the capture speed) or the capture timeout passes. The target is then
+//!   taken where the vehicle stopped, so releasing the stick never pulls the vehicle back to
+//!   where the stick was released (no bounce-back);
+//! - **holding**: the pose PID drives that axis's error to zero.
+//!
+//! Roll and pitch are coupled ("applied in pairs"): they hold only together. If either is
+//! commanded, both track; they settle together and start holding when both are at rest. Yaw and
+//! the three linear axes are independent.
+
+use crate::params::PidGains;
+use crate::pid::{Pid, PidLimits, Saturation};
+use nalgebra::{UnitQuaternion, Vector3, Vector6};
+
+/// A pose: world position (m, ENU) and orientation world <- body.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pose {
+    /// Position of the body origin in the world frame (m).
+    pub position: Vector3<f64>,
+    /// Orientation, world <- body.
+    pub orientation: UnitQuaternion<f64>,
+}
+
+impl Default for Pose {
+    fn default() -> Self {
+        Self {
+            position: Vector3::zeros(),
+            orientation: UnitQuaternion::identity(),
+        }
+    }
+}
+
+/// How a `SetHoldPose` request's pose is read (the service's `type` constants).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum HoldType {
+    /// 0: hold the current pose; the request's pose is ignored.
+    Reset,
+    /// 1: hold the given pose, world frame.
+    Global,
+    /// 2: the given pose is an offset in the body frame: target position `p + R(q) dp`,
+    /// orientation `q dq`.
+    Local,
+    /// 3: the given pose is an offset in world axes: target position `p + dp`,
+    /// orientation `dq q`.
+    Relative,
+}
+
+impl HoldType {
+    /// From the service's `uint8 type`; `None` for an unknown value.
+    pub fn from_u8(value: u8) -> Option<Self> {
+        match value {
+            0 => Some(Self::Reset),
+            1 => Some(Self::Global),
+            2 => Some(Self::Local),
+            3 => Some(Self::Relative),
+            _ => None,
+        }
+    }
+}
+
+/// A request to change the hold target.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HoldCommand {
+    /// How to read `pose`.
+    pub kind: HoldType,
+    /// The pose or offset.
+    pub pose: Pose,
+}
+
+impl HoldCommand {
+    /// The target this command sets when the vehicle is at `current`.
+    pub fn target(&self, current: &Pose) -> Pose {
+        match self.kind {
+            HoldType::Reset => *current,
+            HoldType::Global => self.pose,
+            HoldType::Local => Pose {
+                position: current.position + current.orientation * self.pose.position,
+                orientation: current.orientation * self.pose.orientation,
+            },
+            HoldType::Relative => Pose {
+                position: current.position + self.pose.position,
+                orientation: self.pose.orientation * current.orientation,
+            },
+        }
+    }
+}
+
+/// The mode of one axis.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum AxisMode {
+    /// Commanded: velocity tracking, target follows the vehicle.
+    Tracking,
+    /// Released, braking; the target follows the vehicle until it is at rest.
+    Settling {
+        /// Time since the release (s).
+        elapsed_s: f64,
+    },
+    /// Holding the target.
+    #[default]
+    Holding,
+}
+
+/// Settings of the station keeper.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StationKeepingSettings {
+    /// Pose PID gains for x, y, z (N per m).
+    pub linear_gains: PidGains,
+    /// Pose PID gains for roll, pitch, yaw (N m per rad).
+    pub angular_gains: PidGains,
+    /// Integral limits and derivative filter of each axis.
+    pub limits: [PidLimits; 6],
+    /// An axis holds when its |command| is below this (m/s, rad/s).
+    pub deadband: Vector6<f64>,
+    /// A settling axis captures its target once its speed is below this (m/s, rad/s).
+    pub capture_speed: Vector6<f64>,
+    /// A settling axis captures its target after this long at the latest (s).
+    pub capture_timeout_s: f64,
+}
+
+/// Output of one station-keeping update.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct HoldOutput {
+    /// The hold wrench, body FLU (N, N m); zero on axes that do not hold.
+    pub wrench: Vector6<f64>,
+    /// Pose error on each body axis (m, rad), after the non-holding axes were zeroed.
+    pub error: Vector6<f64>,
+    /// Which axes hold.
+    pub locked: [bool; 6],
+}
+
+/// State of the station keeper: the target, each axis's mode and its pose PID.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct StationKeeper {
+    target: Pose,
+    modes: [AxisMode; 6],
+    pids: [Pid; 6],
+}
+
+const ROLL: usize = 3;
+const PITCH: usize = 4;
+
+impl StationKeeper {
+    /// Holds `pose` on every axis (the state after enabling).
+    pub fn reset(&mut self, pose: &Pose) {
+        *self = Self {
+            target: *pose,
+            ..Self::default()
+        };
+    }
+
+    /// The hold target.
+    pub fn target(&self) -> &Pose {
+        &self.target
+    }
+
+    /// Each axis's mode.
+    pub fn modes(&self) -> &[AxisMode; 6] {
+        &self.modes
+    }
+
+    /// Applies a hold command at the current pose: the new target is held on every axis that is
+    /// not commanded (commanded axes keep following the vehicle).
+    pub fn apply(&mut self, command: &HoldCommand, current: &Pose) {
+        self.target = command.target(current);
+        for (mode, pid) in self.modes.iter_mut().zip(self.pids.iter_mut()) {
+            if *mode != AxisMode::Holding {
+                *mode = AxisMode::Holding;
+                pid.reset();
+            }
+        }
+    }
+
+    /// One update: modes from the command, target following on the axes that do not hold, then
+    /// the pose PID on the axes that do.
+    pub fn update(
+        &mut self,
+        settings: &StationKeepingSettings,
+        command: &Vector6<f64>,
+        pose: &Pose,
+        twist: &Vector6<f64>,
+        dt_s: f64,
+        saturation: &[Saturation; 6],
+    ) -> HoldOutput {
+        let mut commanded: [bool; 6] =
+            std::array::from_fn(|k| command[k].abs() >= settings.deadband[k]);
+        let pair_commanded = commanded[ROLL] || commanded[PITCH];
+        commanded[ROLL] = pair_commanded;
+        commanded[PITCH] = pair_commanded;
+        let mut at_rest: [bool; 6] =
+            std::array::from_fn(|k| twist[k].abs() < settings.capture_speed[k]);
+        let pair_at_rest = at_rest[ROLL] && at_rest[PITCH];
+        at_rest[ROLL] = pair_at_rest;
+        at_rest[PITCH] = pair_at_rest;
+
+        // Axes that capture their target this tick take it where the vehicle is now.
+        let mut follow = [false; 6];
+        for k in 0..6 {
+            let previous = self.modes[k];
+            self.modes[k] = match (previous, commanded[k]) {
+                (_, true) => AxisMode::Tracking,
+                (AxisMode::Tracking, false) => AxisMode::Settling { elapsed_s: 0.0 },
+                (AxisMode::Settling { elapsed_s }, false) => {
+                    let elapsed_s = elapsed_s + dt_s;
+                    if at_rest[k] || elapsed_s >= settings.capture_timeout_s {
+                        AxisMode::Holding
+                    } else {
+                        AxisMode::Settling { elapsed_s }
+                    }
+                }
+                (AxisMode::Holding, false) => AxisMode::Holding,
+            };
+            follow[k] = previous != AxisMode::Holding || self.modes[k] != AxisMode::Holding;
+        }
+        let locked: [bool; 6] = std::array::from_fn(|k| self.modes[k] == AxisMode::Holding);
+
+        // Error in body axes; the axes that follow take the vehicle's own value, which moves
+        // their part of the target with the vehicle.
+        let to_body = pose.orientation.inverse();
+        let mut position_error = to_body * (self.target.position - pose.position);
+        let mut rotation_error = (to_body * self.target.orientation).scaled_axis();
+        for k in 0..3 {
+            if follow[k] {
+                position_error[k] = 0.0;
+            }
+            if follow[k + 3] {
+                rotation_error[k] = 0.0;
+            }
+        }
+        self.target = Pose {
+            position: pose.position + pose.orientation * position_error,
+            orientation: pose.orientation * UnitQuaternion::from_scaled_axis(rotation_error),
+        };
+
+        let mut output = HoldOutput {
+            locked,
+            ..HoldOutput::default()
+        };
+        for k in 0..6 {
+            output.error[k] = if k < 3 {
+                position_error[k]
+            } else {
+                rotation_error[k - 3]
+            };
+            if !locked[k] {
+                self.pids[k].reset();
+                continue;
+            }
+            let gains = if k < 3 {
+                &settings.linear_gains
+            } else {
+                &settings.angular_gains
+            };
+            output.wrench[k] = self.pids[k]
+                .update_with_rate(
+                    gains,
+                    &settings.limits[k],
+                    output.error[k],
+                    twist[k],
+                    dt_s,
+                    saturation[k],
+                )
+                .output();
+        }
+        output
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::FRAC_PI_2;
+
+    fn settings() -> StationKeepingSettings {
+        StationKeepingSettings {
+            linear_gains: PidGains::new(100.0, 0.0, 0.0),
+            angular_gains: PidGains::new(10.0, 0.0, 0.0),
+            limits: [PidLimits {
+                integral_limit: 10.0,
+                derivative_filter_s: 0.0,
+            }; 6],
+            deadband: Vector6::repeat(0.1),
+            capture_speed: Vector6::repeat(0.02),
+            capture_timeout_s: 2.0,
+        }
+    }
+
+    fn yawed(yaw: f64, position: Vector3<f64>) -> Pose {
+        Pose {
+            position,
+            orientation: UnitQuaternion::from_euler_angles(0.0, 0.0, yaw),
+        }
+    }
+
+    const NO_SATURATION: [Saturation; 6] = [Saturation::None; 6];
+
+    #[test]
+    fn position_error_is_expressed_in_the_body_frame() {
+        // Vehicle yawed 90 degrees (nose along world +y); target 1 m along world +y, i.e. 1 m
+        // ahead: surge force +100 N, no sway.
+        let mut keeper = StationKeeper::default();
+        let pose = yawed(FRAC_PI_2, Vector3::zeros());
+        keeper.reset(&Pose {
+            position: Vector3::new(0.0, 1.0, 0.0),
+            orientation: pose.orientation,
+        });
+        let out = keeper.update(
+            &settings(),
+            &Vector6::zeros(),
+            &pose,
+            &Vector6::zeros(),
+            0.01,
+            &NO_SATURATION,
+        );
+        assert!((out.wrench[0] - 100.0).abs() < 1e-9, "{}", out.wrench);
+        assert!(out.wrench[1].abs() < 1e-9);
+        assert_eq!(out.locked, [true; 6]);
+    }
+
+    #[test]
+    fn orientation_error_takes_the_shortest_path_and_is_exact_for_large_angles() {
+        let mut keeper = StationKeeper::default();
+        // Target 170 degrees of yaw away, written with a negative-w quaternion: the error is
+        // +170 degrees about body z, not -190.
+        let angle = 170f64.to_radians();
+        let target = UnitQuaternion::new_unchecked(
+            -*UnitQuaternion::from_euler_angles(0.0, 0.0, angle).quaternion(),
+        );
+        keeper.reset(&Pose {
+            position: Vector3::zeros(),
+            orientation: target,
+        });
+        let pose = Pose::default();
+        let out = keeper.update(
+            &settings(),
+            &Vector6::zeros(),
+            &pose,
+            &Vector6::zeros(),
+            0.01,
+            &NO_SATURATION,
+        );
+        assert!((out.error[5] - angle).abs() < 1e-12, "{}", out.error);
+        assert!((out.wrench[5] - 10.0 * angle).abs() < 1e-9);
+    }
+
+    #[test]
+    fn commanded_axis_moves_its_part_of_the_target_with_the_vehicle() {
+        let mut keeper = StationKeeper::default();
+        keeper.reset(&Pose::default());
+        let s = settings();
+        // Surging at 0.5 m/s: the vehicle has moved 0.3 m forward and drifted 0.05 m sideways.
+        let moved = Pose {
+            position: Vector3::new(0.3, 0.05, 0.0),
+            orientation: UnitQuaternion::identity(),
+        };
+        let command = Vector6::new(0.5, 0.0, 0.0, 0.0, 0.0, 0.0);
+        let twist = Vector6::new(0.5, 0.0, 0.0, 0.0, 0.0, 0.0);
+        let out = keeper.update(&s, &command, &moved, &twist, 0.01, &NO_SATURATION);
+        assert_eq!(out.locked, [false, true, true, true, true, true]);
+        assert_eq!(out.wrench[0], 0.0);
+        assert!(
+            (out.wrench[1] + 5.0).abs() < 1e-9,
+            "sway pulled back to the line"
+        );
+        assert!((keeper.target().position - Vector3::new(0.3, 0.0, 0.0)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn released_axis_holds_where_the_vehicle_stops_not_where_it_was_released() {
+        let mut keeper = StationKeeper::default();
+        keeper.reset(&Pose::default());
+        let s = settings();
+        let pose_at = |x: f64| Pose {
+            position: Vector3::new(x, 0.0, 0.0),
+            orientation: UnitQuaternion::identity(),
+        };
+        let surge = |v: f64| Vector6::new(v, 0.0, 0.0, 0.0, 0.0, 0.0);
+        keeper.update(
+            &s,
+            &surge(0.3),
+            &pose_at(1.0),
+            &surge(0.3),
+            0.01,
+            &NO_SATURATION,
+        );
+        // Stick released at x = 1.0 while still moving; the vehicle coasts to 1.2.
+        let mut x = 1.0;
+        let mut v: f64 = 0.3;
+        while v >= 0.02 {
+            x += v * 0.01;
+            v *= 0.95;
+            let out = keeper.update(
+                &s,
+                &Vector6::zeros(),
+                &pose_at(x),
+                &surge(v),
+                0.01,
+                &NO_SATURATION,
+            );
+            assert_eq!(out.wrench[0], 0.0, "no pull back while settling");
+        }
+        let out = keeper.update(
+            &s,
+            &Vector6::zeros(),
+            &pose_at(x),
+            &surge(0.01),
+            0.01,
+            &NO_SATURATION,
+        );
+        assert!(out.locked[0]);
+        assert!((keeper.target().position.x - x).abs() < 1e-12);
+        assert!(out.wrench[0].abs() < 1e-9);
+    }
+
+    #[test]
+    fn roll_and_pitch_hold_only_together() {
+        let mut keeper = StationKeeper::default();
+        keeper.reset(&Pose::default());
+        let roll = Vector6::new(0.0, 0.0, 0.0, 0.3, 0.0, 0.0);
+        let out = keeper.update(
+            &settings(),
+            &roll,
+            &Pose::default(),
+            &Vector6::zeros(),
+            0.01,
+            &NO_SATURATION,
+        );
+        assert_eq!(out.locked, [true, true, true, false, false, true]);
+    }
+
+    #[test]
+    fn hold_commands_rotate_offsets_correctly() {
+        // Vehicle at (1, 2, -3), yawed 90 degrees: body +x is world +y.
+        let current = yawed(FRAC_PI_2, Vector3::new(1.0, 2.0, -3.0));
+        let offset = Pose {
+            position: Vector3::new(1.0, 0.0, 0.0),
+            orientation: UnitQuaternion::from_euler_angles(0.0, 0.0, 0.5),
+        };
+        let target = |kind| HoldCommand { kind, pose: offset }.target(&current);
+
+        let reset = target(HoldType::Reset);
+        assert_eq!(reset, current);
+
+        let global = target(HoldType::Global);
+        assert_eq!(global, offset);
+
+        // LOCAL: 1 m ahead of the nose = world +y; yaw adds.
+        let local = target(HoldType::Local);
+        assert!((local.position - Vector3::new(1.0, 3.0, -3.0)).norm() < 1e-12);
+        assert!((local.orientation.euler_angles().2 - (FRAC_PI_2 + 0.5)).abs() < 1e-12);
+
+        // RELATIVE: 1 m along world +x regardless of heading.
+        let relative = target(HoldType::Relative);
+        assert!((relative.position - Vector3::new(2.0, 2.0, -3.0)).norm() < 1e-12);
+        assert!((relative.orientation.euler_angles().2 - (FRAC_PI_2 + 0.5)).abs() < 1e-12);
+
+        // LOCAL and RELATIVE orientations differ once the vehicle is tilted: a body-frame pitch
+        // offset on a rolled vehicle is not a world-frame one.
+        let tilted = Pose {
+            position: Vector3::zeros(),
+            orientation: UnitQuaternion::from_euler_angles(0.5, 0.0, 0.0),
+        };
+        let pitch = Pose {
+            position: Vector3::zeros(),
+            orientation: UnitQuaternion::from_euler_angles(0.0, 0.3, 0.0),
+        };
+        let local = HoldCommand {
+            kind: HoldType::Local,
+            pose: pitch,
+        }
+        .target(&tilted);
+        let relative = HoldCommand {
+            kind: HoldType::Relative,
+            pose: pitch,
+        }
+        .target(&tilted);
+        assert!(
+            (local.orientation.quaternion()
+                - (tilted.orientation * pitch.orientation).quaternion())
+            .norm()
+                < 1e-12
+        );
+        assert!(local.orientation.angle_to(&relative.orientation) > 0.1);
+        assert_eq!(HoldType::from_u8(3), Some(HoldType::Relative));
+        assert_eq!(HoldType::from_u8(4), None);
+    }
+}

@@ -1,0 +1,250 @@
+//! The simulated thruster chain, as on the real vehicle:
+//! CAN throttle frame -> the board's sample-and-hold (PWM = 1500 + 400 x throttle, clamped to
+//! 1100..1900 us, updated at 50 Hz, a motor zeroed after 500 ms without a frame) -> T200
+//! bollard thrust at the supply voltage ([`guppy_control::thruster::T200Curve`]) -> first-order
+//! lag (the propeller spinning up) -> force at the motor's pose.
+//!
+//! Or, in [`ThrusterMode::DirectForce`], a force in N per motor applied at once, as Gazebo's
+//! thruster plugin takes it from the `/sim/motor_forces/m_i` topics (held until replaced, no
+//! timeout, no lag, no limits).
+//!
+//! The lag is integrated exactly for a thrust target held over a physics step, and the force
+//! applied during the step is the lag's exact mean over it, so the impulse delivered does not
+//! depend on the step size.
+
+use guppy_control::thruster::{PWM_NEUTRAL_US, T200Curve, pwm_from_throttle};
+use nalgebra::Vector6;
+
+use crate::model::VehicleModel;
+use crate::SimError;
+
+/// Settings of the simulated thrusters and their board.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ThrusterSettings {
+    /// Supply voltage of the thrusters (V), within the T200 data's 10..20 V. Default 16 V.
+    pub supply_voltage_v: f64,
+    /// Time constant of the first-order thrust lag (s), >= 0 (0: thrust follows the PWM at
+    /// once). Default 0.1 s.
+    pub time_constant_s: f64,
+    /// Rate at which the board updates each ESC's PWM from the last throttle received (Hz),
+    /// > 0. Default 50 Hz (the board's and the ESC's frame rate).
+    pub pwm_rate_hz: f64,
+    /// A motor whose last frame is this old (s) or older at a PWM update is set to neutral
+    /// (1500 us). > 0. Default 0.5 s (the board firmware's timeout).
+    pub frame_timeout_s: f64,
+}
+
+impl Default for ThrusterSettings {
+    fn default() -> Self {
+        Self {
+            supply_voltage_v: 16.0,
+            time_constant_s: 0.1,
+            pwm_rate_hz: 50.0,
+            frame_timeout_s: 0.5,
+        }
+    }
+}
+
+impl ThrusterSettings {
+    /// Checks the figures, including that the T200 data cover the supply voltage.
+    pub fn validate(&self) -> Result<(), SimError> {
+        let checks = [
+            ("thrusters.time_constant_s", self.time_constant_s, true),
+            ("thrusters.pwm_rate_hz", self.pwm_rate_hz, false),
+            ("thrusters.frame_timeout_s", self.frame_timeout_s, false),
+        ];
+        for (name, value, zero_ok) in checks {
+            let ok = value.is_finite() && (value > 0.0 || (zero_ok && value == 0.0));
+            if !ok {
+                return Err(SimError::InvalidParameter {
+                    name: name.to_owned(),
+                    value: value.to_string(),
+                    rule: if zero_ok {
+                        "must be finite and >= 0".to_owned()
+                    } else {
+                        "must be finite and > 0".to_owned()
+                    },
+                });
+            }
+        }
+        if !self.supply_voltage_v.is_finite() {
+            return Err(SimError::InvalidParameter {
+                name: "thrusters.supply_voltage_v".to_owned(),
+                value: self.supply_voltage_v.to_string(),
+                rule: "must be finite".to_owned(),
+            });
+        }
+        T200Curve::at_voltage(self.supply_voltage_v)?;
+        Ok(())
+    }
+}
+
+/// Where the thrusters' commands come from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum ThrusterMode {
+    /// Throttle frames through the board, the T200 curve and the lag (the real chain).
+    #[default]
+    Throttle,
+    /// Forces in N per motor, applied as given (Gazebo's thruster plugin).
+    DirectForce,
+}
+
+/// The thrusters' evolving state (part of a simulation snapshot).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ThrusterState {
+    /// Which input drives the motors.
+    pub mode: ThrusterMode,
+    /// Last throttle received per motor, as sent (the board clamps it to [-1, 1]).
+    pub last_throttle: Vec<f64>,
+    /// When each motor's last frame arrived (simulated ns); `None` before the first.
+    pub last_frame_ns: Vec<Option<u64>>,
+    /// Pulse width each ESC is driven with (us).
+    pub pwm_us: Vec<f64>,
+    /// Steady-state thrust of the present PWM (N), the lag's target.
+    pub target_thrust_n: Vec<f64>,
+    /// Lagged thrust at the present time (N).
+    pub thrust_n: Vec<f64>,
+    /// Forces for [`ThrusterMode::DirectForce`] (N).
+    pub direct_force_n: Vec<f64>,
+    /// Force each motor applied during the last step (N): the lag's mean over the step, or the
+    /// direct force; 0 for a failed motor.
+    pub applied_thrust_n: Vec<f64>,
+    /// Motors simulated as dead (no thrust, whatever they are sent).
+    pub failed: Vec<bool>,
+    /// Simulated time of the board's next PWM update (ns).
+    pub next_pwm_update_ns: u64,
+}
+
+impl ThrusterState {
+    fn new(motors: usize) -> Self {
+        Self {
+            mode: ThrusterMode::Throttle,
+            last_throttle: vec![0.0; motors],
+            last_frame_ns: vec![None; motors],
+            pwm_us: vec![PWM_NEUTRAL_US; motors],
+            target_thrust_n: vec![0.0; motors],
+            thrust_n: vec![0.0; motors],
+            direct_force_n: vec![0.0; motors],
+            applied_thrust_n: vec![0.0; motors],
+            failed: vec![false; motors],
+            next_pwm_update_ns: 0,
+        }
+    }
+}
+
+/// The thrusters' constants: curve, poses as unit wrenches, periods.
+#[derive(Clone, Debug)]
+pub struct ThrusterBank {
+    settings: ThrusterSettings,
+    curve: T200Curve,
+    wrench_per_newton: Vec<Vector6<f64>>,
+    pwm_period_ns: u64,
+    timeout_ns: u64,
+}
+
+impl ThrusterBank {
+    /// The bank for `model`'s motors with `settings`; fails for a supply voltage outside the
+    /// T200 data.
+    pub fn new(model: &VehicleModel, settings: &ThrusterSettings) -> Result<Self, SimError> {
+        settings.validate()?;
+        let curve = T200Curve::at_voltage(settings.supply_voltage_v)?;
+        Ok(Self {
+            settings: *settings,
+            curve,
+            wrench_per_newton: model
+                .motor_poses
+                .iter()
+                .map(|pose| pose.wrench_per_newton())
+                .collect(),
+            pwm_period_ns: seconds_to_ns(1.0 / settings.pwm_rate_hz).max(1),
+            timeout_ns: seconds_to_ns(settings.frame_timeout_s),
+        })
+    }
+
+    /// The T200 curve at the simulated supply voltage.
+    pub fn curve(&self) -> &T200Curve {
+        &self.curve
+    }
+
+    /// The settings in use.
+    pub fn settings(&self) -> &ThrusterSettings {
+        &self.settings
+    }
+
+    /// Number of motors.
+    pub fn motor_count(&self) -> usize {
+        self.wrench_per_newton.len()
+    }
+
+    /// A fresh state: no frame received yet, every motor at neutral.
+    pub fn initial_state(&self) -> ThrusterState {
+        ThrusterState::new(self.motor_count())
+    }
+
+    /// Advances the chain over the step [now, now + dt) and returns the body wrench
+    /// `[Fx, Fy, Fz, Tx, Ty, Tz]` (N, N m, body FLU, about the body origin) the motors apply
+    /// during it. Also fills [`ThrusterState::applied_thrust_n`].
+    pub fn advance(&self, state: &mut ThrusterState, now_ns: u64, dt_s: f64) -> Vector6<f64> {
+        match state.mode {
+            ThrusterMode::Throttle => self.advance_board(state, now_ns, dt_s),
+            ThrusterMode::DirectForce => {
+                let ThrusterState {
+                    direct_force_n,
+                    applied_thrust_n,
+                    ..
+                } = state;
+                applied_thrust_n.copy_from_slice(direct_force_n);
+            }
+        }
+        let mut wrench = Vector6::zeros();
+        for (motor, unit) in self.wrench_per_newton.iter().enumerate() {
+            if state.failed[motor] {
+                state.applied_thrust_n[motor] = 0.0;
+            }
+            wrench += unit * state.applied_thrust_n[motor];
+        }
+        wrench
+    }
+
+    fn advance_board(&self, state: &mut ThrusterState, now_ns: u64, dt_s: f64) {
+        if now_ns >= state.next_pwm_update_ns {
+            for motor in 0..self.motor_count() {
+                let fresh = state.last_frame_ns[motor]
+                    .is_some_and(|at| now_ns.saturating_sub(at) < self.timeout_ns);
+                let pwm = if fresh {
+                    pwm_from_throttle(state.last_throttle[motor])
+                } else {
+                    PWM_NEUTRAL_US
+                };
+                state.pwm_us[motor] = pwm;
+                state.target_thrust_n[motor] = self.curve.thrust_from_pwm(pwm);
+            }
+            while state.next_pwm_update_ns <= now_ns {
+                state.next_pwm_update_ns += self.pwm_period_ns;
+            }
+        }
+        let tau = self.settings.time_constant_s;
+        let (decay, mean_weight) = if tau > 0.0 {
+            let decay = (-dt_s / tau).exp();
+            // Mean over the step of exp(-t / tau): (tau / dt)(1 - exp(-dt / tau)).
+            (decay, tau / dt_s * (1.0 - decay))
+        } else {
+            (0.0, 0.0)
+        };
+        for motor in 0..self.motor_count() {
+            let target = state.target_thrust_n[motor];
+            let offset = state.thrust_n[motor] - target;
+            state.applied_thrust_n[motor] = target + offset * mean_weight;
+            state.thrust_n[motor] = if state.failed[motor] {
+                0.0
+            } else {
+                target + offset * decay
+            };
+        }
+    }
+}
+
+/// Seconds to whole nanoseconds, rounded.
+pub(crate) fn seconds_to_ns(seconds: f64) -> u64 {
+    (seconds * 1e9).round() as u64
+}

@@ -1,0 +1,191 @@
+//! `guppy sim`: the simulator from the command line.
+//!
+//! - `guppy sim --vehicle NAME --open-loop FILE.csv`: per-motor forces in, true states out
+//!   (see [`guppy_sim::open_loop`] for both CSV formats); `-` reads stdin.
+//! - `guppy sim --bench [--vehicle NAME]`: simulated seconds per wall-clock second of the full
+//!   simulator (1 kHz RK4, thruster chain, current variation, noisy odometry) per vehicle.
+//!
+//! The closed-loop scenarios (`guppy sim` with no mode) come with the controller.
+
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::Context;
+use guppy_sim::open_loop::{parse_force_csv, simulate_open_loop, write_open_loop_csv};
+use guppy_sim::{SimConfig, SimError, SimVehicle, Simulator, load_sim_file};
+use nalgebra::Vector3;
+
+use crate::InputError;
+
+/// Options of `guppy sim`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Built-in simulated vehicle (default guppy; for --bench, default all).
+    #[arg(long, value_enum)]
+    vehicle: Option<VehicleName>,
+    /// Simulated-vehicle file (ROS 2 params YAML, node guppy_sim) instead of a built-in one.
+    #[arg(long, value_name = "FILE", conflicts_with = "vehicle")]
+    model: Option<PathBuf>,
+    /// Open loop: forces from FILE.csv (header t,f0,...,f{N-1}; N per motor, held from each
+    /// row's t to the next; `-` for stdin); states to stdout as t,x,y,z,qx,qy,qz,qw,u,v,w,p,q,r.
+    #[arg(long, value_name = "FILE.csv", conflicts_with = "bench")]
+    open_loop: Option<PathBuf>,
+    /// Benchmark: how many times faster than real time the full simulator runs.
+    #[arg(long)]
+    bench: bool,
+    /// Simulated seconds per vehicle for --bench.
+    #[arg(long, value_name = "S", default_value_t = 120.0, requires = "bench")]
+    bench_seconds: f64,
+}
+
+/// A built-in simulated vehicle, by its command-line name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum VehicleName {
+    /// Guppy (config/sim/guppy.yaml).
+    Guppy,
+    /// BlueROV2 Heavy (config/sim/bluerov2_heavy.yaml).
+    #[value(name = "bluerov2-heavy")]
+    Bluerov2Heavy,
+}
+
+impl VehicleName {
+    fn vehicle(self) -> SimVehicle {
+        match self {
+            Self::Guppy => SimVehicle::Guppy,
+            Self::Bluerov2Heavy => SimVehicle::Bluerov2Heavy,
+        }
+    }
+}
+
+/// Runs `guppy sim`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    if args.bench {
+        return bench(&args);
+    }
+    if let Some(input) = &args.open_loop {
+        let (name, config) = match &args.model {
+            Some(path) => (path.display().to_string(), load_model(path)?),
+            None => {
+                let vehicle = args.vehicle.unwrap_or(VehicleName::Guppy).vehicle();
+                (vehicle.name().to_owned(), builtin(vehicle)?)
+            }
+        };
+        return open_loop(&name, &config, input);
+    }
+    Err(InputError(
+        "the closed-loop scenarios are not available yet: use --open-loop FILE.csv or --bench"
+            .to_owned(),
+    )
+    .into())
+}
+
+fn builtin(vehicle: SimVehicle) -> anyhow::Result<SimConfig> {
+    Ok(vehicle
+        .load()
+        .with_context(|| format!("built-in simulated vehicle {}", vehicle.name()))?
+        .config)
+}
+
+fn load_model(path: &Path) -> anyhow::Result<SimConfig> {
+    let loaded = load_sim_file(path).map_err(|e| InputError(e.to_string()))?;
+    for warning in &loaded.warnings {
+        tracing::warn!("{}: {warning}", path.display());
+    }
+    Ok(loaded.config)
+}
+
+fn open_loop(vehicle_name: &str, config: &SimConfig, input: &Path) -> anyhow::Result<()> {
+    let text = if input == Path::new("-") {
+        let mut text = String::new();
+        std::io::stdin()
+            .read_to_string(&mut text)
+            .map_err(|e| InputError(format!("cannot read stdin: {e}")))?;
+        text
+    } else {
+        std::fs::read_to_string(input)
+            .map_err(|e| InputError(format!("cannot read {}: {e}", input.display())))?
+    };
+    let schedule = parse_force_csv(&text, config.vehicle.motor_count()).map_err(|e| match e {
+        SimError::OpenLoopInput { .. } => {
+            anyhow::Error::new(InputError(format!("{}: {e} (vehicle {vehicle_name})", input.display())))
+        }
+        other => other.into(),
+    })?;
+    let samples = simulate_open_loop(&config.vehicle, &schedule, 1.0 / f64::from(config.physics_rate_hz))?;
+    let mut out = std::io::BufWriter::new(std::io::stdout().lock());
+    write_open_loop_csv(&samples, &mut out)?;
+    out.flush()?;
+    Ok(())
+}
+
+fn bench(args: &Args) -> anyhow::Result<()> {
+    if !(args.bench_seconds.is_finite() && args.bench_seconds > 0.0) {
+        return Err(InputError(format!("--bench-seconds {} must be > 0", args.bench_seconds)).into());
+    }
+    let vehicles: Vec<(String, SimConfig)> = match (&args.model, args.vehicle) {
+        (Some(path), _) => vec![(path.display().to_string(), load_model(path)?)],
+        (None, Some(name)) => vec![(name.vehicle().name().to_owned(), builtin(name.vehicle())?)],
+        (None, None) => SimVehicle::ALL
+            .into_iter()
+            .map(|v| Ok((v.name().to_owned(), builtin(v)?)))
+            .collect::<anyhow::Result<_>>()?,
+    };
+    let mut out = std::io::stdout().lock();
+    writeln!(
+        out,
+        "{:<16} {:>12} {:>10} {:>14} {:>12}",
+        "vehicle", "simulated_s", "wall_s", "x_real_time", "us_per_step"
+    )?;
+    for (name, config) in vehicles {
+        let result = bench_one(&config, args.bench_seconds)?;
+        writeln!(
+            out,
+            "{:<16} {:>12.1} {:>10.3} {:>14.0} {:>12.3}",
+            name,
+            result.simulated_s,
+            result.wall_s,
+            result.simulated_s / result.wall_s,
+            result.wall_s * 1e6 / result.steps as f64,
+        )?;
+    }
+    Ok(())
+}
+
+struct BenchResult {
+    simulated_s: f64,
+    wall_s: f64,
+    steps: u64,
+}
+
+/// The full simulator as a closed-loop run uses it: throttle frames every 1 ms tick (varying,
+/// so the T200 lookups and lag work), a varying cross current, noisy odometry read each tick.
+fn bench_one(config: &SimConfig, seconds: f64) -> anyhow::Result<BenchResult> {
+    let mut config = config.clone();
+    config.current.velocity_world_m_s = Vector3::new(0.0, 0.1, 0.0);
+    config.current.variation_sigma_m_s = Vector3::new(0.02, 0.02, 0.005);
+    let mut sim = Simulator::new(&config)?;
+    let motors = sim.motor_count();
+    let steps = (seconds / sim.dt_s()).round() as u64;
+    let mut throttles = vec![0.0; motors];
+    let mut odometry_count = 0u64;
+    let start = Instant::now();
+    for step in 0..steps {
+        let t = step as f64 * 1e-3;
+        for (motor, throttle) in throttles.iter_mut().enumerate() {
+            *throttle = 0.4 * (0.5 * t + motor as f64).sin();
+        }
+        sim.send_throttles(&throttles)?;
+        sim.step()?;
+        while sim.pop_odometry().is_some() {
+            odometry_count += 1;
+        }
+    }
+    let wall_s = start.elapsed().as_secs_f64();
+    std::hint::black_box((sim.body(), odometry_count));
+    Ok(BenchResult {
+        simulated_s: sim.time_s(),
+        wall_s,
+        steps,
+    })
+}
