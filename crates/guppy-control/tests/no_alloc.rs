@@ -93,3 +93,98 @@ fn solve_does_not_allocate() {
         "the workload must exercise the active set"
     );
 }
+
+/// The whole tick: PIDs, feed-forward, station keeping (including hold commands and mode
+/// changes), allocation and the T200 curve, after construction.
+#[test]
+fn tick_does_not_allocate() {
+    use guppy_control::controller::{ChassisController, Inputs, Odometry};
+    use guppy_control::params::{ChassisControllerParams, PidGains};
+    use guppy_control::station_keeping::{HoldCommand, HoldType, Pose};
+    use nalgebra::{DVector, Quaternion, UnitQuaternion, Vector3};
+
+    let rows = [
+        [0.2789, 0.2461, -0.0191, 0.0, -45.0],
+        [0.2789, -0.2461, -0.0191, 0.0, 45.0],
+        [-0.2789, -0.2461, -0.0191, 0.0, 135.0],
+        [-0.2789, 0.2461, -0.0191, 0.0, -135.0],
+        [0.290, 0.0, -0.0243, -90.0, 0.0],
+        [0.0, -0.2649, -0.0243, -90.0, 0.0],
+        [-0.290, 0.0, -0.0243, -90.0, 0.0],
+        [0.0, 0.2649, -0.0243, -90.0, 0.0],
+    ];
+    let poses = rows.iter().map(|r| MotorPose::from_row(*r)).collect();
+    let mut params = ChassisControllerParams::from_motor_poses(
+        poses,
+        DVector::repeat(8, -49.382),
+        DVector::repeat(8, 64.23356),
+    );
+    params.robot_mass = 35.0;
+    params.robot_volume = 0.03963;
+    params.center_of_buoyancy = Vector3::new(0.0, 0.0, 0.08);
+    params.supply_voltage = 20.0;
+    params.pid_gains_vel_linear = PidGains::new(200.0, 20.0, 1.0);
+    params.pid_gains_pose_linear = PidGains::new(300.0, 5.0, 12.0);
+    params.pose_lock_deadband = Vector6::repeat(0.1);
+    params.drag_coefficients = Vector6::repeat(0.8);
+    params.drag_areas = Vector6::repeat(0.1);
+    let mut controller = ChassisController::new(&params).expect("valid");
+
+    let inputs: Vec<(Inputs, f64)> = (0..10_000)
+        .map(|k| {
+            let t = k as f64 * 0.001;
+            let phase = (t * 0.7).sin();
+            let mut inputs = Inputs {
+                command: Vector6::new(
+                    0.4 * phase,
+                    0.0,
+                    0.2 * (t * 0.3).cos(),
+                    0.0,
+                    0.0,
+                    0.3 * phase,
+                ),
+                odometry: Odometry {
+                    position: Vector3::new(t * 0.1, 0.02 * phase, -1.0),
+                    orientation: *UnitQuaternion::from_euler_angles(0.1 * phase, -0.05, t)
+                        .quaternion(),
+                    twist: Vector6::new(0.3 * phase, 0.01, 0.0, 0.0, 0.02, 0.1),
+                },
+                enabled: k % 2500 != 0,
+                hold_command: None,
+            };
+            if k % 1000 == 500 {
+                inputs.hold_command = Some(HoldCommand {
+                    kind: HoldType::from_u8((k / 1000 % 4) as u8).expect("0..4"),
+                    pose: Pose {
+                        position: Vector3::new(1.0, -1.0, 0.5),
+                        orientation: UnitQuaternion::from_euler_angles(0.0, 0.0, 0.5),
+                    },
+                });
+            }
+            if k == 7777 {
+                inputs.odometry.orientation = Quaternion::new(f64::NAN, 0.0, 0.0, 0.0);
+            }
+            (inputs, 0.001)
+        })
+        .collect();
+
+    let before = allocations();
+    let mut active = 0;
+    let mut saturated = 0;
+    for (inputs, dt) in &inputs {
+        let out = controller.tick(inputs, *dt);
+        active += usize::from(out.active);
+        saturated += usize::from(out.allocation.any_saturated());
+    }
+    let after = allocations();
+    assert_eq!(
+        after - before,
+        0,
+        "tick() allocated {} times",
+        after - before
+    );
+    assert!(
+        active > 9000 && saturated > 0,
+        "active {active}, saturated {saturated}"
+    );
+}

@@ -130,3 +130,58 @@ fn missing_params_file_is_a_clear_error() {
     assert_eq!(out.status.code(), Some(2));
     assert!(text(&out.stderr).contains("/nonexistent/guppy.yaml"));
 }
+
+#[test]
+fn replay_writes_every_term_and_stops_at_a_bad_line() {
+    let line = |t: f64, vx: f64| {
+        format!(
+            "{{\"t\": {t}, \"cmd_vel\": [{vx}, 0, 0, 0, 0, 0], \"position\": [0, 0, -1], \
+             \"orientation\": [0, 0, 0, 1], \"twist\": [0.1, 0, 0, 0, 0, 0]}}\n"
+        )
+    };
+    let mut input = line(0.0, 0.0) + &line(0.001, 0.5);
+    input += "{\"t\": 0.002, \"cmd_vel\": [0, 0, 0, 0, 0, 0], \"position\": [0, 0, -1], \
+              \"orientation\": [0, 0, 0, 1], \"twist\": [0, 0, 0, 0, 0, 0], \"enabled\": false}\n";
+    let good = guppy(&["replay", "--params", &guppy_params()], &input);
+    assert!(good.status.success(), "{}", text(&good.stderr));
+    let lines: Vec<serde_json::Value> = text(&good.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("JSON"))
+        .collect();
+    assert_eq!(lines.len(), 3);
+    for key in [
+        "wrench",
+        "velocity",
+        "drag",
+        "restoring",
+        "hold",
+        "achieved",
+        "locked",
+    ] {
+        assert_eq!(lines[0][key].as_array().expect(key).len(), 6, "{key}");
+    }
+    assert_eq!(lines[0]["thrust"].as_array().expect("thrust").len(), 8);
+    assert_eq!(lines[0]["throttle"].as_array().expect("throttle").len(), 8);
+    assert!(lines[0]["fault"].is_null());
+    // Guppy is buoyant: the restoring term pushes down.
+    assert!(lines[0]["restoring"][2].as_f64().expect("Fz") < -40.0);
+    // Surge commanded on the second line: x no longer locked.
+    assert_eq!(lines[1]["locked"][0], false);
+    assert!(
+        lines[2]["thrust"]
+            .as_array()
+            .expect("thrust")
+            .iter()
+            .all(|t| t == 0.0)
+    );
+
+    let bad = input + "{\"t\": 0.003, \"cmd_vel\": [0, 0, 0]}\n";
+    let out = guppy(&["replay", "--params", &guppy_params()], &bad);
+    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(text(&out.stdout).lines().count(), 3);
+    assert!(
+        text(&out.stderr).contains("line 4"),
+        "{}",
+        text(&out.stderr)
+    );
+}
