@@ -49,12 +49,12 @@ use guppy_control::geometry::MotorPose;
 use guppy_control::params::{ParamMap, ParamValue};
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 
+use crate::SimError;
 use crate::current::CurrentSettings;
 use crate::model::{STANDARD_GRAVITY_M_S2, VehicleModel};
 use crate::odometry::OdometrySettings;
 use crate::simulator::{DEFAULT_PHYSICS_RATE_HZ, SimConfig};
 use crate::thrusters::ThrusterSettings;
-use crate::SimError;
 
 /// The node name simulated-vehicle files file their parameters under.
 pub const SIM_NODE_NAME: &str = "guppy_sim";
@@ -144,8 +144,7 @@ impl SimConfig {
                 name: name.to_owned(),
             })
             .collect();
-        let height =
-            config.vehicle.center_of_buoyancy_m.z - config.vehicle.center_of_gravity_m.z;
+        let height = config.vehicle.center_of_buoyancy_m.z - config.vehicle.center_of_gravity_m.z;
         if height <= 0.0 {
             warnings.push(SimWarning::NotSelfRighting { height_m: height });
         }
@@ -155,10 +154,15 @@ impl SimConfig {
 
 fn read_config(r: &mut Reader<'_>) -> Result<SimConfig, SimError> {
     let inertia = match r.list("inertia", &[3, 9], "kg m^2")? {
-        Some(values) if values.len() == 3 => Matrix3::from_diagonal(&Vector3::from_column_slice(&values)),
+        Some(values) if values.len() == 3 => {
+            Matrix3::from_diagonal(&Vector3::from_column_slice(&values))
+        }
         Some(values) => Matrix3::from_row_slice(&values),
         None => {
-            return Err(r.missing("inertia", "the inertia tensor about the centre of gravity, kg m^2"));
+            return Err(r.missing(
+                "inertia",
+                "the inertia tensor about the centre of gravity, kg m^2",
+            ));
         }
     };
     let poses = r
@@ -196,14 +200,22 @@ fn read_config(r: &mut Reader<'_>) -> Result<SimConfig, SimError> {
     };
     let t = ThrusterSettings::default();
     let thrusters = ThrusterSettings {
-        supply_voltage_v: r.double("thrusters.supply_voltage_v")?.unwrap_or(t.supply_voltage_v),
-        time_constant_s: r.double("thrusters.time_constant_s")?.unwrap_or(t.time_constant_s),
+        supply_voltage_v: r
+            .double("thrusters.supply_voltage_v")?
+            .unwrap_or(t.supply_voltage_v),
+        time_constant_s: r
+            .double("thrusters.time_constant_s")?
+            .unwrap_or(t.time_constant_s),
         pwm_rate_hz: r.double("thrusters.pwm_rate_hz")?.unwrap_or(t.pwm_rate_hz),
-        frame_timeout_s: r.double("thrusters.frame_timeout_s")?.unwrap_or(t.frame_timeout_s),
+        frame_timeout_s: r
+            .double("thrusters.frame_timeout_s")?
+            .unwrap_or(t.frame_timeout_s),
     };
     let c = CurrentSettings::default();
     let current = CurrentSettings {
-        velocity_world_m_s: r.vector3("current.velocity_m_s")?.unwrap_or(c.velocity_world_m_s),
+        velocity_world_m_s: r
+            .vector3("current.velocity_m_s")?
+            .unwrap_or(c.velocity_world_m_s),
         variation_sigma_m_s: r
             .vector3("current.variation_sigma_m_s")?
             .unwrap_or(c.variation_sigma_m_s),
@@ -215,7 +227,9 @@ fn read_config(r: &mut Reader<'_>) -> Result<SimConfig, SimError> {
     let odometry = OdometrySettings {
         rate_hz: r.double("odometry.rate_hz")?.unwrap_or(o.rate_hz),
         latency_s: r.double("odometry.latency_s")?.unwrap_or(o.latency_s),
-        position_noise_m: r.vector3("odometry.position_noise_m")?.unwrap_or(o.position_noise_m),
+        position_noise_m: r
+            .vector3("odometry.position_noise_m")?
+            .unwrap_or(o.position_noise_m),
         position_drift_sigma_m: r
             .double("odometry.position_drift_sigma_m")?
             .unwrap_or(o.position_drift_sigma_m),
@@ -344,7 +358,11 @@ impl<'a> Reader<'a> {
     /// 6 values: a diagonal; 36: a full matrix, row-major.
     fn matrix6(&mut self, name: &'static str) -> Result<Option<Matrix6<f64>>, SimError> {
         Ok(self
-            .list(name, &[6, 36], "a diagonal over u, v, w, p, q, r, or a 6 x 6 row-major")?
+            .list(
+                name,
+                &[6, 36],
+                "a diagonal over u, v, w, p, q, r, or a 6 x 6 row-major",
+            )?
             .map(|values| {
                 if values.len() == 6 {
                     Matrix6::from_diagonal(&Vector6::from_column_slice(&values))

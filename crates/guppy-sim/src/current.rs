@@ -5,8 +5,8 @@
 
 use nalgebra::Vector3;
 
-use crate::rng::SplitMix64;
 use crate::SimError;
+use crate::rng::SplitMix64;
 
 /// Settings of the water current. World frame ENU, m/s.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -116,7 +116,9 @@ mod tests {
         let (mut sum_sq, n) = (Vector3::zeros(), 400_000);
         for _ in 0..n {
             state.advance(&settings, 0.01);
-            sum_sq += state.variation_world_m_s.component_mul(&state.variation_world_m_s);
+            sum_sq += state
+                .variation_world_m_s
+                .component_mul(&state.variation_world_m_s);
         }
         let rms = (sum_sq / n as f64).map(f64::sqrt);
         assert!((rms.x - 0.05).abs() < 0.003, "{rms:?}");

@@ -19,8 +19,8 @@
 
 use nalgebra::{Matrix6, Quaternion, UnitQuaternion, Vector3, Vector6};
 
-use crate::model::VehicleModel;
 use crate::SimError;
+use crate::model::VehicleModel;
 
 /// The true kinematic state of the vehicle.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -129,14 +129,15 @@ impl Dynamics {
         model.validate()?;
         let rigid_body_mass = model.rigid_body_mass_matrix();
         let total = rigid_body_mass + model.added_mass;
-        let inverse_mass = total
-            .cholesky()
-            .map(|c| c.inverse())
-            .ok_or_else(|| SimError::InvalidParameter {
-                name: "inertia, added_mass".to_owned(),
-                value: format!("{:?}", total.as_slice()),
-                rule: "M_RB + M_A must be positive definite".to_owned(),
-            })?;
+        let inverse_mass =
+            total
+                .cholesky()
+                .map(|c| c.inverse())
+                .ok_or_else(|| SimError::InvalidParameter {
+                    name: "inertia, added_mass".to_owned(),
+                    value: format!("{:?}", total.as_slice()),
+                    rule: "M_RB + M_A must be positive definite".to_owned(),
+                })?;
         Ok(Self {
             rigid_body_mass,
             added_mass: model.added_mass,
@@ -166,8 +167,8 @@ impl Dynamics {
         let gravity = down_body * self.weight_n;
         let buoyancy = down_body * -self.buoyancy_n;
         let force = gravity + buoyancy;
-        let torque = self.center_of_gravity_m.cross(&gravity)
-            + self.center_of_buoyancy_m.cross(&buoyancy);
+        let torque =
+            self.center_of_gravity_m.cross(&gravity) + self.center_of_buoyancy_m.cross(&buoyancy);
         Vector6::new(force.x, force.y, force.z, torque.x, torque.y, torque.z)
     }
 
@@ -202,7 +203,9 @@ impl Dynamics {
 
         let current_body = rotation.inverse_transform_vector(current_world_m_s);
         let linear_r = linear - current_body;
-        let nu_r = Vector6::new(linear_r.x, linear_r.y, linear_r.z, omega.x, omega.y, omega.z);
+        let nu_r = Vector6::new(
+            linear_r.x, linear_r.y, linear_r.z, omega.x, omega.y, omega.z,
+        );
 
         let down_body = rotation.inverse_transform_vector(&Vector3::new(0.0, 0.0, -1.0));
         let restoring = self.restoring_from_down(&down_body);
@@ -247,8 +250,8 @@ impl Dynamics {
         let k3 = self.rate(&start.advanced(&k2, 0.5 * h_s), tau_body, current_world_m_s);
         let k4 = self.rate(&start.advanced(&k3, h_s), tau_body, current_world_m_s);
         let sixth = h_s / 6.0;
-        let position =
-            start.position + (k1.position + k2.position * 2.0 + k3.position * 2.0 + k4.position) * sixth;
+        let position = start.position
+            + (k1.position + k2.position * 2.0 + k3.position * 2.0 + k4.position) * sixth;
         let quaternion = start.quaternion
             + (k1.quaternion + k2.quaternion * 2.0 + k3.quaternion * 2.0 + k4.quaternion) * sixth;
         let twist = start.twist + (k1.twist + k2.twist * 2.0 + k3.twist * 2.0 + k4.twist) * sixth;

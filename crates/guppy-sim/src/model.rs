@@ -101,9 +101,7 @@ impl VehicleModel {
             return Err(invalid(
                 "inertia",
                 format!("{:?}", self.inertia_cg_kg_m2.as_slice()),
-                format!(
-                    "must be positive definite; its principal moments are {sorted:?} kg m^2"
-                ),
+                format!("must be positive definite; its principal moments are {sorted:?} kg m^2"),
             ));
         }
         if sorted[0] + sorted[1] < sorted[2] * (1.0 - 1e-9) {
@@ -176,7 +174,11 @@ fn positive(name: &str, value: f64) -> Result<(), SimError> {
     if value.is_finite() && value > 0.0 {
         Ok(())
     } else {
-        Err(invalid(name, value.to_string(), "must be finite and > 0".to_owned()))
+        Err(invalid(
+            name,
+            value.to_string(),
+            "must be finite and > 0".to_owned(),
+        ))
     }
 }
 
@@ -184,7 +186,11 @@ fn non_negative(name: &str, value: f64) -> Result<(), SimError> {
     if value.is_finite() && value >= 0.0 {
         Ok(())
     } else {
-        Err(invalid(name, value.to_string(), "must be finite and >= 0".to_owned()))
+        Err(invalid(
+            name,
+            value.to_string(),
+            "must be finite and >= 0".to_owned(),
+        ))
     }
 }
 
@@ -192,7 +198,11 @@ fn finite_all(name: &str, values: &[f64]) -> Result<(), SimError> {
     if values.iter().all(|v| v.is_finite()) {
         Ok(())
     } else {
-        Err(invalid(name, format!("{values:?}"), "every entry must be finite".to_owned()))
+        Err(invalid(
+            name,
+            format!("{values:?}"),
+            "every entry must be finite".to_owned(),
+        ))
     }
 }
 
@@ -206,7 +216,9 @@ fn symmetric(name: &str, values: &[f64], n: usize) -> Result<(), SimError> {
                 return Err(invalid(
                     name,
                     format!("{values:?}"),
-                    format!("must be symmetric: entry ({row}, {col}) is {a}, ({col}, {row}) is {b}"),
+                    format!(
+                        "must be symmetric: entry ({row}, {col}) is {a}, ({col}, {row}) is {b}"
+                    ),
                 ));
             }
         }

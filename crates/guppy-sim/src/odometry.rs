@@ -22,10 +22,10 @@ use std::collections::VecDeque;
 
 use nalgebra::{UnitQuaternion, Vector2, Vector3, Vector6};
 
+use crate::SimError;
 use crate::dynamics::RigidBodyState;
 use crate::rng::SplitMix64;
 use crate::thrusters::seconds_to_ns;
-use crate::SimError;
 
 /// Most samples kept ready for [`crate::Simulator::pop_odometry`]; older ones are dropped.
 pub const READY_QUEUE_CAPACITY: usize = 1024;
@@ -95,17 +95,28 @@ impl OdometrySettings {
             ));
         }
         if !(self.latency_s.is_finite() && self.latency_s >= 0.0) {
-            return Err(bad("latency_s", self.latency_s.to_string(), "must be finite and >= 0"));
+            return Err(bad(
+                "latency_s",
+                self.latency_s.to_string(),
+                "must be finite and >= 0",
+            ));
         }
         let vectors = [
             ("position_noise_m", &self.position_noise_m),
             ("attitude_noise_rad", &self.attitude_noise_rad),
             ("linear_velocity_noise_m_s", &self.linear_velocity_noise_m_s),
-            ("angular_velocity_noise_rad_s", &self.angular_velocity_noise_rad_s),
+            (
+                "angular_velocity_noise_rad_s",
+                &self.angular_velocity_noise_rad_s,
+            ),
         ];
         for (name, vector) in vectors {
             if !vector.iter().all(|v| v.is_finite() && *v >= 0.0) {
-                return Err(bad(name, format!("{:?}", vector.as_slice()), "each must be finite and >= 0"));
+                return Err(bad(
+                    name,
+                    format!("{:?}", vector.as_slice()),
+                    "each must be finite and >= 0",
+                ));
             }
         }
         if !(self.position_drift_sigma_m.is_finite() && self.position_drift_sigma_m >= 0.0) {
@@ -117,7 +128,11 @@ impl OdometrySettings {
         }
         let tc = self.position_drift_time_constant_s;
         if !(tc.is_finite() && tc > 0.0) {
-            return Err(bad("position_drift_time_constant_s", tc.to_string(), "must be finite and > 0"));
+            return Err(bad(
+                "position_drift_time_constant_s",
+                tc.to_string(),
+                "must be finite and > 0",
+            ));
         }
         Ok(())
     }

@@ -20,9 +20,9 @@ use std::io::{self, Write};
 
 use nalgebra::{Vector3, Vector6};
 
+use crate::SimError;
 use crate::dynamics::{Dynamics, RigidBodyState};
 use crate::model::VehicleModel;
-use crate::SimError;
 
 /// Header of the output CSV.
 pub const OUTPUT_HEADER: &str = "t,x,y,z,qx,qy,qz,qw,u,v,w,p,q,r";
@@ -60,7 +60,10 @@ pub fn parse_force_csv(text: &str, motor_count: usize) -> Result<ForceSchedule, 
     let Some((header_line, header)) = lines.next() else {
         return Err(bad(
             1,
-            format!("the file is empty: expected the header {}", expected_header.join(",")),
+            format!(
+                "the file is empty: expected the header {}",
+                expected_header.join(",")
+            ),
         ));
     };
     let names: Vec<&str> = header.split(',').map(str::trim).collect();
@@ -102,15 +105,20 @@ pub fn parse_force_csv(text: &str, motor_count: usize) -> Result<ForceSchedule, 
         }
         let t = values[0];
         if t < 0.0 {
-            return Err(bad(line, format!("t = {t} is negative: the run starts at t = 0")));
+            return Err(bad(
+                line,
+                format!("t = {t} is negative: the run starts at t = 0"),
+            ));
         }
-        if let Some(&previous) = schedule.times_s.last() {
-            if t <= previous {
-                return Err(bad(
-                    line,
-                    format!("t = {t} is not after the previous row's t = {previous}: times must increase"),
-                ));
-            }
+        if let Some(&previous) = schedule.times_s.last()
+            && t <= previous
+        {
+            return Err(bad(
+                line,
+                format!(
+                    "t = {t} is not after the previous row's t = {previous}: times must increase"
+                ),
+            ));
         }
         schedule.times_s.push(t);
         schedule.forces_n.push(values[1..].to_vec());
@@ -156,7 +164,15 @@ pub fn simulate_open_loop(
     let mut time = 0.0;
     let mut wrench = Vector6::zeros();
     for (row, &t) in schedule.times_s.iter().enumerate() {
-        integrate(&dynamics, &mut state, &wrench, &no_current, time, t, max_step_s)?;
+        integrate(
+            &dynamics,
+            &mut state,
+            &wrench,
+            &no_current,
+            time,
+            t,
+            max_step_s,
+        )?;
         time = t;
         samples.push(OpenLoopSample { time_s: t, state });
         wrench = units
@@ -245,6 +261,28 @@ impl std::fmt::Display for ShortestNumber {
             write!(f, "{value}")
         } else {
             write!(f, "{value:e}")
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::SplitMix64;
+
+    #[test]
+    fn numbers_print_short_and_read_back_exactly() {
+        assert_eq!(ShortestNumber(0.0).to_string(), "0");
+        assert_eq!(ShortestNumber(-0.0).to_string(), "0");
+        assert_eq!(ShortestNumber(0.25).to_string(), "0.25");
+        assert_eq!(ShortestNumber(1e-20).to_string(), "1e-20");
+        let mut rng = SplitMix64::new(9);
+        for _ in 0..10_000 {
+            let exponent = (rng.next_symmetric() * 30.0).round() as i32;
+            let value = rng.next_symmetric() * 10f64.powi(exponent);
+            let text = ShortestNumber(value).to_string();
+            let back: f64 = text.parse().expect("parses");
+            assert_eq!(back.to_bits(), value.to_bits(), "{value} printed as {text}");
         }
     }
 }

@@ -13,13 +13,13 @@
 
 use nalgebra::{Vector3, Vector6};
 
+use crate::SimError;
 use crate::current::{CurrentSettings, CurrentState};
 use crate::dynamics::{Dynamics, RigidBodyState};
 use crate::model::VehicleModel;
 use crate::odometry::{Odometry, OdometrySensor, OdometrySettings, OdometryState};
 use crate::rng::SplitMix64;
 use crate::thrusters::{ThrusterBank, ThrusterMode, ThrusterSettings, ThrusterState};
-use crate::SimError;
 
 /// Default physics rate (Hz): 1 kHz, a 1 ms RK4 step.
 pub const DEFAULT_PHYSICS_RATE_HZ: u32 = 1000;
@@ -354,8 +354,11 @@ impl Simulator {
     }
 
     fn observe(&mut self) {
-        self.odometry
-            .observe(&mut self.state.odometry, self.state.time_ns, &self.state.body);
+        self.odometry.observe(
+            &mut self.state.odometry,
+            self.state.time_ns,
+            &self.state.body,
+        );
     }
 
     /// The oldest odometry sample readable now and not yet popped (at most

@@ -15,8 +15,8 @@
 use guppy_control::thruster::{PWM_NEUTRAL_US, T200Curve, pwm_from_throttle};
 use nalgebra::Vector6;
 
-use crate::model::VehicleModel;
 use crate::SimError;
+use crate::model::VehicleModel;
 
 /// Settings of the simulated thrusters and their board.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -1,7 +1,7 @@
 //! The simulated vehicles shipped with guppy-sim (`config/sim/*.yaml`), built into the crate.
 
-use crate::config::{LoadedSimConfig, parse_sim_str};
 use crate::SimError;
+use crate::config::{LoadedSimConfig, parse_sim_str};
 
 /// A built-in simulated vehicle.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

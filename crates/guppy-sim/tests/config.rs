@@ -5,14 +5,20 @@ use guppy_sim::{SimError, SimVehicle, SimWarning, parse_sim_str};
 use std::path::PathBuf;
 
 fn repo_file(path: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..").join(path)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(path)
 }
 
 #[test]
 fn shipped_vehicles_load_without_warnings() {
     for vehicle in SimVehicle::ALL {
         let loaded = vehicle.load().expect("loads");
-        assert!(loaded.warnings.is_empty(), "{vehicle:?}: {:?}", loaded.warnings);
+        assert!(
+            loaded.warnings.is_empty(),
+            "{vehicle:?}: {:?}",
+            loaded.warnings
+        );
         assert_eq!(loaded.config.vehicle.motor_count(), 8);
         // The built-in copy is the file in the repository.
         let on_disk = std::fs::read_to_string(repo_file(vehicle.file_name())).expect("file");
@@ -56,7 +62,10 @@ fn simulated_vehicles_match_the_controller_params_geometry() {
         assert_eq!(poses, sim.motor_poses, "{vehicle:?}");
         assert_eq!(params.robot_mass, sim.mass_kg);
         assert_eq!(params.robot_volume, sim.volume_m3);
-        assert_eq!(params.center_of_buoyancy, sim.center_of_buoyancy_m - sim.center_of_gravity_m);
+        assert_eq!(
+            params.center_of_buoyancy,
+            sim.center_of_buoyancy_m - sim.center_of_gravity_m
+        );
     }
 }
 
@@ -72,12 +81,17 @@ fn a_minimal_file_gets_the_documented_defaults() {
     assert_eq!(config.thrusters.time_constant_s, 0.1);
     assert_eq!(config.vehicle.water_density_kg_m3, 1000.0);
     // CB at the CG: not self-righting, which is worth a warning.
-    assert!(matches!(loaded.warnings.as_slice(), [SimWarning::NotSelfRighting { .. }]));
+    assert!(matches!(
+        loaded.warnings.as_slice(),
+        [SimWarning::NotSelfRighting { .. }]
+    ));
 }
 
 #[test]
 fn unknown_parameters_are_warnings_naming_them() {
-    let text = format!("{MINIMAL}    center_of_buoyancy: [0, 0, 0.01]\n    odometry:\n      rate_hx: 20.0\n");
+    let text = format!(
+        "{MINIMAL}    center_of_buoyancy: [0, 0, 0.01]\n    odometry:\n      rate_hx: 20.0\n"
+    );
     let loaded = parse_sim_str(&text, "typo.yaml").expect("loads");
     assert_eq!(
         loaded.warnings,
@@ -93,17 +107,47 @@ fn bad_files_are_errors_naming_the_parameter() {
     let cases = [
         (MINIMAL.replace("    robot_mass: 10\n", ""), "robot_mass"),
         (MINIMAL.replace("[0.1, 0.1, 0.1]", "[0.1, 0.1]"), "inertia"),
-        (MINIMAL.replace("[0.1, 0.1, 0.1]", "[0.1, 0.1, 0.5]"), "triangle"),
-        (MINIMAL.replace("[0, 0, 0, 0, 0]", "[0, 0, 0, 0]"), "motor_positions"),
-        (MINIMAL.replace("robot_mass: 10", "robot_mass: -1"), "robot_mass"),
-        (format!("{MINIMAL}    physics_rate_hz: 500\n"), "physics_rate_hz"),
-        (format!("{MINIMAL}    physics_rate_hz: 1000.0\n"), "physics_rate_hz"),
+        (
+            MINIMAL.replace("[0.1, 0.1, 0.1]", "[0.1, 0.1, 0.5]"),
+            "triangle",
+        ),
+        (
+            MINIMAL.replace("[0, 0, 0, 0, 0]", "[0, 0, 0, 0]"),
+            "motor_positions",
+        ),
+        (
+            MINIMAL.replace("robot_mass: 10", "robot_mass: -1"),
+            "robot_mass",
+        ),
+        (
+            format!("{MINIMAL}    physics_rate_hz: 500\n"),
+            "physics_rate_hz",
+        ),
+        (
+            format!("{MINIMAL}    physics_rate_hz: 1000.0\n"),
+            "physics_rate_hz",
+        ),
         (format!("{MINIMAL}    seed: -3\n"), "seed"),
-        (format!("{MINIMAL}    thrusters:\n      supply_voltage_v: 24.0\n"), "supply_voltage"),
-        (format!("{MINIMAL}    added_mass: [1, 1, 1, 1, 1, -1]\n"), "added_mass"),
-        (format!("{MINIMAL}    quadratic_damping: [1, 1, 1, 1, 1, -1]\n"), "quadratic_damping"),
-        (format!("{MINIMAL}    odometry:\n      rate_hz: 5000.0\n"), "odometry.rate_hz"),
-        ("control_chassis:\n  ros__parameters:\n    robot_mass: 1\n".to_owned(), "guppy_sim"),
+        (
+            format!("{MINIMAL}    thrusters:\n      supply_voltage_v: 24.0\n"),
+            "supply_voltage",
+        ),
+        (
+            format!("{MINIMAL}    added_mass: [1, 1, 1, 1, 1, -1]\n"),
+            "added_mass",
+        ),
+        (
+            format!("{MINIMAL}    quadratic_damping: [1, 1, 1, 1, 1, -1]\n"),
+            "quadratic_damping",
+        ),
+        (
+            format!("{MINIMAL}    odometry:\n      rate_hz: 5000.0\n"),
+            "odometry.rate_hz",
+        ),
+        (
+            "control_chassis:\n  ros__parameters:\n    robot_mass: 1\n".to_owned(),
+            "guppy_sim",
+        ),
     ];
     for (text, needle) in cases {
         let error = parse_sim_str(&text, "bad.yaml").expect_err(needle);

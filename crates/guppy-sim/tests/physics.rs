@@ -19,7 +19,8 @@ fn run(dynamics: &Dynamics, state: &mut RigidBodyState, tau: &Vector6<f64>, seco
 
 /// With no thrust and no current, a neutrally buoyant vehicle's mechanical energy (kinetic
 /// including added mass, plus gravity and buoyancy potential) never increases, from random
-/// initial velocities and attitudes. Also with the CG moved off the origin (full M_RB).
+/// initial velocities and attitudes. Also with the CG moved off the origin, products of
+/// inertia and a coupled added-mass term (full M_RB and M_A).
 #[test]
 fn energy_never_increases_without_thrust() {
     let mut rng = TestRng(11);
@@ -29,6 +30,13 @@ fn energy_never_increases_without_thrust() {
             if offset_cg {
                 model.center_of_gravity_m = Vector3::new(0.02, -0.01, -0.03);
                 model.center_of_buoyancy_m = Vector3::new(0.02, -0.01, 0.05);
+                // Products of inertia and a coupled added-mass entry: the full matrices.
+                model.inertia_cg_kg_m2[(0, 1)] = 0.01;
+                model.inertia_cg_kg_m2[(1, 0)] = 0.01;
+                model.inertia_cg_kg_m2[(0, 2)] = -0.02;
+                model.inertia_cg_kg_m2[(2, 0)] = -0.02;
+                model.added_mass[(1, 5)] = 0.3;
+                model.added_mass[(5, 1)] = 0.3;
             }
             let dynamics = Dynamics::new(&model).expect("valid model");
             for _case in 0..8 {
@@ -67,12 +75,20 @@ fn released_vehicle_accelerates_at_net_buoyancy_over_total_mass() {
     for vehicle in SimVehicle::ALL {
         let model = config(vehicle).vehicle;
         let dynamics = Dynamics::new(&model).expect("valid model");
-        let expected = (model.buoyancy_n() - model.weight_n()) / (model.mass_kg + model.added_mass[(2, 2)]);
+        let expected =
+            (model.buoyancy_n() - model.weight_n()) / (model.mass_kg + model.added_mass[(2, 2)]);
         let mut state = RigidBodyState::default();
         let accel = dynamics.acceleration(&state, &Vector6::zeros(), &Vector3::zeros());
-        assert!((accel[2] - expected).abs() < 1e-12, "{vehicle:?}: {} != {expected}", accel[2]);
+        assert!(
+            (accel[2] - expected).abs() < 1e-12,
+            "{vehicle:?}: {} != {expected}",
+            accel[2]
+        );
         for axis in [0, 1, 3, 4, 5] {
-            assert!(accel[axis].abs() < 1e-12, "{vehicle:?}: axis {axis} accelerates: {accel}");
+            assert!(
+                accel[axis].abs() < 1e-12,
+                "{vehicle:?}: axis {axis} accelerates: {accel}"
+            );
         }
         dynamics
             .rk4_step(&mut state, &Vector6::zeros(), &Vector3::zeros(), DT)
@@ -82,9 +98,11 @@ fn released_vehicle_accelerates_at_net_buoyancy_over_total_mass() {
     // Guppy's own figures by hand: (388.77 - 343.35) / (35 + 55.25) = 0.5033 m/s^2 upward.
     let guppy = config(SimVehicle::Guppy).vehicle;
     let hand = (1000.0 * 9.81 * 0.03963 - 35.0 * 9.81) / (35.0 + 55.25);
-    let accel = Dynamics::new(&guppy)
-        .expect("valid")
-        .acceleration(&RigidBodyState::default(), &Vector6::zeros(), &Vector3::zeros());
+    let accel = Dynamics::new(&guppy).expect("valid").acceleration(
+        &RigidBodyState::default(),
+        &Vector6::zeros(),
+        &Vector3::zeros(),
+    );
     assert!((accel[2] - hand).abs() < 1e-12 && (hand - 0.5033).abs() < 1e-4);
 }
 
@@ -109,7 +127,11 @@ fn constant_thrust_reaches_the_analytic_terminal_velocity() {
                 "{vehicle:?} axis {axis}: {speed} != {expected}"
             );
             for other in (0..6).filter(|&o| o != axis) {
-                assert!(state.twist_body[other].abs() < 1e-9, "{vehicle:?} axis {axis}: {}", state.twist_body);
+                assert!(
+                    state.twist_body[other].abs() < 1e-9,
+                    "{vehicle:?} axis {axis}: {}",
+                    state.twist_body
+                );
             }
         }
     }
@@ -127,13 +149,21 @@ fn yawed_vehicle_moves_along_its_rotated_heading() {
             orientation: UnitQuaternion::from_euler_angles(0.0, 0.0, yaw),
             ..RigidBodyState::default()
         };
-        run(&dynamics, &mut state, &Vector6::new(30.0, 0.0, 0.0, 0.0, 0.0, 0.0), 5.0);
+        run(
+            &dynamics,
+            &mut state,
+            &Vector6::new(30.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+            5.0,
+        );
         let moved = state.position_world_m;
         let distance = moved.norm();
         assert!(distance > 1.0, "{moved}");
         let direction = moved / distance;
         let expected = Vector3::new(yaw.cos(), yaw.sin(), 0.0);
-        assert!((direction - expected).norm() < 1e-9, "yaw {yaw_deg}: {direction} != {expected}");
+        assert!(
+            (direction - expected).norm() < 1e-9,
+            "yaw {yaw_deg}: {direction} != {expected}"
+        );
         assert!((state.linear_velocity_world_m_s().normalize() - expected).norm() < 1e-9);
     }
 }
@@ -173,8 +203,14 @@ fn restoring_torque_rights_a_rolled_vehicle() {
             late_max_roll = late_max_roll.max(roll.abs());
         }
     }
-    assert!(first_swing_min < 0.0, "it did not swing back through upright");
-    assert!(late_max_roll < 0.25 * angle, "still rolling {late_max_roll} rad after 55 s");
+    assert!(
+        first_swing_min < 0.0,
+        "it did not swing back through upright"
+    );
+    assert!(
+        late_max_roll < 0.25 * angle,
+        "still rolling {late_max_roll} rad after 55 s"
+    );
 }
 
 /// A current carries a vehicle with it: at rest in a steady current, the vehicle ends up
@@ -194,5 +230,9 @@ fn a_steady_current_carries_the_vehicle() {
             .expect("finite");
         assert!(state.linear_velocity_world_m_s().norm() <= 0.2 + 1e-9);
     }
-    assert!((state.linear_velocity_world_m_s() - current).norm() < 2e-3, "{}", state.linear_velocity_world_m_s());
+    assert!(
+        (state.linear_velocity_world_m_s() - current).norm() < 2e-3,
+        "{}",
+        state.linear_velocity_world_m_s()
+    );
 }

@@ -80,7 +80,10 @@ fn thrust_is_the_t200_curve_through_a_first_order_lag() {
     step_n(&mut sim, steps);
     let expected = 1.0 - (-1.0_f64).exp();
     let lagged = sim.thrusters().thrust_n[0];
-    assert!((lagged / target0 - expected).abs() < 1e-9, "{lagged} vs {target0}");
+    assert!(
+        (lagged / target0 - expected).abs() < 1e-9,
+        "{lagged} vs {target0}"
+    );
     assert!((sim.thrusters().thrust_n[1] / target1 - expected).abs() < 1e-9);
     assert_eq!(sim.thrusters().target_thrust_n[0], target0);
     // Applied during a step: between the lag's values at its ends.
@@ -128,7 +131,11 @@ fn bad_inputs_are_rejected_and_change_nothing() {
     let before = sim.snapshot();
     assert!(matches!(
         sim.send_throttles(&[0.0; 7]),
-        Err(SimError::MotorCount { expected: 8, found: 7, .. })
+        Err(SimError::MotorCount {
+            expected: 8,
+            found: 7,
+            ..
+        })
     ));
     assert!(matches!(
         sim.set_motor_forces(&[0.0, 0.0, f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0]),

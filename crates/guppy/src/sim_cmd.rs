@@ -106,13 +106,22 @@ fn open_loop(vehicle_name: &str, config: &SimConfig, input: &Path) -> anyhow::Re
         std::fs::read_to_string(input)
             .map_err(|e| InputError(format!("cannot read {}: {e}", input.display())))?
     };
+    let source = if input == Path::new("-") {
+        "<stdin>".to_owned()
+    } else {
+        input.display().to_string()
+    };
     let schedule = parse_force_csv(&text, config.vehicle.motor_count()).map_err(|e| match e {
-        SimError::OpenLoopInput { .. } => {
-            anyhow::Error::new(InputError(format!("{}: {e} (vehicle {vehicle_name})", input.display())))
-        }
+        SimError::OpenLoopInput { .. } => anyhow::Error::new(InputError(format!(
+            "{source}: {e} (vehicle {vehicle_name})"
+        ))),
         other => other.into(),
     })?;
-    let samples = simulate_open_loop(&config.vehicle, &schedule, 1.0 / f64::from(config.physics_rate_hz))?;
+    let samples = simulate_open_loop(
+        &config.vehicle,
+        &schedule,
+        1.0 / f64::from(config.physics_rate_hz),
+    )?;
     let mut out = std::io::BufWriter::new(std::io::stdout().lock());
     write_open_loop_csv(&samples, &mut out)?;
     out.flush()?;
@@ -121,7 +130,11 @@ fn open_loop(vehicle_name: &str, config: &SimConfig, input: &Path) -> anyhow::Re
 
 fn bench(args: &Args) -> anyhow::Result<()> {
     if !(args.bench_seconds.is_finite() && args.bench_seconds > 0.0) {
-        return Err(InputError(format!("--bench-seconds {} must be > 0", args.bench_seconds)).into());
+        return Err(InputError(format!(
+            "--bench-seconds {} must be > 0",
+            args.bench_seconds
+        ))
+        .into());
     }
     let vehicles: Vec<(String, SimConfig)> = match (&args.model, args.vehicle) {
         (Some(path), _) => vec![(path.display().to_string(), load_model(path)?)],
