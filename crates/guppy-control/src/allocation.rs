@@ -211,6 +211,9 @@ pub struct Allocator {
     max_iterations: u32,
     /// The active set the previous solve ended with.
     warm_state: [BoundState; M],
+    /// Whether the previous solve ended on the active set of its cold start. While cold
+    /// starts are right, trying the warm start too only costs time.
+    cold_start_sufficed: bool,
 }
 
 /// Scratch data of one solve, on the stack.
@@ -224,6 +227,8 @@ struct Work {
     x_sub: [f64; M],
     /// Multipliers of the active bounds, indexed by motor (0 for free motors).
     multiplier: [f64; M],
+    /// The active set of the cold start.
+    cold_state: [BoundState; M],
 }
 
 impl Allocator {
@@ -283,6 +288,7 @@ impl Allocator {
             upper: [0.0; M],
             max_iterations: 8 * n as u32 + 16,
             warm_state: [BoundState::Free; M],
+            cold_start_sufficed: true,
         };
         for axis in 0..6 {
             for motor in 0..n {
@@ -368,6 +374,7 @@ impl Allocator {
     /// Forgets the previous active set, so the next solve starts cold.
     pub fn reset_warm_start(&mut self) {
         self.warm_state = [BoundState::Free; M];
+        self.cold_start_sufficed = true;
     }
 
     /// Solves the allocation for the desired body wrench `wrench` (N, N m, body FLU).
@@ -402,6 +409,7 @@ impl Allocator {
             g: [0.0; M],
             x_sub: [0.0; M],
             multiplier: [0.0; M],
+            cold_state: [BoundState::Free; M],
         };
         let n = self.motor_count;
         work.x_unconstrained = self.unconstrained(wrench);
@@ -411,7 +419,9 @@ impl Allocator {
         } else {
             // The linear term is only needed off the fast path.
             work.g = self.linear_term(wrench);
-            self.solve_active_set(&mut work)
+            let (status, iterations, start, cold_state) = self.solve_active_set(&mut work);
+            self.cold_start_sufficed = cold_state == work.state;
+            (status, iterations, start)
         };
         self.warm_state = work.state;
 
@@ -545,13 +555,23 @@ impl Allocator {
     }
 
     /// Picks the start point, then iterates the primal active-set method to the optimum.
-    fn solve_active_set(&self, work: &mut Work) -> (AllocationStatus, u32, StartPoint) {
+    /// Also returns the cold start's active set.
+    fn solve_active_set(
+        &self,
+        work: &mut Work,
+    ) -> (AllocationStatus, u32, StartPoint, [BoundState; M]) {
+        let (status, iterations, start) = self.iterate_from_best_start(work);
+        (status, iterations, start, work.cold_state)
+    }
+
+    fn iterate_from_best_start(&self, work: &mut Work) -> (AllocationStatus, u32, StartPoint) {
         let n = self.motor_count;
         let mut iterations = 1;
 
         // Cold start: the unconstrained minimiser clamped into the box.
         work.state = [BoundState::Free; M];
         self.clamp_into(&work.x_unconstrained, &mut work.x, &mut work.state);
+        work.cold_state = work.state;
         let mut start = StartPoint::Cold;
         // Whether work.x_sub and work.multiplier belong to work.state.
         let mut subproblem_current = false;
@@ -564,7 +584,10 @@ impl Allocator {
                 *state = BoundState::Lower;
             }
         }
-        if warm_state[..n].iter().any(|s| *s != BoundState::Free) && warm_state != work.state {
+        let worth_trying = !self.cold_start_sufficed
+            && warm_state[..n].iter().any(|s| *s != BoundState::Free)
+            && warm_state != work.state;
+        if worth_trying {
             iterations += 1;
             if !self.solve_subproblem(&warm_state, work) {
                 return (AllocationStatus::NumericalError, iterations, start);
