@@ -18,6 +18,7 @@ use clap::{Parser, Subcommand};
 use guppy_config::DEFAULT_NODE_NAME;
 use guppy_control::allocation::Allocator;
 use guppy_control::controller::ChassisController;
+use guppy_control::params::ChassisControllerParams;
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -95,6 +96,22 @@ enum BenchCommand {
         /// Times each workload is solved, in order.
         #[arg(long, default_value_t = 20)]
         passes: usize,
+        /// JSON lines instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Time whole controller ticks (PIDs, feed-forward, hold, allocation, thruster curve) on a
+    /// deterministic 1 kHz input sequence.
+    Tick {
+        /// Params file; default: every built-in vehicle.
+        #[arg(long, value_name = "FILE", conflicts_with = "vehicle")]
+        params: Option<PathBuf>,
+        /// Built-in vehicle.
+        #[arg(long, value_enum)]
+        vehicle: Option<Vehicle>,
+        /// Simulated seconds of input (1000 ticks per second).
+        #[arg(long, default_value_t = 60.0)]
+        seconds: f64,
         /// JSON lines instead of a table.
         #[arg(long)]
         json: bool,
@@ -207,27 +224,35 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     }
 }
 
-/// The vehicles a bench command runs on: a params file, one built-in vehicle, or all of them.
+/// The parameter sets a bench command runs on: a params file, one built-in vehicle, or all.
+fn bench_params(
+    params: Option<PathBuf>,
+    vehicle: Option<Vehicle>,
+) -> anyhow::Result<Vec<(String, ChassisControllerParams)>> {
+    if let Some(path) = params {
+        let loaded = vehicles::load(&path, DEFAULT_NODE_NAME)?;
+        return Ok(vec![(path.display().to_string(), loaded.params)]);
+    }
+    let chosen = vehicle.map_or(Vehicle::ALL.to_vec(), |v| vec![v]);
+    chosen
+        .into_iter()
+        .map(|v| Ok((v.name().to_string(), v.params()?.params)))
+        .collect()
+}
+
+/// The allocators a bench command runs on (see [`bench_params`]); only the first when
+/// `all_by_default` is false.
 fn bench_vehicles(
     params: Option<PathBuf>,
     vehicle: Option<Vehicle>,
     all_by_default: bool,
 ) -> anyhow::Result<Vec<(String, Allocator)>> {
-    if let Some(path) = params {
-        let loaded = vehicles::load(&path, DEFAULT_NODE_NAME)?;
-        return Ok(vec![(
-            path.display().to_string(),
-            allocator_for(&loaded.params)?,
-        )]);
+    let mut sets = bench_params(params, vehicle)?;
+    if !all_by_default {
+        sets.truncate(1);
     }
-    let chosen = match vehicle {
-        Some(v) => vec![v],
-        None if all_by_default => Vehicle::ALL.to_vec(),
-        None => vec![Vehicle::Guppy],
-    };
-    chosen
-        .into_iter()
-        .map(|v| Ok((v.name().to_string(), allocator_for(&v.params()?.params)?)))
+    sets.into_iter()
+        .map(|(name, p)| Ok((name, allocator_for(&p)?)))
         .collect()
 }
 
@@ -266,6 +291,48 @@ fn run_bench(what: BenchCommand) -> anyhow::Result<()> {
                 }
             } else {
                 bench::print_table(&rows);
+            }
+            Ok(())
+        }
+        BenchCommand::Tick {
+            params,
+            vehicle,
+            seconds,
+            json,
+        } => {
+            if !(seconds > 0.0 && seconds <= 3600.0) {
+                return Err(InputError(format!("--seconds {seconds} must be in (0, 3600]")).into());
+            }
+            let inputs = bench::tick_inputs(seconds);
+            let mut rows = Vec::new();
+            for (name, params) in bench_params(params, vehicle)? {
+                let mut controller = ChassisController::new(&params)
+                    .map_err(|e| InputError(format!("{name}: {e}")))?;
+                rows.push(bench::time_ticks(&name, &mut controller, &inputs));
+            }
+            if json {
+                let mut out = std::io::stdout().lock();
+                for row in &rows {
+                    serde_json::to_writer(&mut out, row)?;
+                    writeln!(out)?;
+                }
+            } else {
+                println!(
+                    "{:<16} {:>8} {:>10} {:>10} {:>10} {:>10} {:>7}",
+                    "vehicle", "ticks", "mean ns", "median ns", "p99 ns", "max ns", "sat %"
+                );
+                for r in &rows {
+                    println!(
+                        "{:<16} {:>8} {:>10.1} {:>10.1} {:>10.1} {:>10.1} {:>7.1}",
+                        r.vehicle,
+                        r.ticks,
+                        r.mean_ns,
+                        r.median_ns,
+                        r.p99_ns,
+                        r.max_ns,
+                        r.saturated_fraction * 100.0
+                    );
+                }
             }
             Ok(())
         }
