@@ -2,7 +2,7 @@
 # The scenario run inside the test VM by tests/kernel/can_kernel_test.py.
 #
 # It runs chrooted into the host's root file system (shared read-only over virtio-9p), with
-# /tmp a tmpfs and $RESULTS (the same path as on the host) writable. vcan0 exists and is up.
+# /dev/shm a tmpfs for scratch files and $RESULTS (the same path as on the host) writable. vcan0 exists and is up.
 # It drives the project's own `guppy t200` against vcan0 while candump (can-utils) records
 # every frame, injects the board's frames with cansend, toggles the link, and writes what it
 # did with timestamps to events.log; the host analyses the files afterwards.
@@ -12,7 +12,18 @@ R=$RESULTS
 BB=/bin/busybox
 
 now() { date +%s.%N; }
-ev() { echo "$(now) $*" >> "$R/events.log"; }
+# ev NAME: a point in time. act NAME CMD...: runs CMD and logs the times just before and just
+# after it (starting `date` takes tens of ms under emulation, so one timestamp is not enough).
+ev() { t=$(now); echo "$t $t $*" >> "$R/events.log"; }
+act() {
+    name=$1
+    shift
+    before=$(now)
+    "$@"
+    after=$(now)
+    echo "$before $after $name" >> "$R/events.log"
+}
+line() { echo "$1" >&3; }
 le32() {
     n=$1
     printf '%02X%02X%02X%02X' $((n & 255)) $(((n >> 8) & 255)) $(((n >> 16) & 255)) $(((n >> 24) & 255))
@@ -40,55 +51,55 @@ done
 cp /proc/net/can/rcvlist_all "$R/rcvlist_all.txt" 2> /dev/null
 ev candump-ready
 
-# 3. A stand-in for the board's heartbeat (0x010, int32 LE ms since boot), every 200 ms.
-(
-    ms=0
-    while [ ! -e /tmp/hb.stop ]; do
-        if [ ! -e /tmp/hb.pause ]; then
-            cansend vcan0 "010#$(le32 $ms)" 2> /dev/null
-        fi
-        ms=$((ms + 200))
-        sleep 0.2
-    done
-) &
-HEARTBEAT=$!
+# 3. A stand-in for the board's heartbeat (0x010, int32 LE ms since boot; a constant 10000 here)
+# every 200 ms, from one long-lived cangen (spawning a process per beat is slow under emulation).
+hb_start() {
+    cangen vcan0 -I 010 -L 4 -D 10270000 -g 200 2>> "$R/cangen.err" &
+    HEARTBEAT=$!
+}
+hb_stop() {
+    kill $HEARTBEAT 2> /dev/null
+    wait $HEARTBEAT 2> /dev/null
+}
+# The board's heartbeat stops with the link (cangen gives up on ENETDOWN) and starts again after.
+link_down() {
+    hb_stop
+    $BB ip link set vcan0 down
+}
+link_up() {
+    $BB ip link set vcan0 up
+    hb_start
+}
+hb_start
 sleep 0.3
 
 # 4. guppy t200, fed through a fifo so lines arrive when the scenario says.
-mkfifo /tmp/throttles
-"$GUPPY" t200 --can vcan0 --tx-hz "$TX_HZ" --require-heartbeat --stats-json \
-    < /tmp/throttles > "$R/guppy.out" 2> "$R/guppy.err" &
+mkfifo /dev/shm/throttles
+"$GUPPY" t200 --can vcan0 --tx-hz "$TX_HZ" --require-heartbeat --heartbeat-timeout "$HB_TIMEOUT" \
+    --stats-json \
+    < /dev/shm/throttles > "$R/guppy.out" 2> "$R/guppy.err" &
 GUPPY_PID=$!
-exec 3> /tmp/throttles
+exec 3> /dev/shm/throttles
 ev guppy-started
 
 sleep 0.5
-echo "$THROTTLES_A" >&3
-ev throttles-a
+act throttles-a line "$THROTTLES_A"
 sleep 2.5
-echo "$THROTTLES_B" >&3
-ev throttles-b
+act throttles-b line "$THROTTLES_B"
 sleep 1.5
-cansend vcan0 01B#01
-ev estop-engaged
+act estop-engaged cansend vcan0 01B#01
 sleep 1
-cansend vcan0 01B#00
-ev estop-released
+act estop-released cansend vcan0 01B#00
 sleep 1.5
-$BB ip link set vcan0 down
-ev link-down
-sleep 1
-$BB ip link set vcan0 up
-ev link-up
+act link-down link_down
+sleep 0.7
+act link-up link_up
 sleep 1.5
-touch /tmp/hb.pause
-ev heartbeat-paused
-sleep 3
-rm -f /tmp/hb.pause
-ev heartbeat-resumed
+act heartbeat-paused hb_stop
+sleep $((HB_TIMEOUT + 1))
+act heartbeat-resumed hb_start
 sleep 1.5
-kill -TERM $GUPPY_PID
-ev sigterm
+act sigterm kill -TERM $GUPPY_PID
 wait $GUPPY_PID
 echo $? > "$R/guppy.rc"
 ev guppy-exited
@@ -97,8 +108,7 @@ exec 3>&-
 sleep 0.3
 kill -INT $CANDUMP
 wait $CANDUMP 2> /dev/null
-touch /tmp/hb.stop
-wait $HEARTBEAT 2> /dev/null
+hb_stop
 
 # 5. Bad input: exit status 2 (zeros are sent first; candump is no longer listening).
 echo "2 0 0 0 0 0 0 0" | "$GUPPY" t200 --can vcan0 > /dev/null 2> "$R/badinput.err"

@@ -227,8 +227,10 @@ fn nonzero(counts: &[u64; ErrorKind::COUNT]) -> impl Iterator<Item = (ErrorKind,
 /// - **Disabled** when the board's e-stop is engaged, its heartbeat is missing (both
 ///   configurable) or the controller says so ([`set_output_enabled`](Self::set_output_enabled));
 ///   [`disable_reasons`](Self::disable_reasons) says why.
-/// - **Decimated**: [`update`](Self::update) may be called at the loop rate; it sends a round
-///   only every 1 / `tx_hz`.
+/// - **Decimated**: [`update`](Self::update) may be called at the loop rate (at least twice per
+///   1 / `tx_hz`); it sends a round on a fixed 1 / `tx_hz` grid, so the average rate holds when
+///   a call comes late (a missed slot follows at the next call, never closer than half a period
+///   to the previous round; more than 4 periods late, missed slots are dropped).
 #[derive(Debug)]
 pub struct T200Interface<B: CanBus> {
     bus: B,
@@ -238,10 +240,8 @@ pub struct T200Interface<B: CanBus> {
     reasons: DisableReasons,
     output_enabled: bool,
     board_state: BoardState,
-    tx_period: Duration,
-    tx_next: Option<Instant>,
-    state_period: Option<Duration>,
-    state_next: Option<Instant>,
+    tx_schedule: Schedule,
+    state_schedule: Option<Schedule>,
     counters: Counters,
     shut_down: bool,
 }
@@ -271,18 +271,16 @@ impl<B: CanBus> T200Interface<B> {
         );
         let mut interface = T200Interface {
             bus,
-            tx_period: Duration::from_secs_f64(1.0 / config.tx_hz),
-            state_period: config
+            tx_schedule: Schedule::new(Duration::from_secs_f64(1.0 / config.tx_hz)),
+            state_schedule: config
                 .board_state_hz
-                .map(|hz| Duration::from_secs_f64(1.0 / hz)),
+                .map(|hz| Schedule::new(Duration::from_secs_f64(1.0 / hz))),
             config,
             load,
             monitor,
             reasons: DisableReasons::default(),
             output_enabled: true,
             board_state: BoardState::Disabled,
-            tx_next: None,
-            state_next: None,
             counters: Counters::default(),
             shut_down: false,
         };
@@ -348,16 +346,15 @@ impl<B: CanBus> T200Interface<B> {
         }
         let was_disabled = self.reasons.is_disabled();
         let reasons = self.poll(now);
-        if let Some(period) = self.state_period
-            && due(&mut self.state_next, now, period)
+        if let Some(schedule) = self.state_schedule.as_mut()
+            && schedule.due(now)
         {
             self.send_board_state();
         }
-        let just_disabled = reasons.is_disabled() && !was_disabled;
-        if just_disabled {
-            self.tx_next = None;
+        if reasons.is_disabled() && !was_disabled {
+            self.tx_schedule.restart();
         }
-        if due(&mut self.tx_next, now, self.tx_period) {
+        if self.tx_schedule.due(now) {
             self.write(throttles).map(Some)
         } else {
             Ok(None)
@@ -433,7 +430,7 @@ impl<B: CanBus> T200Interface<B> {
     pub fn shutdown(&mut self) -> Counters {
         if !self.shut_down {
             self.safety_zeros();
-            if self.state_period.is_some() {
+            if self.state_schedule.is_some() {
                 self.send_board_state_value(BoardState::Disabled);
             }
             self.shut_down = true;
@@ -550,24 +547,52 @@ impl<B: CanBus> Drop for T200Interface<B> {
     }
 }
 
-/// Whether a periodic event is due at `now`; advances the schedule. The first call is due. A
-/// schedule that fell more than a period behind restarts from `now` instead of bursting.
-fn due(next: &mut Option<Instant>, now: Instant, period: Duration) -> bool {
-    match *next {
-        Some(at) if now < at => false,
-        Some(at) => {
-            let following = at + period;
-            *next = Some(if following <= now {
-                now + period
-            } else {
-                following
-            });
-            true
+/// When a periodic send is due. Slots are kept on a fixed grid so the average rate is the
+/// configured one even when the caller runs late now and then: a missed slot is sent at the
+/// next call, but never closer than half a period to the previous send (so catching up cannot
+/// flood the driver's queue). More than [`Schedule::MAX_BEHIND`] periods behind, the missed
+/// slots are dropped and the grid restarts from now.
+#[derive(Debug, Clone, Copy)]
+struct Schedule {
+    period: Duration,
+    next: Option<Instant>,
+    earliest: Option<Instant>,
+}
+
+impl Schedule {
+    const MAX_BEHIND: u32 = 4;
+
+    fn new(period: Duration) -> Schedule {
+        Schedule {
+            period,
+            next: None,
+            earliest: None,
         }
-        None => {
-            *next = Some(now + period);
-            true
+    }
+
+    /// The next call is due at once, and the grid restarts from it.
+    fn restart(&mut self) {
+        self.next = None;
+        self.earliest = None;
+    }
+
+    /// Whether a send is due at `now`; if so, the slot is taken.
+    fn due(&mut self, now: Instant) -> bool {
+        let Some(next) = self.next else {
+            self.next = Some(now + self.period);
+            self.earliest = Some(now + self.period / 2);
+            return true;
+        };
+        if now < next || self.earliest.is_some_and(|e| now < e) {
+            return false;
         }
+        self.next = Some(if now >= next + self.period * Self::MAX_BEHIND {
+            now + self.period
+        } else {
+            next + self.period
+        });
+        self.earliest = Some(now + self.period / 2);
+        true
     }
 }
 
@@ -733,15 +758,50 @@ mod tests {
     }
 
     #[test]
-    fn due_restarts_after_a_stall() {
+    fn schedule_catches_up_short_stalls_and_drops_long_ones() {
         let t0 = Instant::now();
-        let mut next = None;
-        assert!(due(&mut next, t0, 10 * MS));
-        assert!(!due(&mut next, t0 + 9 * MS, 10 * MS));
-        assert!(due(&mut next, t0 + 11 * MS, 10 * MS));
-        assert_eq!(next, Some(t0 + 20 * MS));
-        assert!(due(&mut next, t0 + 500 * MS, 10 * MS));
-        assert_eq!(next, Some(t0 + 510 * MS), "no burst after a stall");
+        let mut s = Schedule::new(10 * MS);
+        assert!(s.due(t0));
+        assert!(!s.due(t0 + 9 * MS));
+        // 25 ms late: the missed slots follow, at least 5 ms apart, then the grid goes on.
+        assert!(s.due(t0 + 35 * MS));
+        assert!(
+            !s.due(t0 + 36 * MS),
+            "no two sends closer than half a period"
+        );
+        assert!(s.due(t0 + 40 * MS));
+        assert!(s.due(t0 + 45 * MS));
+        assert!(!s.due(t0 + 49 * MS));
+        assert!(s.due(t0 + 50 * MS));
+        assert!(s.due(t0 + 55 * MS), "slot 50 ms, the last one missed");
+        assert_eq!(s.next, Some(t0 + 60 * MS));
+        assert!(!s.due(t0 + 59 * MS));
+        assert!(s.due(t0 + 60 * MS));
+        // Far behind: no burst, the grid restarts from now.
+        assert!(s.due(t0 + 500 * MS));
+        assert_eq!(s.next, Some(t0 + 510 * MS));
+        s.restart();
+        assert!(s.due(t0 + 501 * MS));
+    }
+
+    #[test]
+    fn update_keeps_the_average_rate_when_called_late() {
+        let probe = LoopbackBus::new();
+        let t0 = Instant::now();
+        let mut iface = T200Interface::new(probe.clone(), quiet_config(), t0).unwrap();
+        probe.take_sent();
+        // Called every 5 ms, but every 20th call comes 17 ms late.
+        let mut now = t0;
+        let mut rounds = 0;
+        for call in 0..400u32 {
+            now += if call % 20 == 19 { 22 * MS } else { 5 * MS };
+            if iface.update(now, &[0.2; 8]).unwrap().is_some() {
+                rounds += 1;
+            }
+        }
+        let elapsed = now.duration_since(t0).as_secs_f64();
+        let rate = f64::from(rounds) / elapsed;
+        assert!((rate - 100.0).abs() < 1.5, "rate {rate} over {elapsed} s");
     }
 
     #[test]

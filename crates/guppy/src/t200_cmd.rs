@@ -281,8 +281,9 @@ fn read_stdin(motors: usize, tx: &mpsc::Sender<Input>) {
     let _ = tx.send(Input::End);
 }
 
-/// The send loop. Wakes every 1 / tx_hz (at most 10 ms, so board frames are read promptly)
-/// and lets the interface decide whether a round is due. Returns why it stopped, or the bad
+/// The send loop. Wakes twice per 1 / tx_hz (at least every 5 ms, so board frames are read
+/// promptly and a late round can be caught up) and lets the interface decide whether a round
+/// is due. Returns why it stopped, or the bad
 /// input's message.
 fn drive<B: guppy_can::CanBus>(
     iface: &mut T200Interface<B>,
@@ -291,7 +292,7 @@ fn drive<B: guppy_can::CanBus>(
     duration: Option<Duration>,
     motors: usize,
 ) -> Result<Stop, String> {
-    let period = Duration::from_secs_f64(1.0 / iface.config().tx_hz).min(Duration::from_millis(10));
+    let period = Duration::from_secs_f64(0.5 / iface.config().tx_hz).min(Duration::from_millis(5));
     let started = Instant::now();
     let deadline = duration.map(|d| started + d);
     let mut latest = vec![0.0; motors];

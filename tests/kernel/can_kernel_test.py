@@ -1,0 +1,715 @@
+#!/usr/bin/env python3
+"""Real-kernel SocketCAN test of `guppy t200` (stdlib only).
+
+The machines that run the tests have no CAN in their kernel, so this boots Debian's generic
+kernel (package linux-image-amd64, downloaded and unpacked once into a cache) under QEMU, loads
+can, can-raw and vcan, creates vcan0 and runs tests/kernel/guest_scenario.sh inside the VM. The
+guest sees the host's root file system read-only over virtio-9p (so the project's own guppy
+binary, candump and cansend run unchanged) and writes its results to a second, writable 9p
+share. The VM has no network device. This script then checks candump's record against what was
+commanded.
+
+Usage: can_kernel_test.py --guppy PATH [--cache DIR] [--work DIR] [--keep] [--tx-hz HZ]
+       can_kernel_test.py --prepare [--cache DIR]   (download the kernel only)
+
+Prints SKIPPED (exit 0) only when QEMU is not installed or cannot start at all. Needs, on the
+host: qemu-system-x86 (qemu-system-x86_64), busybox-static (/bin/busybox), can-utils, and
+apt-get for the first download of the kernel (cached in ~/.cache/guppy-can-kernel, or
+$GUPPY_KERNEL_CACHE). The run itself uses no network: the VM has no network device.
+"""
+
+from __future__ import annotations
+
+import argparse
+import lzma
+import os
+import re
+import shutil
+import struct
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+# Modules to load, in any order (dependencies are resolved from each module's .modinfo).
+WANTED_MODULES = ["can", "can-raw", "vcan", "virtio_pci", "9pnet_virtio", "9p"]
+BITS_PER_FRAME = 95  # classic frame, standard id, DLC 4, worst-case bit stuffing
+BITRATE = 500_000
+MOTOR_IDS = [0x411 + i for i in range(8)]
+THROTTLES_A = [0.1, -0.2, 0.3, -0.4, 0.5, -0.6, 0.7, -0.8]
+THROTTLES_A_TEXT = "0.1 -0.2 0.3 -0.4 0.5 -0.6 0.7 -0.8"
+THROTTLES_B = [1.0, -1.0, 0.25, float("nan"), -0.125, 0.05, -0.75, 0.0]
+THROTTLES_B_TEXT = "1, -1, 0.25, nan, -0.125, 0.05, -0.75, 0"
+ZERO_ROUNDS = 3
+# Settling time after an event before frames must show its effect (the loop reads the bus every
+# 10 ms; emulation adds jitter).
+SETTLE_S = 0.15
+# guppy's --heartbeat-timeout in the test (longer than the 2 s default so that the link-down
+# phase, during which the board's heartbeat cannot arrive either, stays well inside it).
+HEARTBEAT_TIMEOUT_S = 3
+# A gap between two frames of one id longer than this many periods is a stall of the guest.
+STALL_PERIODS = 5
+
+
+def statistics_mean(values: list[float]) -> float:
+    return sum(values) / len(values) if values else 0.0
+
+
+def log(message: str) -> None:
+    print(f"[kernel-test] {message}", flush=True)
+
+
+# ---------------------------------------------------------------------------------------------
+# Kernel: download once, keep vmlinux and the few modules we need.
+
+
+def cache_root(arg: str | None) -> Path:
+    if arg:
+        return Path(arg)
+    if os.environ.get("GUPPY_KERNEL_CACHE"):
+        return Path(os.environ["GUPPY_KERNEL_CACHE"])
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "guppy-can-kernel"
+
+
+def resolve_kernel_package() -> str | None:
+    """linux-image-amd64's current dependency, e.g. linux-image-6.1.0-58-amd64."""
+    try:
+        out = subprocess.run(
+            ["apt-cache", "depends", "linux-image-amd64"],
+            capture_output=True,
+            text=True,
+            check=False,
+        ).stdout
+    except FileNotFoundError:
+        return None
+    match = re.search(r"Depends:\s*(linux-image-\S+-amd64)", out)
+    return match.group(1) if match else None
+
+
+def modinfo_depends(ko: Path) -> list[str]:
+    """The `depends=` list from a module's .modinfo ELF section."""
+    data = ko.read_bytes()
+    if data[:4] != b"\x7fELF" or data[4] != 2:
+        raise RuntimeError(f"{ko} is not an ELF64 module")
+    (shoff,) = struct.unpack_from("<Q", data, 0x28)
+    shentsize, shnum, shstrndx = struct.unpack_from("<HHH", data, 0x3A)
+
+    def section(i: int) -> tuple[int, int, int]:
+        name, _type, _flags, _addr, offset, size = struct.unpack_from("<IIQQQQ", data, shoff + i * shentsize)
+        return name, offset, size
+
+    _, str_off, _ = section(shstrndx)
+    for i in range(shnum):
+        name, offset, size = section(i)
+        end = data.index(b"\0", str_off + name)
+        if data[str_off + name : end] == b".modinfo":
+            for entry in data[offset : offset + size].split(b"\0"):
+                if entry.startswith(b"depends="):
+                    deps = entry[len(b"depends=") :].decode()
+                    return [d for d in deps.split(",") if d]
+            return []
+    return []
+
+
+def extract_vmlinux(bzimage: Path, out: Path) -> bool:
+    """Unpacks the ELF vmlinux from a bzImage (xz): booting it directly via QEMU's PVH entry
+    skips the BIOS and the in-guest decompression."""
+    data = bzimage.read_bytes()
+    start = 0
+    while True:
+        pos = data.find(b"\xfd7zXZ\x00", start)
+        if pos < 0:
+            return False
+        try:
+            elf = lzma.LZMADecompressor(format=lzma.FORMAT_XZ).decompress(data[pos:])
+        except lzma.LZMAError:
+            elf = b""
+        if elf[:4] == b"\x7fELF":
+            out.write_bytes(elf)
+            return True
+        start = pos + 1
+
+
+def prepare_kernel(cache: Path) -> Path:
+    """Returns a directory holding vmlinuz, maybe vmlinux, modules/*.ko and modules.order."""
+    package = resolve_kernel_package()
+    if package is None:
+        cached = sorted(p for p in cache.glob("linux-image-*") if (p / "ready").exists())
+        if not cached:
+            raise RuntimeError("cannot resolve linux-image-amd64 (apt-cache) and nothing is cached")
+        return cached[-1]
+    kdir = cache / package
+    if (kdir / "ready").exists():
+        return kdir
+    log(f"downloading {package} into {cache} (once)")
+    cache.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=cache) as tmp:
+        tmpdir = Path(tmp)
+        os.chmod(tmpdir, 0o755)  # apt's sandbox user must be able to write here
+        cmd = ["apt-get", "download", package]
+        if subprocess.run(cmd, cwd=tmpdir, check=False).returncode != 0:
+            subprocess.run(["apt-get", "update", "-qq"], check=False)
+            subprocess.run(cmd, cwd=tmpdir, check=True)
+        deb = next(tmpdir.glob("*.deb"))
+        root = tmpdir / "root"
+        subprocess.run(["dpkg-deb", "-x", str(deb), str(root)], check=True)
+        vmlinuz = next((root / "boot").glob("vmlinuz-*"))
+        version = vmlinuz.name[len("vmlinuz-") :]
+        moddir = next(p for p in [root / "lib/modules" / version, root / "usr/lib/modules" / version] if p.exists())
+        by_name = {}
+        for ko in moddir.rglob("*.ko"):
+            by_name[ko.stem.replace("-", "_")] = ko
+        order: list[str] = []
+
+        def visit(name: str) -> None:
+            key = name.replace("-", "_")
+            if key in order:
+                return
+            ko = by_name.get(key)
+            if ko is None:
+                raise RuntimeError(f"module {name} not in {package}")
+            for dep in modinfo_depends(ko):
+                visit(dep)
+            order.append(key)
+
+        for name in WANTED_MODULES:
+            visit(name)
+        staging = cache / (package + ".staging")
+        shutil.rmtree(staging, ignore_errors=True)
+        (staging / "modules").mkdir(parents=True)
+        for key in order:
+            shutil.copy2(by_name[key], staging / "modules" / (key + ".ko"))
+        (staging / "modules.order").write_text("\n".join(order) + "\n")
+        shutil.copy2(vmlinuz, staging / "vmlinuz")
+        if not extract_vmlinux(vmlinuz, staging / "vmlinux"):
+            log("could not unpack vmlinux from the bzImage; will boot the bzImage")
+        (staging / "version").write_text(version + "\n")
+        (staging / "ready").write_text("")
+        shutil.rmtree(kdir, ignore_errors=True)
+        staging.rename(kdir)
+    return kdir
+
+
+# ---------------------------------------------------------------------------------------------
+# Initramfs: static busybox, the modules, an init script. Written as a newc cpio by hand.
+
+
+class Cpio:
+    def __init__(self) -> None:
+        self.parts: list[bytes] = []
+        self.ino = 1
+
+    def _entry(self, name: str, mode: int, data: bytes = b"", rdev: tuple[int, int] = (0, 0)) -> None:
+        encoded = name.encode() + b"\0"
+        fields = [self.ino, mode, 0, 0, 1, 0, len(data), 0, 0, rdev[0], rdev[1], len(encoded), 0]
+        header = b"070701" + b"".join(b"%08X" % f for f in fields)
+        self.ino += 1
+        blob = header + encoded
+        blob += b"\0" * (-len(blob) % 4)
+        blob += data + b"\0" * (-len(data) % 4)
+        self.parts.append(blob)
+
+    def directory(self, name: str) -> None:
+        self._entry(name, 0o040755)
+
+    def file(self, name: str, data: bytes, mode: int = 0o100644) -> None:
+        self._entry(name, mode, data)
+
+    def char_device(self, name: str, major: int, minor: int) -> None:
+        self._entry(name, 0o020600, rdev=(major, minor))
+
+    def bytes(self) -> bytes:
+        self._entry("TRAILER!!!", 0)
+        return b"".join(self.parts)
+
+
+INIT_TEMPLATE = r"""#!/bin/busybox sh
+/bin/busybox mkdir -p /proc /sys /dev /newroot
+/bin/busybox mount -t proc proc /proc
+/bin/busybox mount -t sysfs sys /sys
+/bin/busybox mount -t devtmpfs dev /dev
+/bin/busybox --install -s /bin
+echo "GUPPY-INIT kernel $(uname -r)"
+for m in $(cat /modules.order); do
+    insmod /modules/$m.ko || echo "GUPPY-FAIL insmod $m"
+done
+ip link add dev vcan0 type vcan || echo "GUPPY-FAIL ip link add vcan0"
+ip link set vcan0 up || echo "GUPPY-FAIL ip link set vcan0 up"
+mount -t 9p -o trans=virtio,version=9p2000.L,ro,msize=262144,cache=loose hostroot /newroot \
+    || echo "GUPPY-FAIL mount hostroot"
+mount -t proc proc /newroot/proc
+mount -t sysfs sys /newroot/sys
+mount -t devtmpfs dev /newroot/dev
+mkdir -p /newroot/dev/shm
+mount -t tmpfs shm /newroot/dev/shm
+mount -t 9p -o trans=virtio,version=9p2000.L,msize=262144 results /newroot@RESULTS@ \
+    || echo "GUPPY-FAIL mount results"
+echo "GUPPY-GUEST-START"
+chroot /newroot /usr/bin/env -i PATH=/usr/sbin:/usr/bin:/sbin:/bin RESULTS=@RESULTS@ \
+    /bin/sh @RESULTS@/guest_scenario.sh > /newroot@RESULTS@/guest.log 2>&1
+echo "GUPPY-GUEST-EXIT $?"
+sync
+umount /newroot@RESULTS@
+reboot -f
+"""
+
+
+def build_initramfs(kdir: Path, results: Path, out: Path) -> None:
+    cpio = Cpio()
+    for d in ["bin", "dev", "proc", "sys", "newroot", "modules"]:
+        cpio.directory(d)
+    cpio.char_device("dev/console", 5, 1)
+    cpio.file("bin/busybox", Path("/bin/busybox").read_bytes(), 0o100755)
+    order = (kdir / "modules.order").read_text().split()
+    for key in order:
+        cpio.file(f"modules/{key}.ko", (kdir / "modules" / f"{key}.ko").read_bytes())
+    cpio.file("modules.order", ("\n".join(order) + "\n").encode())
+    cpio.file("init", INIT_TEMPLATE.replace("@RESULTS@", str(results)).encode(), 0o100755)
+    out.write_bytes(cpio.bytes())
+
+
+# ---------------------------------------------------------------------------------------------
+# QEMU
+
+
+def kvm_really_works() -> bool:
+    """/dev/kvm exists on these machines but is a paravirtual KVM on which a guest hangs at
+    boot; use it only where a real KVM module is loaded."""
+    loaded = Path("/sys/module/kvm_intel").exists() or Path("/sys/module/kvm_amd").exists()
+    return loaded and os.access("/dev/kvm", os.R_OK | os.W_OK)
+
+
+def qemu_command(qemu: str, kernel: Path, initrd: Path, results: Path, accel: str) -> list[str]:
+    return [
+        qemu,
+        "-machine", "q35",
+        "-accel", accel,
+        "-cpu", "max" if accel == "tcg" else "host",
+        "-smp", "2",
+        "-m", "768",
+        "-display", "none",
+        "-monitor", "none",
+        "-serial", "stdio",
+        "-nic", "none",
+        "-no-reboot",
+        "-kernel", str(kernel),
+        "-initrd", str(initrd),
+        "-append", "console=ttyS0 panic=-1 loglevel=4 rdinit=/init",
+        "-fsdev", "local,id=hostroot,path=/,security_model=none,readonly=on,multidevs=remap",
+        "-device", "virtio-9p-pci,fsdev=hostroot,mount_tag=hostroot",
+        "-fsdev", f"local,id=results,path={results},security_model=none,multidevs=remap",
+        "-device", "virtio-9p-pci,fsdev=results,mount_tag=results",
+    ]  # fmt: skip
+
+
+def run_vm(cmd: list[str], console: Path, boot_watchdog_s: float | None, timeout_s: float) -> tuple[int | None, bool]:
+    """Runs QEMU to the end. Returns (exit code or None on timeout, whether init started)."""
+    with console.open("wb") as out:
+        proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+        started = time.monotonic()
+        init_seen = False
+        while proc.poll() is None:
+            time.sleep(0.2)
+            elapsed = time.monotonic() - started
+            if not init_seen:
+                init_seen = b"GUPPY-INIT" in console.read_bytes()
+            if boot_watchdog_s is not None and not init_seen and elapsed > boot_watchdog_s:
+                proc.kill()
+                proc.wait()
+                return None, False
+            if elapsed > timeout_s:
+                proc.kill()
+                proc.wait()
+                return None, init_seen
+        init_seen = init_seen or b"GUPPY-INIT" in console.read_bytes()
+        return proc.returncode, init_seen
+
+
+# ---------------------------------------------------------------------------------------------
+# Analysis
+
+
+def f32_hex(value: float) -> str:
+    if value != value:  # NaN is sent as 0
+        value = 0.0
+    return struct.pack("<f", value).hex().upper()
+
+
+def parse_candump(path: Path) -> tuple[list[tuple[float, int, str]], list[str]]:
+    frames = []
+    other = []
+    pattern = re.compile(r"^\((\d+\.\d+)\)\s+(\S+)\s+([0-9A-Fa-f]+)#([0-9A-Fa-f]*)$")
+    for line in path.read_text(errors="replace").splitlines():
+        m = pattern.match(line.strip())
+        if m:
+            frames.append((float(m.group(1)), int(m.group(3), 16), m.group(4).upper()))
+        elif line.strip():
+            other.append(line.strip())
+    return frames, other
+
+
+def parse_events(path: Path) -> dict[str, tuple[float, float]]:
+    """name -> (time just before the action, time just after it)."""
+    events = {}
+    for line in path.read_text().splitlines():
+        parts = line.split()
+        if len(parts) >= 3:
+            events.setdefault(parts[2], (float(parts[0]), float(parts[1])))
+    return events
+
+
+class Checks:
+    def __init__(self) -> None:
+        self.passed = 0
+        self.failed = 0
+
+    def check(self, ok: bool, name: str, detail: str = "") -> bool:
+        if ok:
+            self.passed += 1
+            log(f"PASS {name}" + (f": {detail}" if detail else ""))
+        else:
+            self.failed += 1
+            log(f"FAIL {name}" + (f": {detail}" if detail else ""))
+        return ok
+
+
+def frames_between(frames, start: float, end: float):
+    return [f for f in frames if start <= f[0] < end]
+
+
+def check_payloads(checks: Checks, frames, start: float, end: float, expected: list[float], name: str) -> None:
+    window = frames_between(frames, start, end)
+    want = {mid: f32_hex(v) for mid, v in zip(MOTOR_IDS, expected)}
+    bad = [(t, hex(i), d) for t, i, d in window if d != want[i]]
+    ids = {i for _, i, _ in window}
+    checks.check(
+        bool(window) and not bad and ids == set(MOTOR_IDS),
+        name,
+        f"{len(window)} frames in {end - start:.2f} s, {len(bad)} wrong" + (f", first wrong {bad[0]}" if bad else ""),
+    )
+
+
+def analyse(results: Path, tx_hz: float, checks: Checks) -> dict:
+    events = parse_events(results / "events.log")
+    all_frames, other_lines = parse_candump(results / "candump.log")
+    throttle = [f for f in all_frames if f[1] in MOTOR_IDS]
+    measured: dict = {}
+    for needed in ["candump-ready", "guppy-started", "throttles-a", "throttles-b", "estop-engaged",
+                   "estop-released", "link-down", "link-up", "heartbeat-paused",
+                   "heartbeat-resumed", "sigterm", "guppy-exited"]:  # fmt: skip
+        if needed not in events:
+            checks.check(False, f"scenario reached {needed}")
+            return measured
+    checks.check(not other_lines, "candump reported no drops or errors", "; ".join(other_lines[:3]))
+    checks.check(
+        all(len(d) == 8 for _, _, d in throttle),
+        "every throttle frame has DLC 4",
+        f"{len(throttle)} throttle frames",
+    )
+    # b(x): just before action x; e(x): just after it. A state is checked from e(x) + settle
+    # until b(next action).
+    def b(name: str) -> float:
+        return events[name][0]
+
+    def e(name: str) -> float:
+        return events[name][1]
+
+    zero = "00000000"
+    # Zeros at start: the first ZERO_ROUNDS frames of every id are 0.0, before any command.
+    firsts = {mid: [d for _, i, d in throttle if i == mid][:ZERO_ROUNDS] for mid in MOTOR_IDS}
+    checks.check(
+        all(len(v) == ZERO_ROUNDS and all(d == zero for d in v) for v in firsts.values()),
+        "zeros at start",
+        f"first {ZERO_ROUNDS} frames of each of {len(MOTOR_IDS)} ids",
+    )
+    before_a = frames_between(throttle, 0, b("throttles-a"))
+    checks.check(
+        len(before_a) >= 8 * ZERO_ROUNDS and all(d == zero for _, _, d in before_a),
+        "zeros until the first command",
+        f"{len(before_a)} frames",
+    )
+    check_payloads(checks, throttle, e("throttles-a") + SETTLE_S, b("throttles-b"), THROTTLES_A,
+                   "payloads match command A (f32 LE per id)")  # fmt: skip
+    check_payloads(checks, throttle, e("throttles-b") + SETTLE_S, b("estop-engaged"), THROTTLES_B,
+                   "payloads match command B (NaN sent as 0)")  # fmt: skip
+    check_payloads(checks, throttle, e("estop-engaged") + SETTLE_S, b("estop-released"), [0.0] * 8,
+                   "e-stop engaged (cansend 01B#01) gives zeros")  # fmt: skip
+    check_payloads(checks, throttle, e("estop-released") + SETTLE_S, b("link-down"), THROTTLES_B,
+                   "output resumes after the e-stop is released")  # fmt: skip
+    down = frames_between(throttle, e("link-down"), b("link-up"))
+    checks.check(not down, "no frames while vcan0 is down", f"{len(down)} frames")
+    after_up = frames_between(throttle, b("link-up"), b("heartbeat-paused"))
+    first_after_up = after_up[0][0] - e("link-up") if after_up else None
+    checks.check(
+        first_after_up is not None and first_after_up < 0.25,
+        "frames resume after vcan0 is up again",
+        f"first frame {first_after_up:+.3f} s from the end of `ip link set vcan0 up`"
+        if first_after_up is not None
+        else "none",
+    )
+    check_payloads(checks, throttle, e("link-up") + SETTLE_S, b("heartbeat-paused"), THROTTLES_B,
+                   "payloads correct after the link came back")  # fmt: skip
+    # The stand-in board beats every 0.2 s; the last beat is at most 0.2 s before the pause.
+    check_payloads(checks, throttle, e("heartbeat-paused") + 0.05, b("heartbeat-paused") + HEARTBEAT_TIMEOUT_S - 0.4,
+                   THROTTLES_B, "output continues within the heartbeat timeout")  # fmt: skip
+    check_payloads(checks, throttle, e("heartbeat-paused") + HEARTBEAT_TIMEOUT_S + SETTLE_S,
+                   b("heartbeat-resumed"), [0.0] * 8, "heartbeat lost for longer than the timeout gives zeros")  # fmt: skip
+    check_payloads(checks, throttle, e("heartbeat-resumed") + 0.1 + SETTLE_S, b("sigterm"), THROTTLES_B,
+                   "output resumes with the heartbeat")  # fmt: skip
+    nonzero_after = [f for f in frames_between(throttle, e("sigterm"), float("inf")) if f[2] != zero]
+    lasts = {mid: [d for _, i, d in throttle if i == mid][-ZERO_ROUNDS:] for mid in MOTOR_IDS}
+    last_t = throttle[-1][0] if throttle else 0.0
+    checks.check(
+        not nonzero_after
+        and last_t >= b("sigterm")
+        and all(len(v) == ZERO_ROUNDS and all(d == zero for d in v) for v in lasts.values()),
+        "zeros at shutdown (SIGTERM)",
+        f"last {ZERO_ROUNDS} frames of each id zero, {len(nonzero_after)} non-zero after SIGTERM, "
+        f"last frame {last_t - b('sigterm'):+.3f} s from the signal",
+    )
+
+    # Send rate. Under TCG on a shared 2-core machine the whole guest now and then stops for tens
+    # to hundreds of ms (the host did not run it). The sender catches up to 4 missed periods and
+    # drops older slots (see guppy_can's Schedule), so gaps longer than STALL_PERIODS periods are
+    # counted as stalls: the rate is judged over the time the guest was running, and the stall
+    # time is reported. Measured over the two long stretches with the link up.
+    period = 1.0 / tx_hz
+    stall_limit = STALL_PERIODS * period
+    stretches = [(e("throttles-a"), b("link-down")), (e("link-up") + 0.3, b("sigterm"))]
+    window_rates = []
+    raw_counts = []
+    total_frames = 0
+    total_time = 0.0
+    total_stalled = 0.0
+    gaps: list[float] = []
+
+    def stalled_in(ts: list[float], lo: float, hi: float) -> float:
+        inside = [lo] + [t for t in ts if lo <= t < hi] + [hi]
+        return sum(max(0.0, (q - p) - period) for p, q in zip(inside, inside[1:]) if q - p > stall_limit)
+
+    for lo, hi in stretches:
+        per_id = {mid: [f[0] for f in throttle if f[1] == mid and lo <= f[0] < hi] for mid in MOTOR_IDS}
+        for ts in per_id.values():
+            total_frames += len(ts)
+            gaps += [q - p for p, q in zip(ts, ts[1:])]
+        total_time += hi - lo
+        total_stalled += statistics_mean([stalled_in(ts, lo, hi) for ts in per_id.values()])
+        t = lo
+        while t + 1.0 <= hi:
+            for ts in per_id.values():
+                n = sum(1 for x in ts if t <= x < t + 1.0)
+                raw_counts.append(n)
+                running = 1.0 - stalled_in(ts, t, t + 1.0)
+                window_rates.append(n / running if running > 0.5 else float("nan"))
+            t += 1.0
+    judged = [r for r in window_rates if r == r]
+    checks.check(
+        bool(judged) and all(abs(r - tx_hz) <= 0.1 * tx_hz for r in judged),
+        f"send rate {tx_hz:g} Hz per id over 1 s windows while the guest runs (within 10 %)",
+        f"{len(raw_counts) // len(MOTOR_IDS)} windows x {len(MOTOR_IDS)} ids: frames per window "
+        f"{min(raw_counts) if raw_counts else 0}..{max(raw_counts) if raw_counts else 0}, running-time rate "
+        f"{min(judged) if judged else 0:.1f}..{max(judged) if judged else 0:.1f} Hz",
+    )
+    raw_hz = total_frames / len(MOTOR_IDS) / total_time if total_time else 0.0
+    running_hz = total_frames / len(MOTOR_IDS) / (total_time - total_stalled) if total_time else 0.0
+    checks.check(
+        abs(running_hz - tx_hz) <= 0.03 * tx_hz and total_stalled <= 0.2 * total_time,
+        f"average rate {tx_hz:g} Hz per id (within 3 %)",
+        f"{running_hz:.2f} Hz over {total_time - total_stalled:.2f} s of running time "
+        f"({raw_hz:.2f} Hz over all {total_time:.2f} s; guest stalled {1000 * total_stalled:.0f} ms)",
+    )
+    gaps.sort()
+    fps = total_frames / total_time if total_time else 0.0
+    measured.update(
+        frames_per_s=fps,
+        frames_per_s_running=running_hz * len(MOTOR_IDS),
+        per_id_hz=raw_hz,
+        per_id_hz_running=running_hz,
+        window_s=total_time,
+        stalled_s=total_stalled,
+        bus_load_percent=100.0 * fps * BITS_PER_FRAME / BITRATE,
+        gap_median_ms=1000 * gaps[len(gaps) // 2] if gaps else float("nan"),
+        gap_p99_ms=1000 * gaps[int(len(gaps) * 0.99)] if gaps else float("nan"),
+        gap_max_ms=1000 * gaps[-1] if gaps else float("nan"),
+    )
+
+    # The process's own report.
+    rc = (results / "guppy.rc").read_text().strip()
+    err = (results / "guppy.err").read_text(errors="replace")
+    checks.check(rc == "0", "guppy t200 exits 0 after SIGTERM", f"exit status {rc}")
+    summary = re.search(r"t200 summary: (.*)", err)
+    fields = dict(kv.split("=", 1) for kv in summary.group(1).split()) if summary else {}
+    send_errors = fields.get("send_errors", "")
+    nd = re.search(r"network-down=(\d+)", send_errors)
+    checks.check(
+        fields.get("stop") == "signal" and nd is not None and int(nd.group(1)) > 0,
+        "link down counted as network-down send errors",
+        f"stop={fields.get('stop')} send_errors={send_errors}",
+    )
+    checks.check(
+        fields.get("estop_engagements") == "1" and fields.get("heartbeat_losses") == "1",
+        "e-stop and heartbeat loss counted once each",
+        f"estop_engagements={fields.get('estop_engagements')} heartbeat_losses={fields.get('heartbeat_losses')}",
+    )
+    checks.check(
+        int(fields.get("nan_clamped", "0")) > 0,
+        "NaN throttles counted",
+        f"nan_clamped={fields.get('nan_clamped')}",
+    )
+    measured["guppy_rate_hz"] = float(fields.get("rate_hz", "nan"))
+    measured["guppy_bus_load_percent"] = float(fields.get("bus_load_percent", "nan"))
+
+    missing_rc = (results / "missing.rc").read_text().strip()
+    missing_err = (results / "missing.err").read_text(errors="replace")
+    checks.check(
+        missing_rc == "1" and "`vcan9`" in missing_err and "not found" in missing_err,
+        "a missing interface is a start-up error naming it",
+        f"exit {missing_rc}: {missing_err.strip()}",
+    )
+    bad_rc = (results / "badinput.rc").read_text().strip()
+    checks.check(bad_rc == "2", "bad stdin input exits 2", f"exit {bad_rc}")
+    return measured
+
+
+def tx_hz_frames(tx_hz: float) -> float:
+    return tx_hz * len(MOTOR_IDS)
+
+
+def host_checks(guppy: str, checks: Checks) -> None:
+    """What needs no CAN: the bus budget refusal happens before the interface is opened."""
+    proc = subprocess.run([guppy, "t200", "--can", "vcan0", "--tx-hz", "1000"], capture_output=True,
+                          text=True, stdin=subprocess.DEVNULL, check=False)  # fmt: skip
+    checks.check(
+        proc.returncode == 2 and "152.0 %" in proc.stderr,
+        "bus budget above 90 % is refused with the numbers (exit 2)",
+        proc.stderr.strip().splitlines()[-1] if proc.stderr.strip() else "",
+    )
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--guppy", help="the guppy binary to test (required unless --prepare)")
+    parser.add_argument("--cache", help="kernel cache directory (default ~/.cache/guppy-can-kernel)")
+    parser.add_argument("--work", help="where to put the run's files (default: a new temp dir)")
+    parser.add_argument("--keep", action="store_true", help="keep the run's files")
+    parser.add_argument("--tx-hz", type=float, default=100.0)
+    parser.add_argument("--prepare", action="store_true", help="only download and unpack the kernel (needs apt)")
+    args = parser.parse_args()
+    if args.prepare:
+        kdir = prepare_kernel(cache_root(args.cache))
+        log(f"kernel ready in {kdir}")
+        return 0
+    t_start = time.monotonic()
+    if not args.guppy:
+        parser.error("--guppy is required")
+    guppy = str(Path(args.guppy).resolve())
+    if not os.access(guppy, os.X_OK):
+        log(f"FAIL: {guppy} is not an executable")
+        return 1
+
+    qemu = shutil.which("qemu-system-x86_64")
+    if qemu is None:
+        print("SKIPPED: kernel CAN test: qemu-system-x86_64 is not installed (apt-get install qemu-system-x86)")
+        return 0
+    version = subprocess.run([qemu, "--version"], capture_output=True, text=True, check=False)
+    if version.returncode != 0:
+        print(f"SKIPPED: kernel CAN test: QEMU cannot run: {version.stderr.strip() or version.returncode}")
+        return 0
+    for tool in ["candump", "cansend", "stdbuf"]:
+        if shutil.which(tool) is None:
+            log(f"FAIL: {tool} not found (apt-get install can-utils coreutils)")
+            return 1
+    if not Path("/bin/busybox").exists():
+        log("FAIL: /bin/busybox not found (apt-get install busybox-static)")
+        return 1
+
+    checks = Checks()
+    host_checks(guppy, checks)
+
+    kdir = prepare_kernel(cache_root(args.cache))
+    kversion = (kdir / "version").read_text().strip()
+    work = Path(args.work) if args.work else Path(tempfile.mkdtemp(prefix="guppy-can-vm-"))
+    work.mkdir(parents=True, exist_ok=True)
+    results = work / "results"
+    shutil.rmtree(results, ignore_errors=True)
+    results.mkdir()
+    shutil.copy2(HERE / "guest_scenario.sh", results / "guest_scenario.sh")
+    (results / "params.env").write_text(
+        f"GUPPY='{guppy}'\nTX_HZ='{args.tx_hz:g}'\nHB_TIMEOUT='{HEARTBEAT_TIMEOUT_S}'\n"
+        f"THROTTLES_A='{THROTTLES_A_TEXT}'\nTHROTTLES_B='{THROTTLES_B_TEXT}'\n"
+    )
+    initrd = work / "initramfs.cpio"
+    build_initramfs(kdir, results, initrd)
+    kernels = [kdir / "vmlinux"] if (kdir / "vmlinux").exists() else []
+    kernels.append(kdir / "vmlinuz")
+
+    accels = (["kvm"] if kvm_really_works() else []) + ["tcg"]
+    console = work / "console.log"
+    t_boot = time.monotonic()
+    outcome = None
+    for accel in accels:
+        for kernel in kernels:
+            cmd = qemu_command(qemu, kernel, initrd, results, accel)
+            log(f"booting {kversion} ({kernel.name}) under QEMU {accel.upper()}")
+            watchdog = 30.0 if (accel == "kvm" or kernel.name == "vmlinux") else None
+            rc, init_seen = run_vm(cmd, console, watchdog, timeout_s=240.0)
+            if init_seen:
+                outcome = (accel, kernel, rc)
+                break
+            log(f"{kernel.name} under {accel} did not reach init (exit {rc}); trying the next way")
+        if outcome:
+            break
+    vm_s = time.monotonic() - t_boot
+    console_text = console.read_text(errors="replace")
+    if outcome is None:
+        log("console tail:\n" + "\n".join(console_text.splitlines()[-30:]))
+        if not console_text.strip():
+            print("SKIPPED: kernel CAN test: QEMU started but produced no output at all")
+            return 0
+        log("FAIL: the kernel did not boot to init")
+        return 1
+    accel, kernel, rc = outcome
+    for line in console_text.splitlines():
+        if "GUPPY-FAIL" in line or "Kernel panic" in line:
+            log(f"console: {line.strip()}")
+    checks.check("GUPPY-GUEST-EXIT" in console_text, "the guest scenario ran to its end", f"QEMU exit {rc}")
+    if (results / "events.log").exists() and (results / "candump.log").exists():
+        measured = analyse(results, args.tx_hz, checks)
+    else:
+        checks.check(False, "the guest wrote its results")
+        measured = {}
+        log("guest log:\n" + (results / "guest.log").read_text(errors="replace")[-3000:]
+            if (results / "guest.log").exists() else "no guest log")  # fmt: skip
+        log("console tail:\n" + "\n".join(console_text.splitlines()[-30:]))
+
+    total_s = time.monotonic() - t_start
+    if measured:
+        log(
+            f"measured in the VM ({kversion}, {accel.upper()}, {kernel.name}), tx-hz {args.tx_hz:g}, "
+            f"{len(MOTOR_IDS)} ids: {measured['frames_per_s']:.1f} frames/s on vcan0 over "
+            f"{measured['window_s']:.2f} s ({measured['per_id_hz']:.2f} Hz per id; "
+            f"{measured['per_id_hz_running']:.2f} Hz per id over the time the guest ran, it stalled "
+            f"{1000 * measured['stalled_s']:.0f} ms); bus load at {BITRATE} bit/s with worst-case stuffing "
+            f"({BITS_PER_FRAME} bits/frame): {measured['bus_load_percent']:.1f} % measured, "
+            f"{100.0 * tx_hz_frames(args.tx_hz) * BITS_PER_FRAME / BITRATE:.1f} % nominal; "
+            f"frame spacing per id median {measured['gap_median_ms']:.2f} ms, p99 {measured['gap_p99_ms']:.2f} ms, "
+            f"max {measured['gap_max_ms']:.2f} ms; guppy counted {measured['guppy_rate_hz']:.2f} rounds/s, "
+            f"budget {measured['guppy_bus_load_percent']:.1f} %"
+        )
+    log(f"VM run {vm_s:.1f} s, whole test {total_s:.1f} s; files in {work}")
+    if checks.failed:
+        log("guest log tail:\n" + (results / "guest.log").read_text(errors="replace")[-2000:]
+            if (results / "guest.log").exists() else "")  # fmt: skip
+        log("guppy stderr tail:\n" + (results / "guppy.err").read_text(errors="replace")[-2000:]
+            if (results / "guppy.err").exists() else "")  # fmt: skip
+    elif not args.keep and not args.work:
+        shutil.rmtree(work, ignore_errors=True)
+    print(f"kernel-can: {checks.passed} passed, {checks.failed} failed", flush=True)
+    return 1 if checks.failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
