@@ -45,7 +45,7 @@ THROTTLES_B_TEXT = "1, -1, 0.25, nan, -0.125, 0.05, -0.75, 0"
 ZERO_ROUNDS = 3
 # Settling time after an event before frames must show its effect (the loop reads the bus every
 # 10 ms; emulation adds jitter).
-SETTLE_S = 0.15
+SETTLE_S = 0.25
 # guppy's --heartbeat-timeout in the test (longer than the 2 s default so that the link-down
 # phase, during which the board's heartbeat cannot arrive either, stays well inside it).
 HEARTBEAT_TIMEOUT_S = 3

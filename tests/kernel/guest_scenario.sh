@@ -36,8 +36,10 @@ ev guest-start "$(uname -r)"
 "$GUPPY" t200 --can vcan9 < /dev/null > "$R/missing.out" 2> "$R/missing.err"
 echo $? > "$R/missing.rc"
 
-# 2. The observer: candump, line-buffered, surviving the link going down, big receive buffer.
-stdbuf -oL candump -L -D -d -r 4194304 vcan0 > "$R/candump.log" 2> "$R/candump.err" &
+# 2. The observer: candump, surviving the link going down, with a big receive buffer, writing
+# line-buffered to the guest's tmpfs (a write per frame over 9p would load the emulated machine);
+# the log is copied to $R at the end.
+stdbuf -oL candump -L -D -d -r 4194304 vcan0 > /dev/shm/candump.log 2> "$R/candump.err" &
 CANDUMP=$!
 i=0
 until grep -q vcan0 /proc/net/can/rcvlist_all 2> /dev/null; do
@@ -105,10 +107,18 @@ echo $? > "$R/guppy.rc"
 ev guppy-exited
 exec 3>&-
 
-sleep 0.3
+hb_stop
+# Let candump drain its socket queue before stopping it (at most ~15 s).
+size=-1
+i=0
+while [ "$size" != "$(stat -c %s /dev/shm/candump.log)" ] && [ $i -lt 50 ]; do
+    size=$(stat -c %s /dev/shm/candump.log)
+    i=$((i + 1))
+    sleep 0.3
+done
 kill -INT $CANDUMP
 wait $CANDUMP 2> /dev/null
-hb_stop
+cp /dev/shm/candump.log "$R/candump.log"
 
 # 5. Bad input: exit status 2 (zeros are sent first; candump is no longer listening).
 echo "2 0 0 0 0 0 0 0" | "$GUPPY" t200 --can vcan0 > /dev/null 2> "$R/badinput.err"
