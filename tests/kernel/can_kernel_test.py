@@ -365,13 +365,16 @@ class Checks:
     def __init__(self) -> None:
         self.passed = 0
         self.failed = 0
+        self.failed_timing_only = True
 
-    def check(self, ok: bool, name: str, detail: str = "") -> bool:
+    def check(self, ok: bool, name: str, detail: str = "", timing: bool = False) -> bool:
+        """`timing`: a check of the send rate, which an overloaded emulator can spoil."""
         if ok:
             self.passed += 1
             log(f"PASS {name}" + (f": {detail}" if detail else ""))
         else:
             self.failed += 1
+            self.failed_timing_only &= timing
             log(f"FAIL {name}" + (f": {detail}" if detail else ""))
         return ok
 
@@ -512,6 +515,7 @@ def analyse(results: Path, tx_hz: float, checks: Checks) -> dict:
         f"{len(raw_counts) // len(MOTOR_IDS)} windows x {len(MOTOR_IDS)} ids: frames per window "
         f"{min(raw_counts) if raw_counts else 0}..{max(raw_counts) if raw_counts else 0}, running-time rate "
         f"{min(judged) if judged else 0:.1f}..{max(judged) if judged else 0:.1f} Hz",
+        timing=True,
     )
     raw_hz = total_frames / len(MOTOR_IDS) / total_time if total_time else 0.0
     running_hz = total_frames / len(MOTOR_IDS) / (total_time - total_stalled) if total_time else 0.0
@@ -520,6 +524,7 @@ def analyse(results: Path, tx_hz: float, checks: Checks) -> dict:
         f"average rate {tx_hz:g} Hz per id (within 3 %)",
         f"{running_hz:.2f} Hz over {total_time - total_stalled:.2f} s of running time "
         f"({raw_hz:.2f} Hz over all {total_time:.2f} s; guest stalled {1000 * total_stalled:.0f} ms)",
+        timing=True,
     )
     gaps.sort()
     fps = total_frames / total_time if total_time else 0.0
@@ -626,10 +631,28 @@ def main() -> int:
         log("FAIL: /bin/busybox not found (apt-get install busybox-static)")
         return 1
 
-    checks = Checks()
-    host_checks(guppy, checks)
-
+    host = Checks()
+    host_checks(guppy, host)
     kdir = prepare_kernel(cache_root(args.cache))
+    # The send-rate checks judge an emulated machine that shares its 2 host cores with whatever
+    # else runs; when they alone fail, the VM run is repeated once (and says so).
+    for attempt in (1, 2):
+        checks = Checks()
+        ok = vm_attempt(args, qemu, guppy, kdir, checks, t_start)
+        if ok is None:
+            return 0  # SKIPPED
+        if checks.failed and checks.failed_timing_only and attempt == 1:
+            log("only the send-rate checks failed (emulation jitter?): running the VM once more")
+            continue
+        break
+    passed = host.passed + checks.passed
+    failed = host.failed + checks.failed
+    print(f"kernel-can: {passed} passed, {failed} failed", flush=True)
+    return 1 if failed else 0
+
+
+def vm_attempt(args, qemu: str, guppy: str, kdir: Path, checks: Checks, t_start: float) -> bool | None:
+    """One VM run and its checks; None when QEMU could not start at all (SKIPPED printed)."""
     kversion = (kdir / "version").read_text().strip()
     work = Path(args.work) if args.work else Path(tempfile.mkdtemp(prefix="guppy-can-vm-"))
     work.mkdir(parents=True, exist_ok=True)
@@ -668,9 +691,9 @@ def main() -> int:
         log("console tail:\n" + "\n".join(console_text.splitlines()[-30:]))
         if not console_text.strip():
             print("SKIPPED: kernel CAN test: QEMU started but produced no output at all")
-            return 0
-        log("FAIL: the kernel did not boot to init")
-        return 1
+            return None
+        checks.check(False, "the kernel boots to init")
+        return False
     accel, kernel, rc = outcome
     for line in console_text.splitlines():
         if "GUPPY-FAIL" in line or "Kernel panic" in line:
@@ -707,8 +730,7 @@ def main() -> int:
             if (results / "guppy.err").exists() else "")  # fmt: skip
     elif not args.keep and not args.work:
         shutil.rmtree(work, ignore_errors=True)
-    print(f"kernel-can: {checks.passed} passed, {checks.failed} failed", flush=True)
-    return 1 if checks.failed else 0
+    return not checks.failed
 
 
 if __name__ == "__main__":

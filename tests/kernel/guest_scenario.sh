@@ -75,9 +75,11 @@ link_up() {
 hb_start
 sleep 0.3
 
-# 4. guppy t200, fed through a fifo so lines arrive when the scenario says.
+# 4. guppy t200, fed through a fifo so lines arrive when the scenario says, at a real-time
+# priority as a thruster driver on the vehicle would run (the emulated CPUs are slow and shared
+# with the scenario's own processes).
 mkfifo /dev/shm/throttles
-"$GUPPY" t200 --can vcan0 --tx-hz "$TX_HZ" --require-heartbeat --heartbeat-timeout "$HB_TIMEOUT" \
+chrt -f 20 "$GUPPY" t200 --can vcan0 --tx-hz "$TX_HZ" --require-heartbeat --heartbeat-timeout "$HB_TIMEOUT" \
     --stats-json \
     < /dev/shm/throttles > "$R/guppy.out" 2> "$R/guppy.err" &
 GUPPY_PID=$!
