@@ -6,6 +6,7 @@
 mod alloc_cmd;
 mod bench;
 mod check;
+mod node_cmd;
 mod replay_cmd;
 mod sim_cmd;
 mod t200_cmd;
@@ -75,6 +76,12 @@ enum Command {
     /// Simulate a vehicle: open-loop force runs (--open-loop) and the simulator benchmark
     /// (--bench).
     Sim(sim_cmd::Args),
+    /// The control_chassis ROS 2 node (DDS, real-time control thread, CAN); also its loop
+    /// and latency benchmarks.
+    Node(node_cmd::NodeArgs),
+    /// The simulated vehicle as a ROS 2 node (motor forces in, odometry out), playing
+    /// Gazebo's part.
+    SimNode(node_cmd::SimNodeArgs),
 }
 
 #[derive(Subcommand)]
@@ -221,6 +228,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Bench { what } => run_bench(what),
         Command::T200(args) => t200_cmd::run(args),
         Command::Sim(args) => sim_cmd::run(args),
+        Command::Node(args) => node_cmd::run_node_cmd(args),
+        Command::SimNode(args) => node_cmd::run_sim_node_cmd(args),
     }
 }
 

@@ -1,0 +1,197 @@
+//! `geometry_msgs`: vectors, poses, twists and wrenches.
+
+use serde::{Deserialize, Serialize};
+
+use crate::ros_message;
+use crate::std_msgs::Header;
+
+/// `geometry_msgs/msg/Vector3`: a free vector (units and frame by context).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Vector3 {
+    /// x component.
+    pub x: f64,
+    /// y component.
+    pub y: f64,
+    /// z component.
+    pub z: f64,
+}
+
+/// `geometry_msgs/msg/Point`: a position (m).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Point {
+    /// x (m).
+    pub x: f64,
+    /// y (m).
+    pub y: f64,
+    /// z (m).
+    pub z: f64,
+}
+
+/// `geometry_msgs/msg/Quaternion`, in ROS order (x, y, z, w). The default is the identity.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Quaternion {
+    /// x (vector part).
+    pub x: f64,
+    /// y (vector part).
+    pub y: f64,
+    /// z (vector part).
+    pub z: f64,
+    /// w (scalar part).
+    pub w: f64,
+}
+
+impl Default for Quaternion {
+    fn default() -> Self {
+        Self {
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+            w: 1.0,
+        }
+    }
+}
+
+/// `geometry_msgs/msg/Pose`: position and orientation.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Pose {
+    /// Position (m).
+    pub position: Point,
+    /// Orientation.
+    pub orientation: Quaternion,
+}
+
+/// `geometry_msgs/msg/Twist`: linear (m/s) and angular (rad/s) velocity. On `/cmd_vel`, body
+/// frame FLU.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Twist {
+    /// Linear velocity (m/s).
+    pub linear: Vector3,
+    /// Angular velocity (rad/s).
+    pub angular: Vector3,
+}
+
+/// `geometry_msgs/msg/Wrench`: force (N) and torque (N m).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Wrench {
+    /// Force (N).
+    pub force: Vector3,
+    /// Torque (N m).
+    pub torque: Vector3,
+}
+
+/// `geometry_msgs/msg/WrenchStamped`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct WrenchStamped {
+    /// Stamp and frame (`base_link` for the controller's wrenches).
+    pub header: Header,
+    /// The wrench.
+    pub wrench: Wrench,
+}
+
+/// A row-major 6 x 6 covariance (`float64[36]`): a fixed-size array, serialised without a
+/// length, as CDR has it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Covariance(pub [f64; 36]);
+
+impl Default for Covariance {
+    fn default() -> Self {
+        Self([0.0; 36])
+    }
+}
+
+impl Serialize for Covariance {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeTuple;
+        let mut tuple = serializer.serialize_tuple(36)?;
+        for value in &self.0 {
+            tuple.serialize_element(value)?;
+        }
+        tuple.end()
+    }
+}
+
+impl<'de> Deserialize<'de> for Covariance {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl<'de> serde::de::Visitor<'de> for Visitor {
+            type Value = Covariance;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("36 numbers")
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> Result<Covariance, A::Error> {
+                let mut values = [0.0; 36];
+                for (i, value) in values.iter_mut().enumerate() {
+                    *value = seq
+                        .next_element()?
+                        .ok_or_else(|| serde::de::Error::invalid_length(i, &self))?;
+                }
+                Ok(Covariance(values))
+            }
+        }
+        deserializer.deserialize_tuple(36, Visitor)
+    }
+}
+
+/// `geometry_msgs/msg/PoseWithCovariance`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PoseWithCovariance {
+    /// The pose.
+    pub pose: Pose,
+    /// Covariance over x, y, z, rotation about x, y, z (m^2, rad^2).
+    pub covariance: Covariance,
+}
+
+/// `geometry_msgs/msg/TwistWithCovariance`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct TwistWithCovariance {
+    /// The twist.
+    pub twist: Twist,
+    /// Covariance over the six components.
+    pub covariance: Covariance,
+}
+
+ros_message!(Vector3, "geometry_msgs", "Vector3");
+ros_message!(Point, "geometry_msgs", "Point");
+ros_message!(Quaternion, "geometry_msgs", "Quaternion");
+ros_message!(Pose, "geometry_msgs", "Pose");
+ros_message!(Twist, "geometry_msgs", "Twist");
+ros_message!(Wrench, "geometry_msgs", "Wrench");
+ros_message!(WrenchStamped, "geometry_msgs", "WrenchStamped");
+ros_message!(PoseWithCovariance, "geometry_msgs", "PoseWithCovariance");
+ros_message!(TwistWithCovariance, "geometry_msgs", "TwistWithCovariance");
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::RosMessage;
+
+    #[test]
+    fn dds_type_names_follow_the_ros_convention() {
+        assert_eq!(Twist::dds_type_name(), "geometry_msgs::msg::dds_::Twist_");
+        assert_eq!(
+            WrenchStamped::ros_type_name(),
+            "geometry_msgs/msg/WrenchStamped"
+        );
+    }
+
+    #[test]
+    fn covariance_round_trips_as_36_numbers() {
+        let mut values = [0.0; 36];
+        for (i, v) in values.iter_mut().enumerate() {
+            *v = i as f64 * 0.5;
+        }
+        let json = serde_json::to_string(&Covariance(values)).expect("serialise");
+        assert_eq!(json.matches(',').count(), 35);
+        let back: Covariance = serde_json::from_str(&json).expect("deserialise");
+        assert_eq!(back, Covariance(values));
+        assert!(serde_json::from_str::<Covariance>("[1.0, 2.0]").is_err());
+    }
+
+    #[test]
+    fn default_quaternion_is_identity() {
+        assert_eq!(Quaternion::default().w, 1.0);
+    }
+}

@@ -1,0 +1,346 @@
+//! The `/diagnostics` message (1 Hz): loop rate, wake-up lateness p50/p99/max, overruns, input
+//! ages, saturation, rejected messages, CAN errors and the state, with a level per component.
+
+use guppy_msgs::builtin_interfaces::Time;
+use guppy_msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
+use guppy_msgs::std_msgs::Header;
+
+use crate::shared::{LoopCounters, LoopOutputs};
+
+/// Percentiles of a set of samples (same unit as the samples).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Percentiles {
+    /// Number of samples.
+    pub count: usize,
+    /// Median.
+    pub p50: u64,
+    /// 99th percentile.
+    pub p99: u64,
+    /// Largest.
+    pub max: u64,
+}
+
+impl Percentiles {
+    /// Nearest-rank percentiles of `samples` (sorted in place).
+    pub fn of(samples: &mut [u64]) -> Self {
+        if samples.is_empty() {
+            return Self::default();
+        }
+        samples.sort_unstable();
+        let rank = |p: f64| {
+            let index = ((p * samples.len() as f64).ceil() as usize).clamp(1, samples.len()) - 1;
+            samples[index]
+        };
+        Self {
+            count: samples.len(),
+            p50: rank(0.50),
+            p99: rank(0.99),
+            max: samples[samples.len() - 1],
+        }
+    }
+}
+
+/// Counts kept on the ROS side.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RosCounters {
+    /// `/cmd_vel` messages accepted.
+    pub cmd_received: u64,
+    /// Odometry messages accepted.
+    pub odom_received: u64,
+    /// `/state` messages accepted.
+    pub state_received: u64,
+    /// Messages dropped for NaN, infinities, absurd values or a quaternion that cannot be
+    /// normalised, by topic: cmd_vel, odometry, state.
+    pub rejected: [u64; 3],
+    /// Hold requests received.
+    pub hold_requests: u64,
+    /// Hold requests rejected (unknown type, bad pose, queue full).
+    pub hold_rejected: u64,
+    /// Messages that could not be read (deserialisation errors).
+    pub read_errors: u64,
+    /// Publications that failed.
+    pub publish_errors: u64,
+}
+
+/// One diagnostics window: what changed since the previous message.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Window {
+    /// Wall-clock length of the window (s).
+    pub seconds: f64,
+    /// Loop counters at the start of the window.
+    pub start: LoopCounters,
+    /// Wake-up lateness over the window (ns).
+    pub lateness_ns: Percentiles,
+    /// Parameter changes accepted and rejected since start.
+    pub params_accepted: u64,
+    /// Rejected since start.
+    pub params_rejected: u64,
+}
+
+fn kv(key: &str, value: impl ToString) -> KeyValue {
+    KeyValue {
+        key: key.to_owned(),
+        value: value.to_string(),
+    }
+}
+
+fn age_text(age_ns: Option<u64>) -> String {
+    match age_ns {
+        Some(ns) => format!("{:.3}", ns as f64 * 1e-9),
+        None => "never".to_owned(),
+    }
+}
+
+/// The diagnostics message for node `node_name`.
+pub fn diagnostic_array(
+    node_name: &str,
+    out: &LoopOutputs,
+    window: &Window,
+    ros: &RosCounters,
+    stamp: Time,
+) -> DiagnosticArray {
+    let counters = &out.counters;
+    let ticks = counters.ticks - window.start.ticks;
+    let rate_hz = if window.seconds > 0.0 {
+        ticks as f64 / window.seconds
+    } else {
+        0.0
+    };
+    let nominal_hz = if out.period_ns > 0 {
+        1e9 / out.period_ns as f64
+    } else {
+        0.0
+    };
+    let overruns = counters.overruns - window.start.overruns;
+    let us = |ns: u64| format!("{:.1}", ns as f64 * 1e-3);
+
+    let (loop_level, loop_message) = if out.stopped {
+        (DiagnosticStatus::STALE, "stopped".to_owned())
+    } else if ticks == 0 {
+        (
+            DiagnosticStatus::ERROR,
+            "the control loop is not running".to_owned(),
+        )
+    } else if rate_hz < 0.9 * nominal_hz {
+        (
+            DiagnosticStatus::WARN,
+            format!("loop at {rate_hz:.0} Hz of {nominal_hz:.0} Hz"),
+        )
+    } else if overruns > 0 {
+        (DiagnosticStatus::WARN, format!("{overruns} overruns"))
+    } else {
+        (DiagnosticStatus::OK, format!("{rate_hz:.0} Hz"))
+    };
+    let loop_status = DiagnosticStatus {
+        level: loop_level,
+        name: format!("{node_name}: control loop"),
+        message: loop_message,
+        hardware_id: String::new(),
+        values: vec![
+            kv("loop_rate_hz", format!("{rate_hz:.1}")),
+            kv("nominal_rate_hz", format!("{nominal_hz:.1}")),
+            kv("wakeup_lateness_p50_us", us(window.lateness_ns.p50)),
+            kv("wakeup_lateness_p99_us", us(window.lateness_ns.p99)),
+            kv("wakeup_lateness_max_us", us(window.lateness_ns.max)),
+            kv("lateness_samples", window.lateness_ns.count),
+            kv("overruns", overruns),
+            kv("overruns_total", counters.overruns),
+            kv("skipped_deadlines_total", counters.skipped_deadlines),
+            kv("last_dt_s", format!("{:.6}", out.dt_s)),
+            kv("ticks_total", counters.ticks),
+        ],
+    };
+
+    let state_text = if out.state_received {
+        out.state.name().to_owned()
+    } else {
+        format!("{} (initial_state; no /state received)", out.state.name())
+    };
+    let odometry_missing = out.state.drives() && !out.odom_fresh;
+    let (control_level, control_message) = if out.stopped {
+        (DiagnosticStatus::STALE, "stopped: zero thrust".to_owned())
+    } else if odometry_missing {
+        let why = if out.odom_age_ns.is_none() {
+            "no odometry received"
+        } else {
+            "odometry is stale"
+        };
+        (DiagnosticStatus::ERROR, format!("{why}: zero thrust"))
+    } else if let Some(fault) = out.fault {
+        (DiagnosticStatus::ERROR, format!("inputs refused: {fault}"))
+    } else if !out.active {
+        (
+            DiagnosticStatus::OK,
+            format!("{}: zero thrust", out.state.name()),
+        )
+    } else if out.saturated_motors > 0 {
+        (
+            DiagnosticStatus::WARN,
+            format!(
+                "{}: {} motors saturated",
+                out.state.name(),
+                out.saturated_motors
+            ),
+        )
+    } else {
+        (
+            DiagnosticStatus::OK,
+            format!("{}: controlling", out.state.name()),
+        )
+    };
+    let control_status = DiagnosticStatus {
+        level: control_level,
+        name: format!("{node_name}: control"),
+        message: control_message,
+        hardware_id: String::new(),
+        values: vec![
+            kv("state", state_text),
+            kv("thrust_active", out.active),
+            kv("odom_age_s", age_text(out.odom_age_ns)),
+            kv("cmd_vel_age_s", age_text(out.cmd_age_ns)),
+            kv("odom_fresh", out.odom_fresh),
+            kv("cmd_vel_fresh", out.cmd_fresh),
+            kv("odom_lost_total", counters.odom_lost),
+            kv(
+                "saturated_ticks",
+                counters.saturated_ticks - window.start.saturated_ticks,
+            ),
+            kv("saturated_ticks_total", counters.saturated_ticks),
+            kv("fault_ticks_total", counters.fault_ticks),
+            kv(
+                "fault",
+                out.fault
+                    .map_or_else(|| "none".to_owned(), |f| f.to_string()),
+            ),
+            kv("rejected_cmd_vel", ros.rejected[0]),
+            kv("rejected_odometry", ros.rejected[1]),
+            kv("rejected_state", ros.rejected[2]),
+            kv("rejected_messages", ros.rejected.iter().sum::<u64>()),
+            kv("read_errors", ros.read_errors),
+            kv("hold_requests", ros.hold_requests),
+            kv("hold_rejected", ros.hold_rejected),
+            kv(
+                "hold_target_xyz",
+                format!(
+                    "{:.3},{:.3},{:.3}",
+                    out.hold_target.position.x,
+                    out.hold_target.position.y,
+                    out.hold_target.position.z
+                ),
+            ),
+            kv("holds_applied", counters.holds_applied),
+            kv("holds_dropped_thrust_off", counters.holds_dropped),
+            kv("params_accepted", window.params_accepted),
+            kv("params_rejected", window.params_rejected),
+            kv("publish_errors", ros.publish_errors),
+        ],
+    };
+
+    let can_status = match &out.can {
+        None => DiagnosticStatus {
+            level: DiagnosticStatus::OK,
+            name: format!("{node_name}: CAN"),
+            message: "not in use (--no-can)".to_owned(),
+            hardware_id: String::new(),
+            values: vec![],
+        },
+        Some(can) => {
+            let c = &can.counters;
+            let errors: u64 =
+                c.send_errors.iter().sum::<u64>() + c.receive_errors.iter().sum::<u64>();
+            let reasons = can.disable_reasons;
+            let level = if errors > 0 {
+                DiagnosticStatus::WARN
+            } else {
+                DiagnosticStatus::OK
+            };
+            DiagnosticStatus {
+                level,
+                name: format!("{node_name}: CAN"),
+                message: reasons.to_string(),
+                hardware_id: String::new(),
+                values: vec![
+                    kv("frames_sent", c.frames_sent),
+                    kv("frames_failed", c.frames_failed),
+                    kv("can_errors", errors),
+                    kv("send_errors", c.send_errors.iter().sum::<u64>()),
+                    kv("receive_errors", c.receive_errors.iter().sum::<u64>()),
+                    kv(
+                        "last_send_error",
+                        c.last_send_error
+                            .map_or_else(|| "none".to_owned(), |k| k.to_string()),
+                    ),
+                    kv("rounds", c.rounds),
+                    kv("disabled_rounds", c.disabled_rounds),
+                    kv("estop_engaged", reasons.estop_engaged),
+                    kv("heartbeat_ok", reasons.heartbeat.is_none()),
+                ],
+            }
+        }
+    };
+
+    DiagnosticArray {
+        header: Header {
+            stamp,
+            frame_id: String::new(),
+        },
+        status: vec![loop_status, control_status, can_status],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::vehicle_state::VehicleState;
+
+    #[test]
+    fn percentiles_nearest_rank() {
+        let mut samples: Vec<u64> = (1..=100).collect();
+        let p = Percentiles::of(&mut samples);
+        assert_eq!((p.count, p.p50, p.p99, p.max), (100, 50, 99, 100));
+        assert_eq!(Percentiles::of(&mut []), Percentiles::default());
+        let p = Percentiles::of(&mut [7]);
+        assert_eq!((p.p50, p.p99, p.max), (7, 7, 7));
+    }
+
+    #[test]
+    fn stale_odometry_is_an_error_while_driving() {
+        let mut out = LoopOutputs::initial(8, VehicleState::Holding, 1_000_000);
+        out.counters.ticks = 1000;
+        let window = Window {
+            seconds: 1.0,
+            ..Window::default()
+        };
+        let array = diagnostic_array(
+            "control_chassis",
+            &out,
+            &window,
+            &RosCounters::default(),
+            Time::default(),
+        );
+        let control = &array.status[1];
+        assert_eq!(control.level, DiagnosticStatus::ERROR);
+        assert!(
+            control.message.contains("no odometry"),
+            "{}",
+            control.message
+        );
+        assert_eq!(array.status[0].level, DiagnosticStatus::OK);
+        let keys: Vec<&str> = array
+            .status
+            .iter()
+            .flat_map(|s| s.values.iter().map(|v| v.key.as_str()))
+            .collect();
+        for key in [
+            "loop_rate_hz",
+            "wakeup_lateness_p99_us",
+            "overruns",
+            "odom_age_s",
+            "saturated_ticks",
+            "rejected_messages",
+            "state",
+        ] {
+            assert!(keys.contains(&key), "{key}");
+        }
+    }
+}

@@ -1,0 +1,71 @@
+//! [`NodeError`]: every way the node or the sim-node can fail to start or run.
+
+/// Why the node could not start or stopped.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum NodeError {
+    /// A node parameter is invalid.
+    #[error("{name} = {value} is invalid: {rule}")]
+    Parameter {
+        /// Parameter name.
+        name: String,
+        /// The value given.
+        value: String,
+        /// The rule it breaks.
+        rule: String,
+    },
+    /// The params files could not be read or validated.
+    #[error("{message}")]
+    Config {
+        /// What is wrong, naming the file and parameter.
+        message: String,
+    },
+    /// A ROS environment variable is invalid.
+    #[error("{name}={value} is invalid: {rule}")]
+    Environment {
+        /// Variable name.
+        name: &'static str,
+        /// Its value.
+        value: String,
+        /// The rule it breaks.
+        rule: &'static str,
+    },
+    /// The CAN interface could not be opened or configured.
+    #[error("CAN interface {iface}: {message} (run with --no-can to drive no thrusters)")]
+    Can {
+        /// Interface name.
+        iface: String,
+        /// What went wrong.
+        message: String,
+    },
+    /// DDS / ROS 2 set-up failed.
+    #[error("ROS 2 / DDS: {0}")]
+    Ros(String),
+    /// The simulator failed.
+    #[error("simulator: {0}")]
+    Sim(#[from] guppy_sim::SimError),
+    /// The controller could not be built.
+    #[error("controller: {0}")]
+    Controller(#[from] guppy_control::controller::ControllerError),
+    /// A thread could not be started or ended abnormally.
+    #[error("{0}")]
+    Thread(String),
+}
+
+impl NodeError {
+    /// Whether the user's input (arguments, files, environment) is at fault.
+    pub fn is_input_error(&self) -> bool {
+        matches!(
+            self,
+            Self::Parameter { .. }
+                | Self::Config { .. }
+                | Self::Environment { .. }
+                | Self::Can { .. }
+        )
+    }
+}
+
+/// A ROS 2 error as a [`NodeError`].
+pub(crate) fn ros<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> NodeError + '_ {
+    move |error| NodeError::Ros(format!("{what}: {error:?}"))
+}

@@ -1,0 +1,38 @@
+//! # guppy-node
+//!
+//! The `control_chassis` ROS 2 node of guppy-control, over real DDS with `ros2-client` (pure
+//! Rust, no ROS install), and the sim-node that plays Gazebo's part.
+//!
+//! Brief overview:
+//! - [`node::run_node`]: the node. A ROS side (one thread, async) and a control thread
+//!   ([`control::ControlLoop`]) joined by lock-free cells and bounded queues ([`shared`]).
+//! - [`control`]: the control thread: absolute-deadline ticks at `dt_us`, watchdogs, the
+//!   vehicle state ([`vehicle_state::VehicleState`]), the controller, CAN output
+//!   ([`control::ThrusterOutput`]).
+//! - [`config`]: the params files: controller parameters plus the node's own
+//!   ([`config::NodeParams`]).
+//! - [`param_bridge`]: `ros2 param set` validated and applied between ticks.
+//! - [`diagnostics`]: the 1 Hz `/diagnostics` message.
+//! - [`ros_env`]: `ROS_DOMAIN_ID`, `ROS_LOCALHOST_ONLY`, `ROS_AUTOMATIC_DISCOVERY_RANGE`,
+//!   `RMW_IMPLEMENTATION`; topic and QoS helpers.
+//! - [`sim_node`]: `guppy sim-node`: motor forces in, simulated odometry out.
+//! - [`bench`]: the control-loop jitter benchmark and the DDS latency probe.
+//! - [`clock`]: `CLOCK_MONOTONIC`, absolute sleeps, `--realtime`.
+//!
+//! Frames and units as everywhere in guppy-control: world `odom` ENU, body `base_link` FLU,
+//! SI units, quaternions (x, y, z, w) on the wire.
+
+pub mod bench;
+pub mod clock;
+pub mod config;
+pub mod control;
+pub mod diagnostics;
+mod error;
+pub mod node;
+pub mod param_bridge;
+pub mod ros_env;
+pub mod shared;
+pub mod sim_node;
+pub mod vehicle_state;
+
+pub use error::NodeError;

@@ -1,0 +1,289 @@
+//! Runtime parameter changes through ros2-client's parameter services (`ros2 param set`).
+//!
+//! Every controller and node parameter is declared with its value from the params files. A
+//! change is validated as a whole ([`ChassisControllerParams::with_updates`], then a trial
+//! [`ChassisController::new`]) and rejected with the reason when invalid; an accepted change
+//! goes to the control thread through the bounded command queue and is applied between two
+//! ticks, all of it at once. Node parameters that only matter at start-up (topics, CAN,
+//! `initial_state`) are read-only while the node runs.
+//!
+//! ros2-client's parameter services use the Enhanced service mapping whatever
+//! `RMW_IMPLEMENTATION` says (see the README): `ros2 param` from a Fast DDS
+//! (`rmw_fastrtps_cpp`, ROS 2's default) environment works; from a Cyclone
+//! (`rmw_cyclonedds_cpp`) environment the calls time out.
+
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+
+use guppy_control::controller::ChassisController;
+use guppy_control::params::{ChassisControllerParams, ParamMap, ParamValue, ParamWarning};
+use ros2_client::ParameterValue as RosValue;
+
+use crate::config::{NodeParams, names as node_names, without_node_parameters};
+use crate::shared::ControlCommand;
+
+/// A parameter value as ros2-client has it.
+pub fn to_ros(value: &ParamValue) -> RosValue {
+    match value {
+        ParamValue::Bool(v) => RosValue::Boolean(*v),
+        ParamValue::Integer(v) => RosValue::Integer(*v),
+        ParamValue::Double(v) => RosValue::Double(*v),
+        ParamValue::String(v) => RosValue::String(v.clone()),
+        ParamValue::BoolArray(v) => RosValue::BooleanArray(v.clone()),
+        ParamValue::IntegerArray(v) => RosValue::IntegerArray(v.clone()),
+        ParamValue::DoubleArray(v) => RosValue::DoubleArray(v.clone()),
+        ParamValue::StringArray(v) => RosValue::StringArray(v.clone()),
+    }
+}
+
+/// A ros2-client value as ours; `None` for `NotSet` and byte arrays (no parameter here has
+/// those types).
+pub fn from_ros(value: &RosValue) -> Option<ParamValue> {
+    Some(match value {
+        RosValue::Boolean(v) => ParamValue::Bool(*v),
+        RosValue::Integer(v) => ParamValue::Integer(*v),
+        RosValue::Double(v) => ParamValue::Double(*v),
+        RosValue::String(v) => ParamValue::String(v.clone()),
+        RosValue::BooleanArray(v) => ParamValue::BoolArray(v.clone()),
+        RosValue::IntegerArray(v) => ParamValue::IntegerArray(v.clone()),
+        RosValue::DoubleArray(v) => ParamValue::DoubleArray(v.clone()),
+        RosValue::StringArray(v) => ParamValue::StringArray(v.clone()),
+        RosValue::NotSet | RosValue::ByteArray(_) => return None,
+    })
+}
+
+/// What an accepted change changes.
+#[derive(Debug)]
+pub enum Change {
+    /// Nothing (the value is the one in force).
+    None,
+    /// The node's parameters.
+    Node(NodeParams),
+    /// The controller's parameters, with the warnings they raise.
+    Controller(Box<ChassisControllerParams>, Vec<ParamWarning>),
+}
+
+/// The parameters in force on the ROS side and the way to the control thread.
+pub struct ParamGate {
+    controller: ChassisControllerParams,
+    node: NodeParams,
+    commands: Arc<Mutex<rtrb::Producer<ControlCommand>>>,
+    sim_publish_hz: Arc<AtomicU64>,
+    /// Accepted changes.
+    pub accepted: u64,
+    /// Rejected changes.
+    pub rejected: u64,
+}
+
+impl ParamGate {
+    /// A gate starting from the loaded parameters.
+    pub fn new(
+        controller: ChassisControllerParams,
+        node: NodeParams,
+        commands: Arc<Mutex<rtrb::Producer<ControlCommand>>>,
+        sim_publish_hz: Arc<AtomicU64>,
+    ) -> Self {
+        Self {
+            controller,
+            node,
+            commands,
+            sim_publish_hz,
+            accepted: 0,
+            rejected: 0,
+        }
+    }
+
+    /// Every parameter to declare, with its value.
+    pub fn declarations(&self) -> Vec<(String, RosValue)> {
+        let mut map = self.controller.to_param_map();
+        map.merge(self.node.to_param_map());
+        map.iter()
+            .map(|(name, value)| (name.to_owned(), to_ros(value)))
+            .collect()
+    }
+
+    /// Whether setting `name` to `value` is acceptable, and what it would change.
+    pub fn check(&self, name: &str, value: &RosValue) -> Result<Change, String> {
+        let value = from_ros(value)
+            .ok_or_else(|| format!("{name}: this type of value is not accepted here"))?;
+        if node_names::ALL.contains(&name) {
+            let mut node = self.node.clone();
+            node.set(name, &value).map_err(|e| e.to_string())?;
+            if node == self.node {
+                return Ok(Change::None);
+            }
+            if !node_names::RUNTIME.contains(&name) {
+                return Err(format!(
+                    "{name} is read-only while the node runs: set it in the params file and \
+                     restart the node"
+                ));
+            }
+            return Ok(Change::Node(node));
+        }
+        let mut updates = ParamMap::new();
+        updates.insert(name, value);
+        let (params, warnings) = self
+            .controller
+            .with_updates(&updates)
+            .map_err(|e| e.to_string())?;
+        if params == self.controller {
+            return Ok(Change::None);
+        }
+        if params.motor_count() != self.controller.motor_count() {
+            return Err(format!(
+                "{name}: the number of motors cannot change while the node runs ({} -> {}): \
+                 the motor topics are fixed at start-up; restart the node",
+                self.controller.motor_count(),
+                params.motor_count()
+            ));
+        }
+        ChassisController::new(&params).map_err(|e| format!("{name}: {e}"))?;
+        Ok(Change::Controller(
+            Box::new(params),
+            without_node_parameters(warnings),
+        ))
+    }
+
+    /// Applies an accepted change: sends it to the control thread and keeps it as in force.
+    pub fn apply(&mut self, name: &str, value: &RosValue) -> Result<(), String> {
+        let result = self
+            .check(name, value)
+            .and_then(|change| self.commit(change));
+        match &result {
+            Ok(()) => {}
+            Err(reason) => {
+                self.rejected += 1;
+                tracing::warn!("parameter {name} rejected: {reason}");
+            }
+        }
+        result
+    }
+
+    fn push(&self, command: ControlCommand) -> Result<(), String> {
+        let mut commands = self
+            .commands
+            .lock()
+            .map_err(|_| "the command queue is unusable".to_owned())?;
+        commands
+            .push(command)
+            .map_err(|_| "the control thread's command queue is full; try again".to_owned())
+    }
+
+    fn commit(&mut self, change: Change) -> Result<(), String> {
+        match change {
+            Change::None => Ok(()),
+            Change::Node(node) => {
+                if node.cmd_timeout_s != self.node.cmd_timeout_s
+                    || node.odom_timeout_s != self.node.odom_timeout_s
+                {
+                    self.push(ControlCommand::Timeouts {
+                        cmd_timeout_ns: (node.cmd_timeout_s * 1e9).round() as u64,
+                        odom_timeout_ns: (node.odom_timeout_s * 1e9).round() as u64,
+                    })?;
+                }
+                self.sim_publish_hz
+                    .store(node.sim_publish_hz.to_bits(), Ordering::Release);
+                self.node = node;
+                self.accepted += 1;
+                tracing::info!("node parameters updated");
+                Ok(())
+            }
+            Change::Controller(params, warnings) => {
+                for warning in &warnings {
+                    tracing::warn!("after parameter update: {warning}");
+                }
+                self.push(ControlCommand::Params(params.clone()))?;
+                self.controller = *params;
+                self.accepted += 1;
+                tracing::info!("controller parameters updated (applied at the next tick)");
+                Ok(())
+            }
+        }
+    }
+
+    /// The controller's parameters in force.
+    pub fn controller(&self) -> &ChassisControllerParams {
+        &self.controller
+    }
+
+    /// The node's parameters in force.
+    pub fn node(&self) -> &NodeParams {
+        &self.node
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn gate() -> (ParamGate, rtrb::Consumer<ControlCommand>) {
+        let text = include_str!("../../../config/guppy.yaml");
+        let loaded =
+            guppy_config::parse_params_str(text, "control_chassis", "guppy.yaml").expect("loads");
+        let (tx, rx) = rtrb::RingBuffer::new(8);
+        let gate = ParamGate::new(
+            loaded.params,
+            NodeParams::default(),
+            Arc::new(Mutex::new(tx)),
+            Arc::new(AtomicU64::new(100f64.to_bits())),
+        );
+        (gate, rx)
+    }
+
+    #[test]
+    fn declared_values_are_accepted_without_change() {
+        let (mut gate, mut rx) = gate();
+        for (name, value) in gate.declarations() {
+            assert!(
+                matches!(gate.check(&name, &value), Ok(Change::None)),
+                "{name}"
+            );
+            gate.apply(&name, &value).expect("no change");
+        }
+        assert!(rx.pop().is_err(), "nothing sent for unchanged values");
+    }
+
+    #[test]
+    fn valid_change_goes_to_the_control_thread() {
+        let (mut gate, mut rx) = gate();
+        gate.apply("robot_mass", &RosValue::Double(36.0))
+            .expect("valid");
+        match rx.pop() {
+            Ok(ControlCommand::Params(p)) => assert_eq!(p.robot_mass, 36.0),
+            other => panic!("expected params, got {other:?}"),
+        }
+        gate.apply(node_names::ODOM_TIMEOUT, &RosValue::Double(0.5))
+            .expect("valid");
+        assert!(matches!(
+            rx.pop(),
+            Ok(ControlCommand::Timeouts {
+                odom_timeout_ns: 500_000_000,
+                ..
+            })
+        ));
+    }
+
+    #[test]
+    fn invalid_changes_are_rejected_with_a_reason() {
+        let (mut gate, mut rx) = gate();
+        let reason = gate
+            .apply("robot_mass", &RosValue::Double(-1.0))
+            .expect_err("negative mass");
+        assert!(reason.contains("robot_mass"), "{reason}");
+        let reason = gate
+            .apply("motor_lower_bounds", &RosValue::DoubleArray(vec![0.0; 3]))
+            .expect_err("wrong length");
+        assert!(reason.contains("motor_lower_bounds"), "{reason}");
+        let reason = gate
+            .apply(node_names::CAN_INTERFACE, &RosValue::String("can1".into()))
+            .expect_err("read-only");
+        assert!(reason.contains("read-only"), "{reason}");
+        let reason = gate
+            .apply(node_names::CMD_TIMEOUT, &RosValue::Double(0.0))
+            .expect_err("zero timeout");
+        assert!(reason.contains("cmd_timeout"), "{reason}");
+        assert_eq!(gate.rejected, 4);
+        assert!(rx.pop().is_err());
+        assert_eq!(gate.controller().robot_mass, 35.0);
+    }
+}

@@ -1,0 +1,210 @@
+//! How this process joins ROS 2: the environment variables ROS 2 honours, read here because
+//! ros2-client does not, and the topic / QoS helpers every node of ours uses.
+//!
+//! - `ROS_DOMAIN_ID` (0..=232, default 0): the DDS domain.
+//! - `ROS_LOCALHOST_ONLY=1` (Humble) or `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST` (Jazzy):
+//!   DDS binds to the loopback interface only. `ROS_AUTOMATIC_DISCOVERY_RANGE=OFF` is treated
+//!   as LOCALHOST (the closest RustDDS has).
+//! - `RMW_IMPLEMENTATION`: the service request/reply mapping of the peers.
+//!   `rmw_cyclonedds_cpp` -> Cyclone (request id inside the payload), anything else (Fast DDS,
+//!   ROS 2's default) -> Enhanced (request id in the inline QoS).
+
+use std::net::{IpAddr, Ipv4Addr};
+
+use guppy_msgs::RosMessage;
+use ros2_client::qos::{Durability, History, Reliability, WhenFull};
+use ros2_client::ros2::QosProfile;
+use ros2_client::{Context, MessageTypeName, Name, ServiceMapping};
+
+use crate::error::{NodeError, ros};
+
+/// Largest `ROS_DOMAIN_ID` ROS 2 accepts.
+pub const MAX_DOMAIN_ID: u16 = 232;
+
+/// The ROS 2 environment of this process.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RosEnv {
+    /// DDS domain.
+    pub domain_id: u16,
+    /// Bind DDS to loopback only.
+    pub localhost_only: bool,
+    /// Service mapping for servers we offer.
+    pub service_mapping: ServiceMapping,
+    /// `RMW_IMPLEMENTATION` as given.
+    pub rmw_implementation: Option<String>,
+}
+
+impl RosEnv {
+    /// From the process environment.
+    pub fn from_env() -> Result<Self, NodeError> {
+        Self::from_lookup(|name| std::env::var(name).ok())
+    }
+
+    /// From any variable lookup (for tests).
+    pub fn from_lookup(get: impl Fn(&str) -> Option<String>) -> Result<Self, NodeError> {
+        let domain_id = match get("ROS_DOMAIN_ID").filter(|v| !v.trim().is_empty()) {
+            None => 0,
+            Some(text) => text
+                .trim()
+                .parse::<u16>()
+                .ok()
+                .filter(|id| *id <= MAX_DOMAIN_ID)
+                .ok_or(NodeError::Environment {
+                    name: "ROS_DOMAIN_ID",
+                    value: text.clone(),
+                    rule: "must be an integer 0..=232",
+                })?,
+        };
+        let localhost_only = get("ROS_LOCALHOST_ONLY").is_some_and(|v| v.trim() == "1")
+            || get("ROS_AUTOMATIC_DISCOVERY_RANGE").is_some_and(|v| {
+                let v = v.trim();
+                v.eq_ignore_ascii_case("LOCALHOST") || v.eq_ignore_ascii_case("OFF")
+            });
+        let rmw_implementation = get("RMW_IMPLEMENTATION").filter(|v| !v.trim().is_empty());
+        let service_mapping = match rmw_implementation.as_deref().map(str::trim) {
+            Some("rmw_cyclonedds_cpp") => ServiceMapping::Cyclone,
+            _ => ServiceMapping::Enhanced,
+        };
+        Ok(Self {
+            domain_id,
+            localhost_only,
+            service_mapping,
+            rmw_implementation,
+        })
+    }
+
+    /// A one-line description for the log.
+    pub fn describe(&self) -> String {
+        format!(
+            "domain {}, {}, service mapping {:?} (RMW_IMPLEMENTATION={})",
+            self.domain_id,
+            if self.localhost_only {
+                "loopback only"
+            } else {
+                "all interfaces"
+            },
+            self.service_mapping,
+            self.rmw_implementation.as_deref().unwrap_or("unset"),
+        )
+    }
+
+    /// A ros2-client context (one DDS participant) for this environment.
+    pub fn context(&self) -> Result<Context, NodeError> {
+        let mut builder = ros2_client::dds::rustdds::DomainParticipantBuilder::new(self.domain_id);
+        if self.localhost_only {
+            builder = builder.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]);
+        }
+        let participant = builder.build().map_err(ros("DDS participant"))?;
+        Context::from_domain_participant(participant).map_err(ros("ROS 2 context"))
+    }
+}
+
+/// A ROS name (`/cmd_vel`, `/sim/motor_forces/m_0`, or relative `cmd_vel`).
+pub fn ros_name(full: &str) -> Result<Name, NodeError> {
+    let (namespace, base) = match full.rsplit_once('/') {
+        Some(("", base)) => ("/", base),
+        Some((namespace, base)) => (namespace, base),
+        None => ("", full),
+    };
+    Name::new(namespace, base).map_err(|e| NodeError::Config {
+        message: format!("{full} is not a valid ROS name: {e:?}"),
+    })
+}
+
+/// The ROS type name of a message type.
+pub fn type_name<M: RosMessage>() -> MessageTypeName {
+    MessageTypeName::new(M::PACKAGE, M::NAME)
+}
+
+/// ROS 2's default QoS: reliable, volatile, keep last 10.
+pub fn default_qos() -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability(Reliability::Reliable {
+            when_full: WhenFull::DEFAULT,
+        })
+        .durability(Durability::Volatile)
+        .history(History::KeepLast { depth: 10 })
+}
+
+/// Input subscriptions (cmd_vel, odometry): best effort, keep last 10. Best effort matches
+/// reliable and best-effort (sensor-data) publishers alike; every sample read is checked and
+/// the newest goes to the control thread.
+pub fn latest_qos() -> QosProfile {
+    QosProfile::subscription_default().history(History::KeepLast { depth: 10 })
+}
+
+/// Latched topics (`/state`): reliable, transient-local, keep last 1, so the last value
+/// published before we joined is delivered.
+pub fn latched_qos() -> QosProfile {
+    default_qos()
+        .durability(Durability::TransientLocal)
+        .history(History::KeepLast { depth: 1 })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn env(vars: &[(&str, &str)]) -> Result<RosEnv, NodeError> {
+        let vars: Vec<(String, String)> = vars
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect();
+        RosEnv::from_lookup(|name| vars.iter().find(|(k, _)| k == name).map(|(_, v)| v.clone()))
+    }
+
+    #[test]
+    fn defaults() {
+        let e = env(&[]).expect("ok");
+        assert_eq!(e.domain_id, 0);
+        assert!(!e.localhost_only);
+        assert_eq!(e.service_mapping, ServiceMapping::Enhanced);
+    }
+
+    #[test]
+    fn variables_are_honoured() {
+        let e = env(&[
+            ("ROS_DOMAIN_ID", "42"),
+            ("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST"),
+            ("RMW_IMPLEMENTATION", "rmw_cyclonedds_cpp"),
+        ])
+        .expect("ok");
+        assert_eq!(e.domain_id, 42);
+        assert!(e.localhost_only);
+        assert_eq!(e.service_mapping, ServiceMapping::Cyclone);
+        assert!(
+            env(&[("ROS_LOCALHOST_ONLY", "1")])
+                .expect("ok")
+                .localhost_only
+        );
+        assert!(
+            !env(&[("ROS_LOCALHOST_ONLY", "0")])
+                .expect("ok")
+                .localhost_only
+        );
+        assert_eq!(
+            env(&[("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")])
+                .expect("ok")
+                .service_mapping,
+            ServiceMapping::Enhanced
+        );
+    }
+
+    #[test]
+    fn bad_domain_is_an_error_naming_it() {
+        for value in ["233", "-1", "x"] {
+            let message = env(&[("ROS_DOMAIN_ID", value)])
+                .expect_err("invalid")
+                .to_string();
+            assert!(message.contains("ROS_DOMAIN_ID"), "{message}");
+            assert!(message.contains(value), "{message}");
+        }
+    }
+
+    #[test]
+    fn names_split_into_namespace_and_base() {
+        assert!(ros_name("/cmd_vel").is_ok());
+        assert!(ros_name("/sim/motor_forces/m_0").is_ok());
+        assert!(ros_name("odom").is_ok());
+    }
+}

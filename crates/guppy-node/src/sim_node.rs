@@ -1,0 +1,292 @@
+//! `guppy sim-node`: plays Gazebo's part over ROS 2. It subscribes the motor force topics
+//! (`/sim/motor_forces/m_i`, std_msgs/Float32, N; like Gazebo's thruster plugin, |F| < 0.1 N
+//! counts as 0 and the last value holds until replaced), integrates the simulated vehicle
+//! ([`guppy_sim::Simulator`] in direct-force mode) in real time, and publishes its odometry
+//! (nav_msgs/Odometry, `odom` -> `base_link`, at the sensor's rate, 50 Hz for the built-in
+//! vehicles, with its latency and noise) and the true state on `/sim/ground_truth`.
+//!
+//! Stamps are the system clock at start plus the simulated time, so they read as wall-clock
+//! time as long as the simulation keeps up (it runs at over 1000x real time).
+
+use std::cell::RefCell;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use async_io::Timer;
+use futures::{FutureExt, StreamExt, pin_mut};
+use guppy_msgs::builtin_interfaces::Time;
+use guppy_msgs::geometry_msgs::{
+    Point, Pose, PoseWithCovariance, Quaternion, Twist, TwistWithCovariance, Vector3,
+};
+use guppy_msgs::nav_msgs::Odometry;
+use guppy_msgs::std_msgs::{Float32, Header};
+use guppy_sim::{SimConfig, Simulator};
+use nalgebra::{UnitQuaternion, Vector6};
+use ros2_client::{NodeName, NodeOptions, Publisher, Subscription};
+
+use crate::error::{NodeError, ros};
+use crate::node::MOTOR_FORCE_PREFIX;
+use crate::ros_env::{RosEnv, default_qos, ros_name, type_name};
+
+/// Forces below this magnitude (N) are taken as zero, as Gazebo's thruster plugin does.
+pub const GAZEBO_FORCE_DEADBAND_N: f64 = 0.1;
+/// Most physics steps per wake-up: beyond that the simulation drops time rather than spiral.
+const MAX_STEPS_PER_WAKE: u64 = 500;
+
+/// Everything `guppy sim-node` starts with.
+#[derive(Clone, Debug)]
+pub struct SimNodeOptions {
+    /// Node name (default `guppy_sim`).
+    pub node_name: String,
+    /// Namespace (default `/`).
+    pub namespace: String,
+    /// The simulation.
+    pub sim: SimConfig,
+    /// Odometry topic (default `/odometry/filtered`).
+    pub odom_topic: String,
+    /// Ground-truth topic (default `/sim/ground_truth`).
+    pub truth_topic: String,
+    /// Stop after this long; `None` runs until a signal.
+    pub run_for: Option<Duration>,
+}
+
+/// What a sim-node run did.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct SimSummary {
+    /// Simulated time at the end (s).
+    pub sim_time_s: f64,
+    /// Odometry messages published.
+    pub odometry_published: u64,
+    /// Force messages received.
+    pub forces_received: u64,
+    /// Force messages dropped (non-finite).
+    pub forces_rejected: u64,
+    /// Simulated time dropped because the simulation fell behind (s).
+    pub dropped_s: f64,
+}
+
+fn point(v: &nalgebra::Vector3<f64>) -> Point {
+    Point {
+        x: v.x,
+        y: v.y,
+        z: v.z,
+    }
+}
+
+fn quaternion(q: &UnitQuaternion<f64>) -> Quaternion {
+    let q = q.quaternion();
+    Quaternion {
+        x: q.i,
+        y: q.j,
+        z: q.k,
+        w: q.w,
+    }
+}
+
+fn twist(v: &Vector6<f64>) -> Twist {
+    Twist {
+        linear: Vector3 {
+            x: v[0],
+            y: v[1],
+            z: v[2],
+        },
+        angular: Vector3 {
+            x: v[3],
+            y: v[4],
+            z: v[5],
+        },
+    }
+}
+
+/// A nav_msgs/Odometry in `odom` (pose) and `base_link` (twist).
+pub fn odometry_msg(
+    stamp: Time,
+    position: &nalgebra::Vector3<f64>,
+    orientation: &UnitQuaternion<f64>,
+    twist_body: &Vector6<f64>,
+) -> Odometry {
+    Odometry {
+        header: Header {
+            stamp,
+            frame_id: "odom".to_owned(),
+        },
+        child_frame_id: "base_link".to_owned(),
+        pose: PoseWithCovariance {
+            pose: Pose {
+                position: point(position),
+                orientation: quaternion(orientation),
+            },
+            ..PoseWithCovariance::default()
+        },
+        twist: TwistWithCovariance {
+            twist: twist(twist_body),
+            ..TwistWithCovariance::default()
+        },
+    }
+}
+
+/// Runs the simulated vehicle until SIGINT / SIGTERM (or `run_for`).
+pub fn run_sim_node(options: SimNodeOptions, env: RosEnv) -> Result<SimSummary, NodeError> {
+    let mut sim = Simulator::new(&options.sim)?;
+    let motors = sim.motor_count();
+    let term = Arc::new(AtomicBool::new(false));
+    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(signal, term.clone())
+            .map_err(|e| NodeError::Thread(format!("cannot install signal handler: {e}")))?;
+    }
+    tracing::info!("ROS 2: {}", env.describe());
+    let context = env.context()?;
+    let node_name =
+        NodeName::new(&options.namespace, &options.node_name).map_err(|e| NodeError::Config {
+            message: format!("node name {:?} is invalid: {e:?}", options.node_name),
+        })?;
+    let mut node = context
+        .new_node(node_name, NodeOptions::new().enable_rosout(true))
+        .map_err(ros("node"))?;
+
+    let mut force_subs: Vec<Subscription<Float32>> = Vec::with_capacity(motors);
+    for i in 0..motors {
+        let topic = node
+            .create_topic(
+                &ros_name(&format!("{MOTOR_FORCE_PREFIX}{i}"))?,
+                type_name::<Float32>(),
+                &default_qos(),
+            )
+            .map_err(ros("motor force topic"))?;
+        force_subs.push(
+            node.create_subscription(&topic, Some(default_qos()))
+                .map_err(ros("motor force subscription"))?,
+        );
+    }
+    let odom_topic = node
+        .create_topic(
+            &ros_name(&options.odom_topic)?,
+            type_name::<Odometry>(),
+            &default_qos(),
+        )
+        .map_err(ros("odometry topic"))?;
+    let odom_pub: Publisher<Odometry> = node
+        .create_publisher(&odom_topic, None)
+        .map_err(ros("odometry publisher"))?;
+    let truth_topic = node
+        .create_topic(
+            &ros_name(&options.truth_topic)?,
+            type_name::<Odometry>(),
+            &default_qos(),
+        )
+        .map_err(ros("ground truth topic"))?;
+    let truth_pub: Publisher<Odometry> = node
+        .create_publisher(&truth_topic, None)
+        .map_err(ros("ground truth publisher"))?;
+    let spinner = node.spinner().map_err(ros("spinner"))?;
+    tracing::info!(
+        "sim-node: {motors} motors, physics {} Hz, odometry {} Hz on {}",
+        options.sim.physics_rate_hz,
+        options.sim.odometry.rate_hz,
+        options.odom_topic
+    );
+
+    let forces = RefCell::new(vec![0.0; motors]);
+    let summary = RefCell::new(SimSummary::default());
+    let start_stamp_ns = Time::now().as_nanos();
+    let started = Instant::now();
+
+    let ros_side = async {
+        let spin = spinner.spin().map(|_| ());
+        let force_tasks =
+            futures::future::join_all(force_subs.iter().enumerate().map(|(motor, sub)| {
+                let forces = &forces;
+                let summary = &summary;
+                async move {
+                    let stream = sub.async_stream();
+                    pin_mut!(stream);
+                    while let Some(Ok((msg, _))) = stream.next().await {
+                        let force = f64::from(msg.data);
+                        if force.is_finite() {
+                            forces.borrow_mut()[motor] = if force.abs() < GAZEBO_FORCE_DEADBAND_N {
+                                0.0
+                            } else {
+                                force
+                            };
+                            summary.borrow_mut().forces_received += 1;
+                        } else {
+                            summary.borrow_mut().forces_rejected += 1;
+                        }
+                    }
+                }
+            }));
+
+        let step_task = async {
+            let dt_ns = sim.dt_ns();
+            let mut dropped_ns = 0u64;
+            let mut truth_next_ns = 0u64;
+            let truth_period_ns = (1e9 / options.sim.odometry.rate_hz) as u64;
+            let mut applied = vec![0.0; motors];
+            loop {
+                Timer::after(Duration::from_millis(2)).await;
+                let target_ns = started.elapsed().as_nanos() as u64 - dropped_ns;
+                let mut steps = 0;
+                while sim.time_ns() + dt_ns <= target_ns {
+                    if steps == MAX_STEPS_PER_WAKE {
+                        dropped_ns += target_ns - sim.time_ns();
+                        break;
+                    }
+                    applied.copy_from_slice(&forces.borrow());
+                    if let Err(e) = sim.set_motor_forces(&applied).and_then(|()| sim.step()) {
+                        tracing::error!("simulation stopped: {e}");
+                        return;
+                    }
+                    steps += 1;
+                    while let Some(o) = sim.pop_odometry() {
+                        let stamp = Time::from_nanos(start_stamp_ns + o.stamp_ns as i64);
+                        let msg =
+                            odometry_msg(stamp, &o.position_world_m, &o.orientation, &o.twist_body);
+                        if odom_pub.publish(msg).is_ok() {
+                            summary.borrow_mut().odometry_published += 1;
+                        }
+                    }
+                    if sim.time_ns() >= truth_next_ns {
+                        truth_next_ns = sim.time_ns() + truth_period_ns;
+                        let body = sim.body();
+                        let stamp = Time::from_nanos(start_stamp_ns + sim.time_ns() as i64);
+                        let _ = truth_pub.publish(odometry_msg(
+                            stamp,
+                            &body.position_world_m,
+                            &body.orientation,
+                            &body.twist_body,
+                        ));
+                    }
+                }
+                let mut s = summary.borrow_mut();
+                s.sim_time_s = sim.time_s();
+                s.dropped_s = dropped_ns as f64 * 1e-9;
+            }
+        };
+
+        let work = async {
+            futures::join!(spin, force_tasks, step_task);
+        };
+        let shutdown = async {
+            loop {
+                if term.load(Ordering::Acquire)
+                    || options
+                        .run_for
+                        .is_some_and(|limit| started.elapsed() >= limit)
+                {
+                    break;
+                }
+                Timer::after(Duration::from_millis(10)).await;
+            }
+        };
+        pin_mut!(work);
+        pin_mut!(shutdown);
+        futures::future::select(work, shutdown).await;
+    };
+    async_io::block_on(ros_side);
+    let summary = *summary.borrow();
+    drop(force_subs);
+    drop(node);
+    drop(context);
+    Ok(summary)
+}

@@ -1,0 +1,106 @@
+//! Shared helpers of the guppy-node integration tests.
+#![allow(dead_code)]
+
+use guppy_control::controller::{ChassisController, Odometry};
+use guppy_control::params::ChassisControllerParams;
+use guppy_node::control::{ControlLoop, ThrusterOutput};
+use guppy_node::shared::{CanStatus, LoopOutputs, RosEnds, Stamped, channels};
+use guppy_node::vehicle_state::VehicleState;
+use nalgebra::{Quaternion, Vector3, Vector6};
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+/// The shipped Guppy parameters.
+pub fn guppy_params() -> ChassisControllerParams {
+    let text = include_str!("../../../../config/guppy.yaml");
+    guppy_config::parse_params_str(text, "control_chassis", "config/guppy.yaml")
+        .expect("config/guppy.yaml loads")
+        .params
+}
+
+/// What a [`Recorder`] saw.
+#[derive(Debug, Default)]
+pub struct Record {
+    /// (throttles, enabled, state) per update.
+    pub updates: Vec<(Vec<f64>, bool, VehicleState)>,
+    /// Shutdown calls.
+    pub shutdowns: usize,
+}
+
+/// A thruster output that records what it is given (allocates: not for the no-alloc test).
+#[derive(Clone, Default)]
+pub struct Recorder(pub Arc<Mutex<Record>>);
+
+impl ThrusterOutput for Recorder {
+    fn update(
+        &mut self,
+        _now: Instant,
+        throttles: &[f64],
+        enabled: bool,
+        state: VehicleState,
+    ) -> Option<CanStatus> {
+        self.0
+            .lock()
+            .expect("recorder")
+            .updates
+            .push((throttles.to_vec(), enabled, state));
+        None
+    }
+
+    fn shutdown(&mut self) -> Option<CanStatus> {
+        self.0.lock().expect("recorder").shutdowns += 1;
+        None
+    }
+}
+
+/// A loop on Guppy's parameters with 0.5 s / 0.25 s timeouts and the given initial state.
+pub fn make_loop<T: ThrusterOutput>(
+    thrusters: T,
+    initial: VehicleState,
+) -> (ControlLoop<T>, RosEnds) {
+    let params = guppy_params();
+    let controller = ChassisController::new(&params).expect("controller");
+    let (ros, control) = channels(LoopOutputs::initial(8, initial, 1_000_000));
+    (
+        ControlLoop::new(controller, control, thrusters, initial, 0.5, 0.25),
+        ros,
+    )
+}
+
+/// Odometry at rest 1 m deep, slightly moving so the controller has work to do.
+pub fn odometry(surge: f64) -> Odometry {
+    Odometry {
+        position: Vector3::new(0.0, 0.0, -1.0),
+        orientation: Quaternion::identity(),
+        twist: Vector6::new(surge, 0.0, 0.0, 0.0, 0.0, 0.0),
+    }
+}
+
+/// Writes odometry received at `now_ns`.
+pub fn feed_odometry(ros: &mut RosEnds, now_ns: u64, surge: f64) {
+    ros.odom.write(Stamped {
+        value: odometry(surge),
+        received_ns: now_ns,
+    });
+}
+
+/// Writes a state received at `now_ns`.
+pub fn feed_state(ros: &mut RosEnds, now_ns: u64, state: VehicleState) {
+    ros.state.write(Stamped {
+        value: Some(state),
+        received_ns: now_ns,
+    });
+}
+
+/// Writes a command received at `now_ns`.
+pub fn feed_cmd(ros: &mut RosEnds, now_ns: u64, cmd: Vector6<f64>) {
+    ros.cmd.write(Stamped {
+        value: cmd,
+        received_ns: now_ns,
+    });
+}
+
+/// Milliseconds to ns, starting well after 0 (0 means "never received").
+pub fn ms(t: u64) -> u64 {
+    1_000_000_000 + t * 1_000_000
+}

@@ -1,0 +1,228 @@
+//! The control loop's behaviour, driven with explicit times (no sleeping, no timing asserts):
+//! states, watchdogs, hold requests, parameter updates, shutdown zeros.
+
+mod common;
+
+use common::*;
+use guppy_control::station_keeping::{HoldCommand, HoldType, Pose};
+use guppy_node::control::{LoopTiming, NoThrusters};
+use guppy_node::shared::{ControlCommand, Returned};
+use guppy_node::vehicle_state::VehicleState;
+use nalgebra::Vector6;
+use std::sync::atomic::Ordering;
+
+#[test]
+fn no_thrust_until_odometry_arrives_then_control() {
+    let (mut control, mut ros) = make_loop(NoThrusters, VehicleState::Holding);
+    let out = *control.step(ms(0));
+    assert!(!out.active);
+    assert!(out.thrust().iter().all(|&f| f == 0.0));
+    assert_eq!(out.odom_age_ns, None);
+    feed_odometry(&mut ros, ms(1), 0.0);
+    let out = *control.step(ms(2));
+    assert!(out.active, "HOLDING with fresh odometry controls");
+    assert!(
+        out.thrust().iter().any(|f| f.abs() > 1.0),
+        "the buoyant vehicle needs thrust"
+    );
+    assert_eq!(out.state, VehicleState::Holding);
+    assert!(!out.state_received, "initial_state in force");
+}
+
+#[test]
+fn only_driving_states_give_thrust() {
+    for state in VehicleState::ALL {
+        let (mut control, mut ros) = make_loop(NoThrusters, VehicleState::Disabled);
+        feed_odometry(&mut ros, ms(0), 0.0);
+        feed_state(&mut ros, ms(0), state);
+        let out = *control.step(ms(1));
+        assert_eq!(out.active, state.drives(), "{state}");
+        assert!(out.state_received);
+        if !state.drives() {
+            assert!(out.thrust().iter().all(|&f| f == 0.0), "{state}");
+            assert!(out.throttle[..8].iter().all(|&t| t == 0.0), "{state}");
+        }
+    }
+}
+
+#[test]
+fn initial_state_disabled_gives_zero_until_a_state_arrives() {
+    let (mut control, mut ros) = make_loop(NoThrusters, VehicleState::Disabled);
+    feed_odometry(&mut ros, ms(0), 0.0);
+    assert!(!control.step(ms(1)).active);
+    feed_state(&mut ros, ms(2), VehicleState::Teleop);
+    assert!(control.step(ms(3)).active);
+}
+
+#[test]
+fn stale_odometry_zeroes_thrust_until_fresh_odometry_returns() {
+    let (mut control, mut ros) = make_loop(NoThrusters, VehicleState::Holding);
+    feed_odometry(&mut ros, ms(0), 0.0);
+    assert!(control.step(ms(1)).active);
+    // 250 ms is the timeout: still fresh at exactly 250 ms, stale after.
+    assert!(control.step(ms(250)).active);
+    let out = *control.step(ms(251));
+    assert!(!out.active);
+    assert!(!out.odom_fresh);
+    assert!(out.thrust().iter().all(|&f| f == 0.0));
+    assert_eq!(out.counters.odom_lost, 1);
+    feed_odometry(&mut ros, ms(300), 0.0);
+    assert!(control.step(ms(301)).active);
+}
+
+#[test]
+fn stale_cmd_vel_counts_as_a_zero_command() {
+    // Two loops with the same odometry: one with a stale surge command, one with none.
+    let (mut stale, mut ros_a) = make_loop(NoThrusters, VehicleState::Holding);
+    let (mut none, mut ros_b) = make_loop(NoThrusters, VehicleState::Holding);
+    feed_cmd(
+        &mut ros_a,
+        ms(0),
+        Vector6::new(0.5, 0.0, 0.0, 0.0, 0.0, 0.0),
+    );
+    for t in (0..700).step_by(10) {
+        feed_odometry(&mut ros_a, ms(t), 0.0);
+        feed_odometry(&mut ros_b, ms(t), 0.0);
+        let a = *stale.step(ms(t + 1));
+        let b = *none.step(ms(t + 1));
+        if t > 500 {
+            assert!(!a.cmd_fresh);
+            assert_eq!(a.wrench_desired, b.wrench_desired, "t = {t} ms");
+        }
+        if t == 100 {
+            assert!(a.cmd_fresh);
+            assert!(
+                a.wrench_desired[0] > b.wrench_desired[0],
+                "the fresh command pushes forward"
+            );
+        }
+    }
+}
+
+#[test]
+fn measured_dt_reaches_the_controller() {
+    let (mut control, mut ros) = make_loop(NoThrusters, VehicleState::Holding);
+    feed_odometry(&mut ros, ms(0), 0.0);
+    control.step(ms(1));
+    let out = *control.step(ms(3));
+    assert!((out.dt_s - 0.002).abs() < 1e-12, "dt {}", out.dt_s);
+}
+
+#[test]
+fn hold_requests_are_applied_when_driving_and_dropped_otherwise() {
+    let (mut control, mut ros) = make_loop(NoThrusters, VehicleState::Holding);
+    feed_odometry(&mut ros, ms(0), 0.0);
+    control.step(ms(1));
+    let target = Pose {
+        position: nalgebra::Vector3::new(1.0, 0.0, -1.0),
+        ..Pose::default()
+    };
+    let command = HoldCommand {
+        kind: HoldType::Global,
+        pose: target,
+    };
+    ros.commands
+        .push(ControlCommand::Hold { id: 1, command })
+        .expect("queue");
+    let out = *control.step(ms(2));
+    assert_eq!(ros.acks.last_hold(), (1, true));
+    assert_eq!(out.hold_target.position, target.position);
+    assert!(out.wrench_desired[0] > 100.0, "pushes toward the target");
+    // Disabled: the request is acknowledged as dropped.
+    feed_state(&mut ros, ms(3), VehicleState::Disabled);
+    ros.commands
+        .push(ControlCommand::Hold { id: 2, command })
+        .expect("queue");
+    control.step(ms(4));
+    assert_eq!(ros.acks.last_hold(), (2, false));
+    assert_eq!(control.last_outputs().counters.holds_dropped, 1);
+}
+
+#[test]
+fn parameter_updates_apply_between_ticks_and_come_back_to_be_freed() {
+    let (mut control, mut ros) = make_loop(NoThrusters, VehicleState::Holding);
+    let mut params = guppy_params();
+    params.dt_us = 500;
+    ros.commands
+        .push(ControlCommand::Params(Box::new(params)))
+        .expect("queue");
+    control.step(ms(0));
+    assert_eq!(ros.acks.params_applied.load(Ordering::Acquire), 1);
+    assert_eq!(control.period_ns(), 500_000);
+    assert!(matches!(ros.returned.pop(), Ok(Returned::Params(_))));
+    ros.commands
+        .push(ControlCommand::Timeouts {
+            cmd_timeout_ns: 1,
+            odom_timeout_ns: 1_000_000_000,
+        })
+        .expect("queue");
+    feed_odometry(&mut ros, ms(1), 0.0);
+    control.step(ms(2));
+    assert!(
+        control.step(ms(900)).odom_fresh,
+        "the longer odometry timeout is in force"
+    );
+}
+
+#[test]
+fn thrusters_get_zeros_and_disabled_when_not_driving_and_zeros_at_shutdown() {
+    let recorder = Recorder::default();
+    let (mut control, mut ros) = make_loop(recorder.clone(), VehicleState::Holding);
+    control.step(ms(0));
+    feed_odometry(&mut ros, ms(1), 0.0);
+    control.step(ms(2));
+    feed_state(&mut ros, ms(3), VehicleState::Fault);
+    control.step(ms(4));
+    let last = control.finish();
+    assert!(last.stopped && !last.active);
+    assert!(last.thrust().iter().all(|&f| f == 0.0));
+    let record = recorder.0.lock().expect("record");
+    let states: Vec<(bool, VehicleState)> =
+        record.updates.iter().map(|(_, e, s)| (*e, *s)).collect();
+    assert_eq!(
+        states,
+        [
+            (false, VehicleState::Holding),
+            (true, VehicleState::Holding),
+            (false, VehicleState::Fault)
+        ]
+    );
+    assert!(record.updates[0].0.iter().all(|&t| t == 0.0));
+    assert!(record.updates[1].0.iter().any(|&t| t != 0.0));
+    assert!(record.updates[2].0.iter().all(|&t| t == 0.0));
+    assert_eq!(record.shutdowns, 1);
+    // The ROS side sees the final zeros.
+    let seen = *ros.outputs.read();
+    assert!(seen.stopped && seen.thrust().iter().all(|&f| f == 0.0));
+}
+
+#[test]
+fn run_ticks_until_stopped_and_finishes_with_zeros() {
+    let (mut control, mut ros) = make_loop(NoThrusters, VehicleState::Holding);
+    let stop = ros.stop.clone();
+    let handle = std::thread::spawn(move || {
+        let mut ticks = 0u64;
+        let last = control.run(LoopTiming::default(), |_, _| ticks += 1);
+        (last, ticks)
+    });
+    // Feed until the loop has ticked a few times (no assertion on how fast).
+    loop {
+        feed_odometry(&mut ros, guppy_node::clock::mono_ns(), 0.0);
+        let out = *ros.outputs.read();
+        if out.counters.ticks >= 20 {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    stop.store(true, Ordering::Release);
+    let (last, ticks) = handle.join().expect("control thread");
+    assert!(ticks >= 20);
+    assert!(last.stopped);
+    assert!(last.thrust().iter().all(|&f| f == 0.0));
+    assert_eq!(last.counters.ticks, ticks);
+    let mut samples = 0;
+    while ros.lateness.pop().is_ok() {
+        samples += 1;
+    }
+    assert!(samples > 0, "lateness samples reach the ROS side");
+}

@@ -1,0 +1,109 @@
+//! Proves the control thread's tick does not touch the heap: a counting global allocator
+//! records every allocation on this thread over 10 000 ticks (inputs changing, hold requests
+//! and timeout changes through the queue, watchdogs firing and recovering).
+
+mod common;
+
+use common::*;
+use guppy_control::station_keeping::{HoldCommand, HoldType, Pose};
+use guppy_node::control::NoThrusters;
+use guppy_node::shared::ControlCommand;
+use guppy_node::vehicle_state::VehicleState;
+use nalgebra::Vector6;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+struct CountingAllocator;
+
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+// SAFETY: forwards to the system allocator; only counts.
+unsafe impl GlobalAlloc for CountingAllocator {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.with(|count| count.set(count.get() + 1));
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        ALLOCATIONS.with(|count| count.set(count.get() + 1));
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.with(|count| count.set(count.get() + 1));
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: CountingAllocator = CountingAllocator;
+
+fn heap_operations() -> usize {
+    ALLOCATIONS.with(Cell::get)
+}
+
+#[test]
+fn control_tick_does_not_allocate_or_free() {
+    let (mut control, mut ros) = make_loop(NoThrusters, VehicleState::Holding);
+    let command = HoldCommand {
+        kind: HoldType::Relative,
+        pose: Pose {
+            position: nalgebra::Vector3::new(0.1, 0.0, 0.0),
+            ..Pose::default()
+        },
+    };
+    // Warm-up.
+    for t in 0..100 {
+        feed_odometry(&mut ros, ms(t), 0.01);
+        control.step(ms(t));
+    }
+    let before = heap_operations();
+    let mut active = 0;
+    let mut idle = 0;
+    for t in 100..10_100u64 {
+        let phase = t % 2000;
+        // Odometry at 50 Hz, with a 400 ms gap every 2 s (the watchdog fires and recovers).
+        if t % 20 == 0 && phase < 1600 {
+            feed_odometry(&mut ros, ms(t), 0.05 * ((t as f64) * 0.01).sin());
+        }
+        if t % 10 == 0 {
+            let surge = if phase < 800 { 0.3 } else { 0.0 };
+            feed_cmd(
+                &mut ros,
+                ms(t),
+                Vector6::new(surge, 0.0, 0.0, 0.0, 0.0, 0.1),
+            );
+        }
+        if t % 500 == 0 {
+            let _ = ros.commands.push(ControlCommand::Hold { id: t, command });
+        }
+        if t % 3000 == 0 {
+            feed_state(&mut ros, ms(t), VehicleState::Disabled);
+        }
+        if t % 3000 == 100 {
+            feed_state(&mut ros, ms(t), VehicleState::Nav);
+        }
+        if t == 5000 {
+            let _ = ros.commands.push(ControlCommand::Timeouts {
+                cmd_timeout_ns: 400_000_000,
+                odom_timeout_ns: 300_000_000,
+            });
+        }
+        let out = control.step(ms(t));
+        if out.active {
+            active += 1;
+        } else {
+            idle += 1;
+        }
+        while ros.lateness.pop().is_ok() {}
+    }
+    let count = heap_operations() - before;
+    assert_eq!(count, 0, "{count} heap operations in 10 000 ticks");
+    assert!(
+        active > 1000 && idle > 500,
+        "both paths exercised: {active} active, {idle} idle"
+    );
+}

@@ -1,0 +1,352 @@
+//! `guppy node` (the control_chassis ROS 2 node, its loop benchmark and its latency probe) and
+//! `guppy sim-node` (the simulated vehicle over ROS 2, playing Gazebo's part).
+
+use std::path::PathBuf;
+use std::process::{Child, Command};
+use std::time::Duration;
+
+use guppy_config::DEFAULT_NODE_NAME;
+use guppy_node::NodeError;
+use guppy_node::bench::{LoopBenchResult, bench_loop, probe_latency};
+use guppy_node::config::{NodeConfig, load_config, parse_overrides};
+use guppy_node::control::LoopTiming;
+use guppy_node::node::{CanChoice, NodeRunOptions, RealtimeOptions, run_node};
+use guppy_node::ros_env::RosEnv;
+use guppy_node::sim_node::{SimNodeOptions, run_sim_node};
+use guppy_sim::SimVehicle;
+
+use crate::InputError;
+
+/// Arguments of `guppy node`.
+#[derive(clap::Args, Debug)]
+pub struct NodeArgs {
+    /// ROS 2 params file; give it more than once to layer files (later ones override).
+    #[arg(long, value_name = "FILE", required = true)]
+    params: Vec<PathBuf>,
+    /// Set a parameter over the files: NAME=VALUE (VALUE in YAML), repeatable.
+    #[arg(long = "param", short = 'p', value_name = "NAME=VALUE")]
+    param: Vec<String>,
+    /// Node name (also the params files' key).
+    #[arg(long, default_value = DEFAULT_NODE_NAME)]
+    node_name: String,
+    /// Node namespace.
+    #[arg(long, default_value = "/")]
+    namespace: String,
+    /// SocketCAN interface of the thruster board [default: can_interface from the params].
+    #[arg(long, value_name = "IFACE", conflicts_with = "no_can")]
+    can: Option<String>,
+    /// Drive no thrusters over CAN (the ROS topics only).
+    #[arg(long)]
+    no_can: bool,
+    /// Run the control thread real-time: SCHED_FIFO, mlockall, pinned to a CPU. Warns for
+    /// each part the system refuses and carries on.
+    #[arg(long)]
+    realtime: bool,
+    /// SCHED_FIFO priority with --realtime.
+    #[arg(long, default_value_t = 80, value_parser = clap::value_parser!(i32).range(1..=99))]
+    rt_priority: i32,
+    /// CPU for the control thread with --realtime [default: the last CPU].
+    #[arg(long, value_name = "N")]
+    cpu: Option<usize>,
+    /// Busy-wait this many microseconds before each deadline (trades CPU for jitter).
+    #[arg(long, value_name = "US", default_value_t = 0)]
+    spin_us: u64,
+    /// Stop after this many seconds (as if SIGTERM arrived).
+    #[arg(long, value_name = "S")]
+    run_for: Option<f64>,
+    /// Benchmark: run only the control thread for S seconds at each --rate-hz and report the
+    /// wake-up lateness and overruns (no ROS, no CAN).
+    #[arg(long, value_name = "S", conflicts_with = "bench_latency")]
+    bench_loop: Option<f64>,
+    /// Loop rates for --bench-loop, comma separated.
+    #[arg(long, value_name = "HZ", value_delimiter = ',', default_values_t = [1000u32, 2000])]
+    rate_hz: Vec<u32>,
+    /// Benchmark: start this node (with --no-can) as a child process and measure N odometry ->
+    /// motor force round trips over DDS; prints median and p99.
+    #[arg(long, value_name = "N")]
+    bench_latency: Option<usize>,
+    /// sim_publish_hz of the node started by --bench-latency.
+    #[arg(long, value_name = "HZ", default_value_t = 1000.0)]
+    bench_publish_hz: f64,
+}
+
+/// Arguments of `guppy sim-node`.
+#[derive(clap::Args, Debug)]
+pub struct SimNodeArgs {
+    /// Built-in simulated vehicle: guppy or bluerov2-heavy.
+    #[arg(
+        long,
+        value_name = "NAME",
+        conflicts_with = "model",
+        required_unless_present = "model"
+    )]
+    vehicle: Option<String>,
+    /// Simulated-vehicle file (ROS 2 params for node guppy_sim) instead of a built-in one.
+    #[arg(long, value_name = "FILE")]
+    model: Option<PathBuf>,
+    /// Node name.
+    #[arg(long, default_value = "guppy_sim")]
+    node_name: String,
+    /// Node namespace.
+    #[arg(long, default_value = "/")]
+    namespace: String,
+    /// Odometry topic.
+    #[arg(long, default_value = "/odometry/filtered")]
+    odom_topic: String,
+    /// Ground-truth topic (nav_msgs/Odometry of the true state).
+    #[arg(long, default_value = "/sim/ground_truth")]
+    truth_topic: String,
+    /// Seed of the noise and current.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Odometry without noise.
+    #[arg(long)]
+    noiseless: bool,
+    /// Stop after this many seconds.
+    #[arg(long, value_name = "S")]
+    run_for: Option<f64>,
+}
+
+fn node_error(error: NodeError) -> anyhow::Error {
+    if error.is_input_error() {
+        InputError(error.to_string()).into()
+    } else {
+        anyhow::Error::new(error)
+    }
+}
+
+fn seconds(value: Option<f64>, flag: &str) -> anyhow::Result<Option<Duration>> {
+    value
+        .map(|s| {
+            if s.is_finite() && s > 0.0 {
+                Ok(Duration::from_secs_f64(s))
+            } else {
+                Err(InputError(format!("{flag} {s}: must be a number of seconds > 0")).into())
+            }
+        })
+        .transpose()
+}
+
+fn load(args: &NodeArgs) -> anyhow::Result<NodeConfig> {
+    let overrides = parse_overrides(&args.param).map_err(node_error)?;
+    let config = load_config(&args.params, &args.node_name, &overrides).map_err(node_error)?;
+    for warning in &config.warnings {
+        tracing::warn!("params: {warning}");
+    }
+    Ok(config)
+}
+
+/// `guppy node`.
+pub fn run_node_cmd(args: NodeArgs) -> anyhow::Result<()> {
+    let config = load(&args)?;
+    let realtime = args.realtime.then_some(RealtimeOptions {
+        priority: args.rt_priority,
+        cpu: args.cpu,
+    });
+    let timing = LoopTiming {
+        spin_ns: args.spin_us * 1000,
+    };
+    if let Some(secs) = args.bench_loop {
+        if !(secs.is_finite() && secs > 0.0) {
+            return Err(InputError(format!("--bench-loop {secs}: must be > 0 s")).into());
+        }
+        println!(
+            "# control loop benchmark: {secs} s per rate, realtime {}, spin {} us",
+            if args.realtime { "asked" } else { "off" },
+            args.spin_us
+        );
+        println!(
+            "{:>8} {:>8} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>10}",
+            "rate_hz",
+            "ticks",
+            "late_p50",
+            "late_p99",
+            "late_max",
+            "tick_p50",
+            "tick_p99",
+            "overruns",
+            "realtime"
+        );
+        for &rate in &args.rate_hz {
+            if rate == 0 || rate > 100_000 {
+                return Err(InputError(format!("--rate-hz {rate}: must be 1..=100000")).into());
+            }
+            let result =
+                bench_loop(&config.controller, rate, secs, realtime, timing).map_err(node_error)?;
+            print_loop_result(&result);
+        }
+        println!("# lateness = wake-up minus deadline, tick = wake-up to end of tick; in us");
+        return Ok(());
+    }
+    if let Some(samples) = args.bench_latency {
+        return bench_latency(&args, samples);
+    }
+    let can = if args.no_can {
+        CanChoice::None
+    } else {
+        CanChoice::Interface(
+            args.can
+                .clone()
+                .unwrap_or_else(|| config.node.can_interface.clone()),
+        )
+    };
+    let env = RosEnv::from_env().map_err(node_error)?;
+    let summary = run_node(
+        NodeRunOptions {
+            node_name: args.node_name.clone(),
+            namespace: args.namespace.clone(),
+            config,
+            can,
+            realtime,
+            timing,
+            run_for: seconds(args.run_for, "--run-for")?,
+        },
+        env,
+    )
+    .map_err(node_error)?;
+    let c = summary.last.counters;
+    tracing::info!(
+        "stopped: {} ticks, {} overruns, {} saturated ticks, odometry lost {} times, {} \
+         messages rejected; every output at zero",
+        c.ticks,
+        c.overruns,
+        c.saturated_ticks,
+        c.odom_lost,
+        summary.ros.rejected.iter().sum::<u64>()
+    );
+    Ok(())
+}
+
+fn us(ns: u64) -> String {
+    format!("{:.1}", ns as f64 / 1000.0)
+}
+
+fn print_loop_result(r: &LoopBenchResult) {
+    println!(
+        "{:>8} {:>8} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>10}",
+        r.rate_hz,
+        r.ticks,
+        us(r.lateness.p50),
+        us(r.lateness.p99),
+        us(r.lateness.max),
+        us(r.tick_cost.p50),
+        us(r.tick_cost.p99),
+        r.overruns,
+        match r.realtime {
+            None => "off",
+            Some(true) => "granted",
+            Some(false) => "REFUSED",
+        }
+    );
+}
+
+/// Stops the child node with SIGTERM when dropped (and waits for it).
+struct ChildNode(Child);
+
+impl Drop for ChildNode {
+    fn drop(&mut self) {
+        if let Ok(pid) = i32::try_from(self.0.id()) {
+            // SAFETY: kill(2) on our own child's pid, which `wait` below has not reaped yet.
+            unsafe { libc::kill(pid, libc::SIGTERM) };
+        }
+        let _ = self.0.wait();
+    }
+}
+
+fn bench_latency(args: &NodeArgs, samples: usize) -> anyhow::Result<()> {
+    let env = RosEnv::from_env().map_err(node_error)?;
+    let exe = std::env::current_exe()?;
+    let mut command = Command::new(exe);
+    command.arg("node").arg("--no-can");
+    for path in &args.params {
+        command.arg("--params").arg(path);
+    }
+    for item in &args.param {
+        command.arg("--param").arg(item);
+    }
+    command
+        .arg("--param")
+        .arg(format!("sim_publish_hz={}", args.bench_publish_hz))
+        .arg("--node-name")
+        .arg(&args.node_name);
+    if args.realtime {
+        command.arg("--realtime");
+    }
+    let config = load(args)?;
+    eprintln!("starting the node: {command:?}");
+    let _child = ChildNode(command.spawn()?);
+    let result = probe_latency(
+        &env,
+        &config.node.odom_topic,
+        samples,
+        Duration::from_millis(50),
+        |what| eprintln!("latency probe: {what}"),
+    )
+    .map_err(node_error)?;
+    let p = result.percentiles();
+    println!(
+        "odometry -> motor force over DDS (loopback), {} samples, {} timeouts, node \
+         sim_publish_hz {}, dt_us {}: median {} us, p99 {} us, max {} us",
+        p.count,
+        result.timeouts,
+        args.bench_publish_hz,
+        config.controller.dt_us,
+        us(p.p50),
+        us(p.p99),
+        us(p.max)
+    );
+    Ok(())
+}
+
+/// `guppy sim-node`.
+pub fn run_sim_node_cmd(args: SimNodeArgs) -> anyhow::Result<()> {
+    let loaded = match (&args.vehicle, &args.model) {
+        (Some(name), _) => {
+            let vehicle = SimVehicle::from_name(name).ok_or_else(|| {
+                let names: Vec<&str> = SimVehicle::ALL.iter().map(|v| v.name()).collect();
+                InputError(format!(
+                    "--vehicle {name}: no such vehicle (built in: {})",
+                    names.join(", ")
+                ))
+            })?;
+            vehicle.load().map_err(|e| anyhow::anyhow!("{e}"))?
+        }
+        (None, Some(path)) => {
+            guppy_sim::load_sim_file(path).map_err(|e| InputError(e.to_string()))?
+        }
+        (None, None) => return Err(InputError("give --vehicle or --model".to_owned()).into()),
+    };
+    for warning in &loaded.warnings {
+        tracing::warn!("vehicle: {warning}");
+    }
+    let mut sim = loaded.config;
+    if let Some(seed) = args.seed {
+        sim.seed = seed;
+    }
+    if args.noiseless {
+        sim.odometry = sim.odometry.noiseless();
+    }
+    let env = RosEnv::from_env().map_err(node_error)?;
+    let summary = run_sim_node(
+        SimNodeOptions {
+            node_name: args.node_name,
+            namespace: args.namespace,
+            sim,
+            odom_topic: args.odom_topic,
+            truth_topic: args.truth_topic,
+            run_for: seconds(args.run_for, "--run-for")?,
+        },
+        env,
+    )
+    .map_err(node_error)?;
+    tracing::info!(
+        "sim-node stopped at {:.2} s simulated: {} odometry messages, {} force messages ({} \
+         rejected), {:.3} s dropped",
+        summary.sim_time_s,
+        summary.odometry_published,
+        summary.forces_received,
+        summary.forces_rejected,
+        summary.dropped_s
+    );
+    Ok(())
+}

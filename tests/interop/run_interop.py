@@ -1,0 +1,407 @@
+#!/usr/bin/env python3
+"""Interop tests: the guppy node and sim-node against a Python Cyclone DDS peer that behaves on
+the wire exactly like a ROS 2 node (see rospeer.py).
+
+Run inside a network namespace with only loopback (scripts/test does
+`unshare -n` and brings `lo` up):
+    python tests/interop/run_interop.py --guppy target/ci/guppy [-k NAME]
+
+Each test starts its own processes on its own ROS_DOMAIN_ID and stops them at the end. Time
+limits are the functional ones of issue 5 (e.g. forces zero within odom_timeout + 0.1 s after
+the odometry stops), measured from the peer's side; everything else waits generously, for a
+loaded 2-core CI machine. Prints one line per test and `N passed, M failed` last.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+import traceback
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+REPO = HERE.parent.parent
+sys.path.insert(0, str(HERE))
+
+import rospeer  # noqa: E402
+from rospeer import (  # noqa: E402
+    DISABLED, GLOBAL, HOLDING, DiagnosticArray, Float32, Odometry, Pose, Point, Quaternion,
+    RosPeer, SetHoldPoseRequest, SetHoldPoseResponse, State, Twist, Vector3, WrenchStamped,
+    diagnostics_values, latched_qos, odometry, wait_until,
+)
+
+MOTORS = 8
+ODOM_TIMEOUT = 0.25  # config/guppy_sim.yaml
+GUPPY = None
+LOG_DIR = None
+DOMAIN = [40]
+
+
+class Failed(Exception):
+    pass
+
+
+def check(condition, message):
+    if not condition:
+        raise Failed(message)
+
+
+class Proc:
+    """A guppy process, stopped with SIGTERM (then SIGKILL) at the end of the test."""
+
+    def __init__(self, name, args, domain):
+        env = dict(os.environ)
+        env.update(
+            ROS_DOMAIN_ID=str(domain),
+            ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+            RMW_IMPLEMENTATION="rmw_cyclonedds_cpp",
+            RUST_LOG=os.environ.get("RUST_LOG", "info,rustdds=warn,ros2_client=warn"),
+            NO_COLOR="1",
+        )
+        self.name = name
+        self.log_path = LOG_DIR / f"{name}.log"
+        self.log = open(self.log_path, "w")
+        self.proc = subprocess.Popen([GUPPY, *args], cwd=REPO, env=env, stdout=self.log,
+                                     stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+
+    def terminate(self, timeout=15.0):
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGTERM)
+            try:
+                self.proc.wait(timeout)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        self.log.close()
+        return self.proc.returncode
+
+    def alive(self):
+        return self.proc.poll() is None
+
+
+def node_args(*extra):
+    return ["node", "--params", "config/guppy.yaml", "--params", "config/guppy_sim.yaml",
+            "--no-can", *extra]
+
+
+class Forces:
+    """Subscribes /sim/motor_forces/m_0..m_7 and records (receive time, value) per motor."""
+
+    def __init__(self, peer: RosPeer):
+        self.readers = [peer.subscription(f"/sim/motor_forces/m_{i}", Float32) for i in range(MOTORS)]
+        self.samples = [[] for _ in range(MOTORS)]
+
+    def poll(self):
+        now = time.monotonic()
+        for i, reader in enumerate(self.readers):
+            for msg in reader.take(N=100):
+                self.samples[i].append((now, msg.data))
+
+    def counts(self):
+        return [len(s) for s in self.samples]
+
+    def latest(self):
+        return [s[-1][1] if s else None for s in self.samples]
+
+    def clear(self):
+        self.samples = [[] for _ in range(MOTORS)]
+
+
+class OdometryFeed(threading.Thread):
+    """Publishes stationary odometry at 50 Hz until stopped (the sensor fusion's part)."""
+
+    def __init__(self, peer: RosPeer, topic="/odometry/filtered"):
+        super().__init__(daemon=True)
+        self.writer = peer.publisher(topic, Odometry)
+        self.running = True
+        self.last_sent = None
+        self.lock = threading.Lock()
+
+    def run(self):
+        while self.running:
+            with self.lock:
+                if not self.running:
+                    break
+                self.writer.write(odometry())
+                self.last_sent = time.monotonic()
+            time.sleep(0.02)
+
+    def stop(self):
+        with self.lock:
+            self.running = False
+            return self.last_sent
+
+
+def pump(forces: Forces, seconds: float, until=None):
+    """Polls the force readers for up to `seconds`, or until `until()` holds."""
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        forces.poll()
+        if until is not None and until():
+            return True
+        time.sleep(0.002)
+    forces.poll()
+    return until() if until is not None else True
+
+
+def latest_diagnostics(reader, timeout):
+    got = []
+    wait_until(lambda: got.extend(reader.take(N=10)) or bool(got), timeout, poll=0.05)
+    return diagnostics_values(got[-1]) if got else None
+
+
+# ---------------------------------------------------------------- the tests
+
+
+def test_forces_arrive_for_every_motor(domain):
+    """Float32 forces arrive on every /sim/motor_forces/m_i; diagnostics arrive; NaN odometry
+    is dropped and counted."""
+    peer = RosPeer(domain)
+    forces = Forces(peer)
+    diag = peer.subscription("/diagnostics", DiagnosticArray)
+    bad_writer = peer.publisher("/odometry/filtered", Odometry)  # matched by the time it is used
+    feed = OdometryFeed(peer)
+    feed.start()
+    node = Proc("forces_node", node_args(), domain)
+    try:
+        ok = pump(forces, 30.0, lambda: min(forces.counts()) >= 20)
+        check(ok, f"messages per motor after 30 s: {forces.counts()}")
+        latest = forces.latest()
+        check(all(isinstance(v, float) and math.isfinite(v) for v in latest), f"latest forces {latest}")
+        check(any(abs(v) > 1.0 for v in latest),
+              f"HOLDING with fresh odometry, the buoyant vehicle needs thrust: {latest}")
+        # Odometry with NaN is dropped and counted in /diagnostics.
+        bad = odometry()
+        bad.pose.pose.position.x = float("nan")
+        for _ in range(5):
+            bad_writer.write(bad)
+            time.sleep(0.02)
+        values = None
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline:
+            values = latest_diagnostics(diag, 3.0)
+            if values and int(values.get("rejected_odometry", 0)) >= 5:
+                break
+        check(values is not None, "no /diagnostics in 10 s")
+        for key in ("loop_rate_hz", "wakeup_lateness_p50_us", "wakeup_lateness_p99_us",
+                    "wakeup_lateness_max_us", "overruns", "odom_age_s", "cmd_vel_age_s",
+                    "saturated_ticks", "rejected_messages", "state"):
+            check(key in values, f"/diagnostics lacks {key}: {sorted(values)}")
+        check(int(values["rejected_odometry"]) >= 5, f"rejected_odometry {values['rejected_odometry']}")
+        check(values["state"].startswith("HOLDING"), f"state {values['state']}")
+        check(float(values["loop_rate_hz"]) > 500, f"loop_rate_hz {values['loop_rate_hz']}")
+    finally:
+        feed.stop()
+        node.terminate()
+
+
+def test_set_hold_pose_returns_and_moves_target(domain):
+    """A SetHoldPose call (Cyclone request header) returns, and the hold target moves: the
+    node's desired wrench pushes toward it and /diagnostics reports it."""
+    peer = RosPeer(domain)
+    forces = Forces(peer)
+    desired = peer.subscription("/control_chassis/wrench_desired", WrenchStamped)
+    diag = peer.subscription("/diagnostics", DiagnosticArray)
+    feed = OdometryFeed(peer)
+    feed.start()
+    node = Proc("hold_node", node_args(), domain)
+    try:
+        client = peer.service_client("/reset_holding_pose", SetHoldPoseRequest, SetHoldPoseResponse)
+        check(client.wait_for_server(30.0), "the /reset_holding_pose server was not discovered in 30 s")
+        check(pump(forces, 30.0, lambda: min(forces.counts()) >= 10), "no forces")
+
+        def desired_fx(seconds=1.0):
+            got = []
+            wait_until(lambda: got.extend(desired.take(N=100)) or False, seconds, poll=0.02)
+            check(got, "no wrench_desired messages")
+            return got[-1].wrench.force.x
+
+        before = desired_fx()
+        target = SetHoldPoseRequest(type=GLOBAL, pose=Pose(position=Point(x=1.0, y=0.0, z=-1.0),
+                                                           orientation=Quaternion(w=1.0)))
+        started = time.monotonic()
+        reply = client.call(target, timeout=10.0)
+        check(reply is not None, "no reply to SetHoldPose in 10 s")
+        check(reply.structure_needs_at_least_one_member == 0, f"reply {reply}")
+        elapsed = time.monotonic() - started
+        after = desired_fx()
+        check(after > before + 50.0,
+              f"hold target 1 m ahead: desired Fx should grow (before {before:.1f} N, after {after:.1f} N)")
+        values = None
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline:
+            values = latest_diagnostics(diag, 3.0)
+            if values and values.get("hold_target_xyz", "").startswith("1.000"):
+                break
+        check(values and values.get("hold_target_xyz", "").startswith("1.000"),
+              f"diagnostics hold_target_xyz {values and values.get('hold_target_xyz')}")
+        print(f"    (reply in {elapsed * 1000:.0f} ms; desired Fx {before:.1f} -> {after:.1f} N)")
+    finally:
+        feed.stop()
+        node.terminate()
+
+
+def test_latched_disabled_zeroes_every_force(domain):
+    """A DISABLED state latched (transient-local) before the node starts is received: every
+    force is zero although the node's initial_state is HOLDING; HOLDING then drives again."""
+    peer = RosPeer(domain)
+    state = peer.publisher("/state", State, qos=latched_qos())
+    state.write(State(state=DISABLED))
+    forces = Forces(peer)
+    feed = OdometryFeed(peer)
+    feed.start()
+    node = Proc("latched_node", node_args(), domain)
+    try:
+        check(pump(forces, 30.0, lambda: min(forces.counts()) >= 50),
+              f"messages per motor: {forces.counts()}")
+        # The first few messages may predate the state's arrival; the last 30 must be zero.
+        for i, samples in enumerate(forces.samples):
+            tail = [v for _, v in samples[-30:]]
+            check(all(v == 0.0 for v in tail), f"motor {i} not zero while DISABLED: {tail[-5:]}")
+        state.write(State(state=HOLDING))
+        check(pump(forces, 10.0, lambda: any(v is not None and abs(v) > 1.0 for v in forces.latest())),
+              "HOLDING after DISABLED gave no thrust")
+    finally:
+        feed.stop()
+        node.terminate()
+
+
+def test_stopping_odometry_zeroes_every_force(domain):
+    """When the odometry stops, every force is zero within odom_timeout + 0.1 s, and
+    /diagnostics reports ERROR."""
+    peer = RosPeer(domain)
+    forces = Forces(peer)
+    diag = peer.subscription("/diagnostics", DiagnosticArray)
+    feed = OdometryFeed(peer)
+    feed.start()
+    node = Proc("odom_node", node_args(), domain)
+    try:
+        check(pump(forces, 30.0, lambda: any(v is not None and abs(v) > 1.0 for v in forces.latest())
+                   and min(forces.counts()) >= 20), "no thrust with fresh odometry")
+        last_odometry = feed.stop()
+        forces.clear()
+
+        def all_zero():
+            latest = forces.latest()
+            return all(v == 0.0 for v in latest)
+
+        check(pump(forces, 5.0, all_zero), f"forces not zero 5 s after the odometry stopped: {forces.latest()}")
+        zero_at = max(next(t for t, v in s if v == 0.0) for s in forces.samples)
+        delay = zero_at - last_odometry
+        limit = ODOM_TIMEOUT + 0.1
+        check(delay <= limit, f"forces zero {delay:.3f} s after the last odometry (limit {limit:.2f} s)")
+        pump(forces, 0.5)
+        for i, samples in enumerate(forces.samples):
+            late = [v for t, v in samples if t > zero_at + 0.05]
+            check(all(v == 0.0 for v in late), f"motor {i} not held at zero: {late[-5:]}")
+        values = latest_diagnostics(diag, 5.0)
+        check(values is not None, "no diagnostics")
+        level = values.get("/control_chassis: control.level")
+        check(level == 2, f"control diagnostics level {level} ({values.get('/control_chassis: control.message')})")
+        print(f"    (zero {delay * 1000:.0f} ms after the last odometry; limit {limit * 1000:.0f} ms)")
+    finally:
+        feed.stop()
+        node.terminate()
+
+
+def test_sim_node_surge_moves_about_one_metre(domain):
+    """Closed loop over DDS: guppy node + guppy sim-node; 0.2 m/s surge on /cmd_vel for 5 s
+    moves the vehicle about 1 m forward in its odometry."""
+    peer = RosPeer(domain)
+    odom = peer.subscription("/odometry/filtered", Odometry)
+    cmd = peer.publisher("/cmd_vel", Twist)
+    sim = Proc("closed_loop_sim", ["sim-node", "--vehicle", "guppy"], domain)
+    node = Proc("closed_loop_node", node_args(), domain)
+    try:
+        latest = []
+
+        def read_odom():
+            latest.extend(odom.take(N=100))
+            return latest[-1] if latest else None
+
+        check(wait_until(lambda: read_odom() is not None, 30.0), "no odometry from sim-node in 30 s")
+        # Let the controller settle the vehicle (it starts at rest at the origin).
+        time.sleep(3.0)
+        start = read_odom().pose.pose.position
+        end_time = time.monotonic() + 5.0
+        while time.monotonic() < end_time:
+            cmd.write(Twist(linear=Vector3(x=0.2)))
+            read_odom()
+            time.sleep(0.05)
+        end = read_odom().pose.pose.position
+        dx, dy, dz = end.x - start.x, end.y - start.y, end.z - start.z
+        print(f"    (moved dx {dx:.3f} m, dy {dy:.3f} m, dz {dz:.3f} m)")
+        check(0.75 <= dx <= 1.25, f"0.2 m/s for 5 s moved {dx:.3f} m forward (expected about 1 m)")
+        check(abs(dy) < 0.25 and abs(dz) < 0.25, f"sideways / vertical drift dy {dy:.3f} dz {dz:.3f}")
+        check(sim.alive() and node.alive(), "a process died")
+    finally:
+        node.terminate()
+        sim.terminate()
+
+
+def test_sigterm_zeroes_every_output_and_exits(domain):
+    """SIGTERM: the last message on every motor topic is zero and the node exits 0."""
+    peer = RosPeer(domain)
+    forces = Forces(peer)
+    feed = OdometryFeed(peer)
+    feed.start()
+    node = Proc("sigterm_node", node_args(), domain)
+    try:
+        check(pump(forces, 30.0, lambda: any(v is not None and abs(v) > 1.0 for v in forces.latest())),
+              "no thrust before SIGTERM")
+        code = node.terminate()
+        pump(forces, 1.0)
+        check(code == 0, f"exit status {code}")
+        check(all(v == 0.0 for v in forces.latest()), f"last forces after SIGTERM {forces.latest()}")
+    finally:
+        feed.stop()
+        node.terminate()
+
+
+TESTS = [
+    test_forces_arrive_for_every_motor,
+    test_set_hold_pose_returns_and_moves_target,
+    test_latched_disabled_zeroes_every_force,
+    test_stopping_odometry_zeroes_every_force,
+    test_sim_node_surge_moves_about_one_metre,
+    test_sigterm_zeroes_every_output_and_exits,
+]
+
+
+def main():
+    global GUPPY, LOG_DIR
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--guppy", required=True, help="the guppy binary")
+    parser.add_argument("-k", default="", help="run only tests whose name contains this")
+    parser.add_argument("--logs", default=str(REPO / "target" / "interop-logs"))
+    args = parser.parse_args()
+    GUPPY = str(Path(args.guppy).resolve())
+    LOG_DIR = Path(args.logs)
+    LOG_DIR.mkdir(parents=True, exist_ok=True)
+    passed = failed = 0
+    started = time.monotonic()
+    for index, test in enumerate(t for t in TESTS if args.k in t.__name__):
+        t0 = time.monotonic()
+        try:
+            test(40 + index)
+            passed += 1
+            print(f"PASS {test.__name__} ({time.monotonic() - t0:.1f} s)", flush=True)
+        except Exception as error:  # noqa: BLE001 - report every failure the same way
+            failed += 1
+            print(f"FAIL {test.__name__} ({time.monotonic() - t0:.1f} s): {error}", flush=True)
+            if not isinstance(error, Failed):
+                traceback.print_exc()
+            print(f"     logs: {LOG_DIR}", flush=True)
+    print(f"interop: {time.monotonic() - started:.1f} s")
+    print(f"{passed} passed, {failed} failed")
+    sys.exit(1 if failed or not passed else 0)
+
+
+if __name__ == "__main__":
+    main()
