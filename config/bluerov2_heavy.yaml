@@ -36,28 +36,34 @@ control_chassis:
       1.0, 0.0, 0.0, 0.0, 0.0, 0.0,
       0.0, 1.0, 0.0, 0.0, 0.0, 0.0,
       0.0, 0.0, 1.0, 0.0, 0.0, 0.0,
-      0.0, 0.0, 0.0, 1.0, 0.0, 0.0,
-      0.0, 0.0, 0.0, 0.0, 1.0, 0.0,
-      0.0, 0.0, 0.0, 0.0, 0.0, 1.0
+      0.0, 0.0, 0.0, 25.0, 0.0, 0.0,
+      0.0, 0.0, 0.0, 0.0, 25.0, 0.0,
+      0.0, 0.0, 0.0, 0.0, 0.0, 25.0
     ]
+    # Torque weights 25 = 1 / (0.2 m)^2: a torque counts like the force that makes it at a
+    # 0.2 m lever arm. With identity weights lambda lets only 37 % of a pitch torque through
+    # (guppy check); with these, over 90 %.
     # lambda of H = A^T W A + lambda I.
     thrust_regularization: 0.1
 
-    # PID gains [P, I, D]: PLACEHOLDERS of a sensible size for a 13.5 kg vehicle, to be tuned
-    # in the simulator.
-    pid_gains_vel_linear: [100.0, 0.0, 0.0]   # N per m/s
-    pid_gains_vel_angular: [20.0, 0.0, 0.0]   # N m per rad/s
-    pid_gains_pose_linear: [50.0, 0.0, 10.0]  # N per m
-    pid_gains_pose_angular: [20.0, 0.0, 5.0]  # N m per rad
+    # PID gains [P, I, D], tuned in `guppy sim --vehicle bluerov2-heavy` on
+    # config/sim/bluerov2_heavy.yaml (every scenario passes; README). Velocity loops: time
+    # constant about (mass + added mass) / P = 20 kg / 120 = 0.17 s; the velocity loop's P
+    # damps the pose loops.
+    pid_gains_vel_linear: [120.0, 60.0, 0.0]  # N per m/s
+    pid_gains_vel_angular: [3.0, 1.5, 0.0]    # N m per rad/s
+    pid_gains_pose_linear: [120.0, 24.0, 0.0] # N per m
+    pid_gains_pose_angular: [6.0, 1.5, 0.0]   # N m per rad
 
     # Per axis x, y, z, roll, pitch, yaw: commanded speed (m/s, rad/s) below which the axis is
     # held by the pose loop.
     pose_lock_deadband: [0.1, 0.1, 0.1, 0.1, 0.1, 0.1]
 
-    # Drag feed-forward off (the simulator models the paper's damping; the controller does
-    # not feed it forward yet).
-    drag_coefficients: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
-    drag_areas: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
+    # Drag feed-forward 1/2 rho Cd A v|v| on the linear axes: Cd x A at about 70 % of the
+    # paper's quadratic damping (141, 217, 190 N s^2/m^2), on purpose below it; the integral
+    # takes the rest. None on the rotations.
+    drag_coefficients: [1.0, 1.0, 1.0, 0.0, 0.0, 0.0]
+    drag_areas: [0.2, 0.3, 0.27, 1.0, 1.0, 1.0]
     drag_effect_matrix: [
       1.0, 0.0, 0.0, 0.0, 0.0, 0.0,
       0.0, 1.0, 0.0, 0.0, 0.0, 0.0,

@@ -37,29 +37,38 @@ control_chassis:
       1.0, 0.0, 0.0, 0.0, 0.0, 0.0,
       0.0, 1.0, 0.0, 0.0, 0.0, 0.0,
       0.0, 0.0, 1.0, 0.0, 0.0, 0.0,
-      0.0, 0.0, 0.0, 1.0, 0.0, 0.0,
-      0.0, 0.0, 0.0, 0.0, 1.0, 0.0,
-      0.0, 0.0, 0.0, 0.0, 0.0, 1.0
+      0.0, 0.0, 0.0, 16.0, 0.0, 0.0,
+      0.0, 0.0, 0.0, 0.0, 16.0, 0.0,
+      0.0, 0.0, 0.0, 0.0, 0.0, 16.0
     ]
+    # The torque weights are 16 = 1 / (0.25 m)^2: a torque counts like the force that makes it
+    # at a quarter-metre lever arm. With identity weights lambda would let only 58 % of a roll
+    # torque and 63 % of a pitch torque through (guppy check); with these, 96 % and more.
     # lambda of the allocation Hessian H = A^T W A + lambda I (the seed's 0.1): stops opposed
     # thrusters from fighting, at the price of delivering slightly less than the asked wrench.
     thrust_regularization: 0.1
 
-    # PID gains [P, I, D]. These are the team's file's figures, tuned on their Gazebo model,
-    # kept as they are until they are re-tuned in our simulator. The reference notes give only
-    # P for the velocity loops; their I and D are 0 here.
-    pid_gains_vel_linear: [20000.0, 0.0, 0.0]    # N per m/s of body velocity error
-    pid_gains_vel_angular: [1000.0, 0.0, 0.0]    # N m per rad/s
-    pid_gains_pose_linear: [300.0, 0.0, 12.0]    # N per m of position error (station keeping)
-    pid_gains_pose_angular: [100.0, 0.0, 10.0]   # N m per rad of attitude error
+    # PID gains [P, I, D], tuned in `guppy sim` on config/sim/guppy.yaml (every scenario passes;
+    # README). The team's file had velocity P 20000 / 1000 and pose [300, 0, 12] /
+    # [100, 0, 10], which oscillate against the simulated thruster lag and sensor latency.
+    # Velocity loops: time constant about (mass + added mass) / P = 54 kg / 300 = 0.2 s.
+    # Pose loops: the velocity loop's P is their damping (no D needed).
+    pid_gains_vel_linear: [300.0, 150.0, 0.0]    # N per m/s of body velocity error
+    pid_gains_vel_angular: [8.0, 8.0, 0.0]       # N m per rad/s
+    pid_gains_pose_linear: [300.0, 60.0, 0.0]    # N per m of position error (station keeping)
+    pid_gains_pose_angular: [16.0, 4.0, 0.0]     # N m per rad of attitude error
 
     # Per axis x, y, z, roll, pitch, yaw: a commanded speed below this (m/s, rad/s) holds the
     # axis in place with the pose loop.
     pose_lock_deadband: [0.1, 0.1, 0.1, 0.1, 0.1, 0.1]
 
-    # Drag feed-forward: none yet (no drag data are published for the vehicle).
-    drag_coefficients: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]   # dimensionless, per axis
-    drag_areas: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]          # m^2 (effective figures for rotation)
+    # Drag feed-forward 1/2 rho Cd A v|v| on the linear axes. No drag data are published for
+    # the vehicle, so Cd x A is set to about 70 % of the simulated vehicle's (estimated)
+    # quadratic damping, on purpose below it: the integral takes the rest. Measure it on the
+    # real vehicle (drive at a constant speed and read the velocity integral). None on the
+    # rotations.
+    drag_coefficients: [1.0, 1.0, 1.0, 0.0, 0.0, 0.0]   # dimensionless, per axis
+    drag_areas: [0.4, 0.6, 0.55, 1.0, 1.0, 1.0]         # m^2 (effective figures for rotation)
     # Column = axis whose drag causes an effect, row = axis where it appears: identity.
     drag_effect_matrix: [
       1.0, 0.0, 0.0, 0.0, 0.0, 0.0,

@@ -62,7 +62,7 @@ guppy_sim:
       rate_hz: 50.0
       latency_s: 0.02
       position_noise_m: [0.01, 0.01, 0.01]
-      position_drift_sigma_m: 0.02
+      position_drift_sigma_m: 0.005   # horizontal Gauss-Markov drift: see odometry.rs
       position_drift_time_constant_s: 60.0
       attitude_noise_rad: [0.001745, 0.001745, 0.005236]
       linear_velocity_noise_m_s: [0.01, 0.01, 0.01]

@@ -70,7 +70,7 @@ guppy_sim:
       rate_hz: 50.0
       latency_s: 0.02
       position_noise_m: [0.01, 0.01, 0.01]          # white, world x, y, z
-      position_drift_sigma_m: 0.02                  # horizontal Gauss-Markov drift
+      position_drift_sigma_m: 0.005                 # horizontal Gauss-Markov drift
       position_drift_time_constant_s: 60.0
       attitude_noise_rad: [0.001745, 0.001745, 0.005236]   # roll, pitch 0.1 deg, yaw 0.3 deg
       linear_velocity_noise_m_s: [0.01, 0.01, 0.01]

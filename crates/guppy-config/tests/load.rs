@@ -75,20 +75,15 @@ fn shipped_guppy_config_loads() {
     assert_eq!(params.motor_upper_bounds, DVector::repeat(8, 64.23356));
     assert_eq!(
         params.pid_gains_vel_linear,
-        PidGains::new(20000.0, 0.0, 0.0)
+        PidGains::new(300.0, 150.0, 0.0)
     );
-    assert_eq!(
-        params.pid_gains_vel_angular,
-        PidGains::new(1000.0, 0.0, 0.0)
-    );
+    assert_eq!(params.pid_gains_vel_angular, PidGains::new(8.0, 8.0, 0.0));
     assert_eq!(
         params.pid_gains_pose_linear,
-        PidGains::new(300.0, 0.0, 12.0)
+        PidGains::new(300.0, 60.0, 0.0)
     );
-    assert_eq!(
-        params.pid_gains_pose_angular,
-        PidGains::new(100.0, 0.0, 10.0)
-    );
+    assert_eq!(params.pid_gains_pose_angular, PidGains::new(16.0, 4.0, 0.0));
+    assert_eq!(params.axis_weight_matrix[(3, 3)], 16.0);
     assert_eq!(params.pose_lock_deadband, Vector6::repeat(0.1));
     assert_eq!(params.robot_mass, 35.0);
     assert_eq!(params.robot_volume, 0.03963);
@@ -120,8 +115,8 @@ fn shipped_bluerov2_heavy_config_loads() {
     assert_eq!(params.center_of_buoyancy, Vector3::new(0.0, 0.0, 0.01));
     assert_eq!(params.motor_lower_bounds, DVector::repeat(8, -39.0));
     assert_eq!(params.motor_upper_bounds, DVector::repeat(8, 50.0));
-    assert_eq!(params.pid_gains_vel_linear, PidGains::new(100.0, 0.0, 0.0));
-    assert_eq!(params.pid_gains_pose_angular, PidGains::new(20.0, 0.0, 5.0));
+    assert_eq!(params.pid_gains_vel_linear, PidGains::new(120.0, 60.0, 0.0));
+    assert_eq!(params.pid_gains_pose_angular, PidGains::new(6.0, 1.5, 0.0));
     // m0 front-left horizontal at (0.156, 0.111, -0.085), theta -45.
     let h = std::f64::consts::FRAC_1_SQRT_2;
     assert_column(
@@ -151,19 +146,28 @@ fn original_layout_loads_unchanged_with_only_the_buoyancy_warning() {
     assert_eq!(original.params.thrust_regularization, 0.1, "default");
     assert_eq!(original.params.dt_us, 1000, "default");
 
-    // Apart from the corrected sign of the centre of buoyancy, the reverse bound (the team's
-    // rounds -5.0356 kgf up to -5.04) and the settings their file does not have, it is exactly
-    // our guppy.yaml.
-    let mut shipped = load_file(&repo_file("config/guppy.yaml")).params;
-    assert_eq!(original.params.motor_lower_bounds, DVector::repeat(8, -49.42552));
+    // The same vehicle as our guppy.yaml: geometry, forward bounds, mass properties and
+    // deadband; the centre of buoyancy's sign is corrected there, the reverse bound is the
+    // data's -5.0356 kgf (the team's file rounds it to -5.04), and the gains and weights were
+    // re-tuned in the simulator.
+    let shipped = load_file(&repo_file("config/guppy.yaml")).params;
+    let team = &original.params;
+    assert_eq!(team.motor_coefficients, shipped.motor_coefficients);
+    assert_eq!(team.motor_poses, shipped.motor_poses);
+    assert_eq!(team.motor_upper_bounds, shipped.motor_upper_bounds);
+    assert_eq!(team.motor_lower_bounds, DVector::repeat(8, -49.42552));
     assert_eq!(shipped.motor_lower_bounds, DVector::repeat(8, -49.382));
-    assert_eq!(shipped.supply_voltage, 20.0);
-    shipped.center_of_buoyancy.z = -0.08;
-    shipped.motor_lower_bounds = original.params.motor_lower_bounds.clone();
-    shipped.supply_voltage = original.params.supply_voltage;
-    shipped.velocity_integral_limit = original.params.velocity_integral_limit;
-    shipped.pose_integral_limit = original.params.pose_integral_limit;
-    assert_eq!(original.params, shipped);
+    assert_eq!(
+        (team.robot_mass, team.robot_volume, team.water_density),
+        (
+            shipped.robot_mass,
+            shipped.robot_volume,
+            shipped.water_density
+        )
+    );
+    assert_eq!(team.center_of_buoyancy.z, -shipped.center_of_buoyancy.z);
+    assert_eq!(team.pose_lock_deadband, shipped.pose_lock_deadband);
+    assert_eq!(team.qp_epsilon, shipped.qp_epsilon);
 }
 
 #[test]

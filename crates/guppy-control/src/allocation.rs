@@ -53,6 +53,9 @@ pub enum BoundState {
     Lower,
     /// Held at its upper bound.
     Upper,
+    /// Held at its equal lower and upper bounds (e.g. a disabled motor at 0 N). Reported by
+    /// [`Allocation::bound_state`]; not a saturation.
+    Fixed,
 }
 
 /// How a solve ended. The thrusts are inside the box and finite in every case.
@@ -93,6 +96,11 @@ pub struct Allocation {
     pub achieved: Vector6<f64>,
     /// Desired minus achieved wrench, `s - A x` (N, N m, body FLU).
     pub residual: Vector6<f64>,
+    /// The wrench the saturated motors' bounds cost: `A (x_free - x)`, with `x_free` the
+    /// optimum when only fixed motors are held (N, N m, body FLU). Zero when no motor is
+    /// saturated. Unlike the residual it does not contain the regularisation's bias, so its
+    /// sign tells which way each axis is saturated.
+    pub saturation_loss: Vector6<f64>,
     /// Active-set subproblems solved (1 when nothing saturates).
     pub iterations: u32,
     /// How the solve ended.
@@ -111,6 +119,7 @@ impl Allocation {
             bound_state: [BoundState::Free; M],
             achieved: Vector6::zeros(),
             residual: Vector6::zeros(),
+            saturation_loss: Vector6::zeros(),
             iterations: 0,
             status: AllocationStatus::Idle,
             start: StartPoint::Cold,
@@ -122,21 +131,22 @@ impl Allocation {
         &self.thrust_n[..self.motor_count]
     }
 
-    /// Where each motor ended: free, or held on its lower or upper bound.
+    /// Where each motor ended: free, held on its lower or upper bound, or fixed.
     pub fn bound_state(&self) -> &[BoundState] {
         &self.bound_state[..self.motor_count]
     }
 
-    /// Indices of the motors held on a bound (saturated, or fixed by equal bounds).
+    /// Indices of the saturated motors: held on their lower or upper bound (fixed motors are
+    /// not counted).
     pub fn saturated(&self) -> impl Iterator<Item = usize> + '_ {
         self.bound_state()
             .iter()
             .enumerate()
-            .filter(|(_, state)| **state != BoundState::Free)
+            .filter(|(_, state)| matches!(state, BoundState::Lower | BoundState::Upper))
             .map(|(motor, _)| motor)
     }
 
-    /// True when at least one motor is held on a bound.
+    /// True when at least one motor is saturated.
     pub fn any_saturated(&self) -> bool {
         self.saturated().next().is_some()
     }
@@ -396,6 +406,7 @@ impl Allocator {
                 achieved,
                 // The desired wrench is unusable: report what the thrusts do.
                 residual: -achieved,
+                saturation_loss: Vector6::zeros(),
                 iterations: 0,
                 status: AllocationStatus::InvalidInput,
                 start: StartPoint::Cold,
@@ -426,16 +437,49 @@ impl Allocator {
         self.warm_state = work.state;
 
         let achieved = self.wrench_of(&work.x);
+        let saturation_loss = self.saturation_loss(&mut work, &achieved);
+        let mut bound_state = work.state;
+        for (i, state) in bound_state[..n].iter_mut().enumerate() {
+            if self.is_fixed(i) {
+                *state = BoundState::Fixed;
+            }
+        }
         Allocation {
             motor_count: n,
             thrust_n: work.x,
-            bound_state: work.state,
+            bound_state,
             achieved,
             residual: wrench - achieved,
+            saturation_loss,
             iterations,
             status,
             start,
         }
+    }
+
+    /// `A (x_free - x)` for the solution in `work` (see [`Allocation::saturation_loss`]).
+    fn saturation_loss(&self, work: &mut Work, achieved: &Vector6<f64>) -> Vector6<f64> {
+        let n = self.motor_count;
+        let saturated = (0..n).any(|i| !self.is_fixed(i) && work.state[i] != BoundState::Free);
+        if !saturated {
+            return Vector6::zeros();
+        }
+        let mut fixed_only = [BoundState::Free; M];
+        let mut any_fixed = false;
+        for (i, state) in fixed_only[..n].iter_mut().enumerate() {
+            if self.is_fixed(i) {
+                *state = BoundState::Lower;
+                any_fixed = true;
+            }
+        }
+        let free_optimum = if !any_fixed {
+            work.x_unconstrained
+        } else if self.solve_subproblem(&fixed_only, work) {
+            work.x_sub
+        } else {
+            return Vector6::zeros();
+        };
+        self.wrench_of(&free_optimum) - achieved
     }
 
     /// The objective `1/2 x'Hx + g'x` at thrusts `thrust` for the wrench `wrench`.
@@ -530,7 +574,7 @@ impl Allocator {
         match state {
             BoundState::Lower => self.lower[motor],
             BoundState::Upper => self.upper[motor],
-            BoundState::Free => f64::NAN,
+            BoundState::Free | BoundState::Fixed => f64::NAN,
         }
     }
 
@@ -680,7 +724,7 @@ impl Allocator {
                 continue;
             }
             let wrong = match work.state[i] {
-                BoundState::Free => continue,
+                BoundState::Free | BoundState::Fixed => continue,
                 BoundState::Lower => -work.multiplier[i],
                 BoundState::Upper => work.multiplier[i],
             };

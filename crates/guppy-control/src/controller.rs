@@ -13,8 +13,8 @@
 //!
 //! The sum goes to the exact allocator ([`crate::allocation`]), whose thrusts become throttles
 //! through the thruster model ([`crate::thruster`]). When the allocator saturates, an axis
-//! whose wrench fell short (residual of the same sign as the push) stops integrating that way:
-//! anti-windup driven by what the thrusters could actually deliver.
+//! whose wrench the bounds cut (the allocation's saturation loss, of the same sign as the push)
+//! stops integrating that way: anti-windup driven by what the thrusters could deliver.
 //!
 //! Inputs are checked every tick. A non-finite or absurd input (NaN, a quaternion whose norm is
 //! far from 1, a dt that is not positive or longer than [`MAX_TICK_DT_S`], speeds or positions
@@ -26,7 +26,7 @@ use crate::allocation::{Allocation, AllocationError, Allocator};
 use crate::feedforward::{drag_feedforward, restoring_wrench};
 use crate::params::ChassisControllerParams;
 use crate::pid::{Pid, PidLimits, Saturation};
-use crate::station_keeping::{HoldCommand, Pose, StationKeeper, StationKeepingSettings};
+use crate::station_keeping::{AxisMode, HoldCommand, Pose, StationKeeper, StationKeepingSettings};
 use crate::thruster::{ThrottleMap, ThrusterError};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3, Vector6};
 
@@ -218,6 +218,8 @@ pub struct ChassisController {
     velocity_pids: [Pid; 6],
     keeper: StationKeeper,
     saturation: [Saturation; 6],
+    /// Which axes tracked a command last tick.
+    was_tracking: [bool; 6],
     disabled: [bool; MAX_MOTORS],
     was_enabled: bool,
 }
@@ -237,6 +239,7 @@ impl ChassisController {
             velocity_pids: [Pid::default(); 6],
             keeper: StationKeeper::default(),
             saturation: [Saturation::None; 6],
+            was_tracking: [false; 6],
             disabled: [false; MAX_MOTORS],
             was_enabled: false,
         };
@@ -252,6 +255,7 @@ impl ChassisController {
         next.velocity_pids = self.velocity_pids;
         next.keeper = self.keeper;
         next.saturation = self.saturation;
+        next.was_tracking = self.was_tracking;
         next.was_enabled = self.was_enabled;
         *self = next;
         Ok(())
@@ -324,14 +328,17 @@ impl ChassisController {
             dt_s,
             &self.saturation,
         );
-        let modes = self.keeper.modes();
-        let setpoint = Vector6::from_fn(|k, _| {
-            if modes[k] == crate::station_keeping::AxisMode::Tracking {
-                inputs.command[k]
-            } else {
-                0.0
+        let modes = *self.keeper.modes();
+        let tracking: [bool; 6] = std::array::from_fn(|k| modes[k] == AxisMode::Tracking);
+        for (k, pid) in self.velocity_pids.iter_mut().enumerate() {
+            // The integral learned the force that holds the commanded speed (mostly drag);
+            // at the release it would push the vehicle on past where it stops.
+            if self.was_tracking[k] && !tracking[k] {
+                pid.reset();
             }
-        });
+        }
+        self.was_tracking = tracking;
+        let setpoint = Vector6::from_fn(|k, _| if tracking[k] { inputs.command[k] } else { 0.0 });
         let velocity = Vector6::from_fn(|k, _| {
             let gains = if k < 3 {
                 &p.pid_gains_vel_linear
@@ -398,21 +405,20 @@ impl ChassisController {
         self.velocity_pids = [Pid::default(); 6];
         self.keeper.reset(pose);
         self.saturation = [Saturation::None; 6];
+        self.was_tracking = [false; 6];
     }
 }
 
-/// Per axis, which way the allocation fell short, when any motor saturated: the residual's sign
-/// where it is more than round-off.
+/// Per axis, which way the thrust bounds cut the wrench: the sign of the allocation's
+/// saturation loss where it is more than round-off (the regularisation's bias does not count:
+/// integral action is what removes it).
 fn axis_saturation(allocation: &Allocation, wrench: &Vector6<f64>) -> [Saturation; 6] {
-    if !allocation.any_saturated() {
-        return [Saturation::None; 6];
-    }
     std::array::from_fn(|k| {
-        let residual = allocation.residual[k];
+        let loss = allocation.saturation_loss[k];
         let significant = 1e-9 * (1.0 + wrench[k].abs());
-        if residual > significant {
+        if loss > significant {
             Saturation::Positive
-        } else if residual < -significant {
+        } else if loss < -significant {
             Saturation::Negative
         } else {
             Saturation::None

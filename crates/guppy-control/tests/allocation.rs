@@ -119,12 +119,17 @@ proptest! {
                 match state {
                     BoundState::Lower => prop_assert_eq!(result.thrust()[i], p.lower[i]),
                     BoundState::Upper => prop_assert_eq!(result.thrust()[i], p.upper[i]),
+                    BoundState::Fixed => {
+                        prop_assert_eq!(p.lower[i], p.upper[i]);
+                        prop_assert_eq!(result.thrust()[i], p.lower[i]);
+                    }
                     BoundState::Free => {}
                 }
             }
             let saturated: Vec<usize> = result.saturated().collect();
             let on_bound: Vec<usize> = result.bound_state().iter().enumerate()
-                .filter(|(_, s)| **s != BoundState::Free).map(|(i, _)| i).collect();
+                .filter(|(_, s)| matches!(s, BoundState::Lower | BoundState::Upper))
+                .map(|(i, _)| i).collect();
             prop_assert_eq!(saturated, on_bound);
         }
     }

@@ -837,7 +837,11 @@ fn param_map_round_trip_with_motor_positions() {
     let (params, _) = load(&full_guppy_map());
     let map = params.to_param_map();
     for (name, value) in full_guppy_map().iter() {
-        assert_eq!(map.get(name), Some(value), "{name}: the map written holds the map read");
+        assert_eq!(
+            map.get(name),
+            Some(value),
+            "{name}: the map written holds the map read"
+        );
     }
     let (again, _) = load(&map);
     assert_eq!(again, params);

@@ -70,6 +70,7 @@ pub mod model;
 pub mod odometry;
 pub mod open_loop;
 pub mod rng;
+pub mod scenario;
 pub mod simulator;
 pub mod thrusters;
 pub mod vehicles;

@@ -12,9 +12,14 @@
 //!
 //! Default figures, 1-sigma, chosen as typical of a small-ROV fusion (a DVL good to about
 //! 1 cm/s, a pressure sensor to about 1 cm of depth, a MEMS AHRS to a few tenths of a degree):
-//! position white noise 1 cm per axis, horizontal drift 2 cm with a 60 s correlation time
-//! (so about 3 cm of wander over a minute), roll and pitch 0.1 deg, yaw 0.3 deg, linear
+//! position white noise 1 cm per axis, horizontal drift 5 mm with a 60 s correlation time,
+//! roll and pitch 0.1 deg, yaw 0.3 deg, linear
 //! velocity 1 cm/s, angular velocity 0.002 rad/s (0.11 deg/s); 50 Hz, 20 ms latency.
+//!
+//! The drift figure is for station keeping: integrating 1 cm/s of white DVL velocity noise at
+//! 10 Hz for a minute wanders about 2.5 mm (0.01 m/s x sqrt(60 s x 0.1 s)), so 5 mm with a
+//! 60 s correlation time leaves margin for a small velocity bias. A vehicle that travels far
+//! drifts more (about 1 % of the distance for a DVL); raise it for such runs.
 //!
 //! A sample's stamp is the time the state refers to; it becomes readable `latency` later.
 
@@ -40,7 +45,7 @@ pub struct OdometrySettings {
     /// White position noise per world axis x, y, z (m). Default 0.01 each.
     pub position_noise_m: Vector3<f64>,
     /// Stationary standard deviation of the horizontal position drift (m), per world x and y.
-    /// Default 0.02.
+    /// Default 0.005 (5 mm).
     pub position_drift_sigma_m: f64,
     /// Correlation time of the horizontal drift (s), > 0. Default 60 s.
     pub position_drift_time_constant_s: f64,
@@ -58,7 +63,7 @@ impl Default for OdometrySettings {
             rate_hz: 50.0,
             latency_s: 0.02,
             position_noise_m: Vector3::repeat(0.01),
-            position_drift_sigma_m: 0.02,
+            position_drift_sigma_m: 0.005,
             position_drift_time_constant_s: 60.0,
             attitude_noise_rad: Vector3::new(0.1, 0.1, 0.3).map(f64::to_radians),
             linear_velocity_noise_m_s: Vector3::repeat(0.01),

@@ -13,6 +13,7 @@ use std::time::Instant;
 
 use anyhow::Context;
 use guppy_sim::open_loop::{parse_force_csv, simulate_open_loop, write_open_loop_csv};
+use guppy_sim::scenario::{self, ScenarioKind};
 use guppy_sim::{SimConfig, SimError, SimVehicle, Simulator, load_sim_file};
 use nalgebra::Vector3;
 
@@ -37,6 +38,22 @@ pub struct Args {
     /// Simulated seconds per vehicle for --bench.
     #[arg(long, value_name = "S", default_value_t = 120.0, requires = "bench")]
     bench_seconds: f64,
+    /// Controller params file for the closed-loop scenarios (default: the vehicle's shipped
+    /// params, config/guppy.yaml or config/bluerov2_heavy.yaml).
+    #[arg(long, value_name = "FILE")]
+    params: Option<PathBuf>,
+    /// Run only this scenario (hold, steps, release, square, tilt, saturation, thruster-out).
+    #[arg(long, value_name = "NAME")]
+    scenario: Option<String>,
+    /// Seed of the simulation's randomness (sensor noise, current variation).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Directory for the report (index.html with SVG plots, metrics.json).
+    #[arg(long, value_name = "DIR", default_value = "report")]
+    report: PathBuf,
+    /// Print the metrics JSON on stdout instead of the table.
+    #[arg(long)]
+    json: bool,
 }
 
 /// A built-in simulated vehicle, by its command-line name.
@@ -50,6 +67,13 @@ enum VehicleName {
 }
 
 impl VehicleName {
+    fn controller(self) -> crate::vehicles::Vehicle {
+        match self {
+            Self::Guppy => crate::vehicles::Vehicle::Guppy,
+            Self::Bluerov2Heavy => crate::vehicles::Vehicle::Bluerov2Heavy,
+        }
+    }
+
     fn vehicle(self) -> SimVehicle {
         match self {
             Self::Guppy => SimVehicle::Guppy,
@@ -73,12 +97,92 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         };
         return open_loop(&name, &config, input);
     }
-    Err(InputError(
-        "the closed-loop scenarios are not available yet: use --open-loop FILE.csv or --bench"
-            .to_owned(),
-    )
-    .into())
+    scenarios(&args)
 }
+
+/// The closed-loop scenarios: a table (or JSON), the report, and an error if any threshold
+/// fails.
+fn scenarios(args: &Args) -> anyhow::Result<()> {
+    let kinds = match &args.scenario {
+        None => ScenarioKind::ALL.to_vec(),
+        Some(name) => vec![ScenarioKind::from_name(name).ok_or_else(|| {
+            let names: Vec<&str> = ScenarioKind::ALL.iter().map(|k| k.name()).collect();
+            InputError(format!(
+                "unknown scenario {name:?}: one of {}",
+                names.join(", ")
+            ))
+        })?],
+    };
+    let vehicle = args.vehicle.unwrap_or(VehicleName::Guppy);
+    let (vehicle_name, mut sim_config) = match &args.model {
+        Some(path) => (path.display().to_string(), load_model(path)?),
+        None => (
+            vehicle.vehicle().name().to_owned(),
+            builtin(vehicle.vehicle())?,
+        ),
+    };
+    if let Some(seed) = args.seed {
+        sim_config.seed = seed;
+    }
+    let params = match &args.params {
+        Some(path) => crate::vehicles::load(path, guppy_config::DEFAULT_NODE_NAME)?.params,
+        None => vehicle.controller().params()?.params,
+    };
+    let mut results = Vec::new();
+    for kind in kinds {
+        if !args.json {
+            eprintln!(
+                "running {} on {vehicle_name}: {}",
+                kind.name(),
+                kind.description()
+            );
+        }
+        let started = Instant::now();
+        let result = scenario::run(kind, &vehicle_name, &params, &sim_config)
+            .with_context(|| format!("scenario {}", kind.name()))?;
+        if !args.json {
+            eprintln!(
+                "  {} in {:.1} s",
+                if result.pass() { "pass" } else { "FAIL" },
+                started.elapsed().as_secs_f64()
+            );
+        }
+        results.push(result);
+    }
+    let json = crate::sim_report::metrics_json(&results);
+    crate::sim_report::write_report(&args.report, &results, &json)
+        .with_context(|| format!("writing the report to {}", args.report.display()))?;
+    let mut out = std::io::stdout().lock();
+    if args.json {
+        serde_json::to_writer_pretty(&mut out, &json)?;
+        writeln!(out)?;
+    } else {
+        crate::sim_report::print_table(&mut out, &results)?;
+        writeln!(out, "report: {}", args.report.join("index.html").display())?;
+    }
+    let failed: Vec<&str> = results
+        .iter()
+        .filter(|r| !r.pass())
+        .map(|r| r.kind.name())
+        .collect();
+    if failed.is_empty() {
+        Ok(())
+    } else {
+        Err(ThresholdsFailed(failed.join(", ")).into())
+    }
+}
+
+/// Some scenario missed a threshold (exit status 1).
+#[derive(Debug)]
+pub struct ThresholdsFailed(String);
+
+impl std::fmt::Display for ThresholdsFailed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "thresholds failed in: {}", self.0)
+    }
+}
+
+impl std::error::Error for ThresholdsFailed {}
 
 fn builtin(vehicle: SimVehicle) -> anyhow::Result<SimConfig> {
     Ok(vehicle

@@ -1,0 +1,769 @@
+//! Closed-loop scenarios: the controller against the simulated vehicle, with named metrics and
+//! thresholds.
+//!
+//! Each tick of the loop: the controller reads the latest odometry the sensor has delivered
+//! (50 Hz, 20 ms late, noisy), ticks at its `dt_us`, and its throttles go to the simulated board
+//! at `can_tx_hz` (100 Hz, like the CAN interface); the board updates the ESC PWM at 50 Hz and
+//! the thrust follows through the T200 curve and a first-order lag. Metrics use the true state.
+//! Everything is deterministic from the seed.
+
+use crate::{CurrentSettings, SimConfig, SimError, Simulator};
+use guppy_control::controller::{ChassisController, Inputs, Odometry, Outputs};
+use guppy_control::params::ChassisControllerParams;
+use guppy_control::station_keeping::{HoldCommand, HoldType, Pose};
+use nalgebra::{UnitQuaternion, Vector3, Vector6};
+
+/// Rate at which throttles go to the board, Hz (the CAN interface's default `can_tx_hz`).
+pub const CAN_TX_HZ: f64 = 100.0;
+/// Rate at which the trace is sampled, Hz.
+pub const TRACE_HZ: f64 = 50.0;
+
+/// The scenarios.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ScenarioKind {
+    /// 60 s station keeping in a 0.1 m/s cross current with odometry noise.
+    Hold,
+    /// Velocity steps on surge, sway, heave and yaw.
+    Steps,
+    /// Drive at 0.3 m/s, release to zero: how far the vehicle is pulled back after stopping.
+    Release,
+    /// A 2 m square of GLOBAL hold-pose waypoints at fixed intervals.
+    Square,
+    /// Hold position and depth with 30 degrees of roll, then of pitch.
+    Tilt,
+    /// A command beyond the thrusters' reach.
+    Saturation,
+    /// One simulated thruster dead: unaware, then with it in `disabled_motors`.
+    ThrusterOut,
+}
+
+impl ScenarioKind {
+    /// Every scenario, in report order.
+    pub const ALL: [ScenarioKind; 7] = [
+        Self::Hold,
+        Self::Steps,
+        Self::Release,
+        Self::Square,
+        Self::Tilt,
+        Self::Saturation,
+        Self::ThrusterOut,
+    ];
+
+    /// Its name on the command line and in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Hold => "hold",
+            Self::Steps => "steps",
+            Self::Release => "release",
+            Self::Square => "square",
+            Self::Tilt => "tilt",
+            Self::Saturation => "saturation",
+            Self::ThrusterOut => "thruster-out",
+        }
+    }
+
+    /// From its name.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|s| s.name() == name)
+    }
+
+    /// One line on what it does.
+    pub fn description(self) -> &'static str {
+        match self {
+            Self::Hold => "60 s station keeping in a 0.1 m/s cross current, noisy odometry",
+            Self::Steps => {
+                "velocity steps: surge 0.3 m/s, sway 0.2 m/s, heave 0.2 m/s, yaw 0.3 rad/s"
+            }
+            Self::Release => "drive at 0.3 m/s for 10 s, release the stick, hold 10 s",
+            Self::Square => "2 m square of GLOBAL hold-pose waypoints, 0.5 m every 4 s",
+            Self::Tilt => "hold position and depth at 30 deg roll, then 30 deg pitch",
+            Self::Saturation => "command 3 m/s surge and 2 rad/s yaw, far beyond reach",
+            Self::ThrusterOut => {
+                "hold 30 s with the front vertical thruster dead: unaware, then disabled"
+            }
+        }
+    }
+}
+
+/// How a metric is judged.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Threshold {
+    /// Passes when the value is at most this.
+    AtMost(f64),
+    /// Passes when the value is at least this.
+    AtLeast(f64),
+}
+
+impl Threshold {
+    /// Whether `value` passes.
+    pub fn passes(self, value: f64) -> bool {
+        match self {
+            Self::AtMost(limit) => value <= limit,
+            Self::AtLeast(limit) => value >= limit,
+        }
+    }
+}
+
+/// One named measurement of a scenario.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Metric {
+    /// Name, with its unit as a suffix (`_m`, `_deg`, `_s`, `_pct`).
+    pub name: String,
+    /// The measured value.
+    pub value: f64,
+    /// The threshold, if the metric is judged.
+    pub threshold: Option<Threshold>,
+}
+
+impl Metric {
+    fn judged(name: impl Into<String>, value: f64, threshold: Threshold) -> Self {
+        Self {
+            name: name.into(),
+            value,
+            threshold: Some(threshold),
+        }
+    }
+
+    fn reported(name: impl Into<String>, value: f64) -> Self {
+        Self {
+            name: name.into(),
+            value,
+            threshold: None,
+        }
+    }
+
+    /// Whether it passes (a metric without threshold always does; NaN never does).
+    pub fn passes(&self) -> bool {
+        self.threshold.is_none_or(|t| t.passes(self.value))
+    }
+}
+
+/// One sample of a run's trace (at [`TRACE_HZ`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sample {
+    /// Simulated time (s).
+    pub t: f64,
+    /// True position, world ENU (m).
+    pub position: Vector3<f64>,
+    /// True attitude as roll, pitch, yaw (deg).
+    pub rpy_deg: Vector3<f64>,
+    /// The controller's hold target position, world (m).
+    pub target_position: Vector3<f64>,
+    /// The hold target attitude as roll, pitch, yaw (deg).
+    pub target_rpy_deg: Vector3<f64>,
+    /// True body twist (m/s, rad/s).
+    pub twist: Vector6<f64>,
+    /// Commanded body twist (m/s, rad/s).
+    pub command: Vector6<f64>,
+    /// Thrust the controller allocated per motor (N).
+    pub thrust: Vec<f64>,
+    /// Thrust the simulated thrusters applied per motor (N).
+    pub applied_thrust: Vec<f64>,
+    /// Whether the allocation saturated.
+    pub saturated: bool,
+    /// Desired body wrench (N, N m).
+    pub desired_wrench: Vector6<f64>,
+    /// Wrench of the allocated thrusts (N, N m).
+    pub achieved_wrench: Vector6<f64>,
+}
+
+/// The trace of one closed-loop run.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct Trace {
+    /// Label of the run (a scenario may have several).
+    pub label: String,
+    /// Samples in time order.
+    pub samples: Vec<Sample>,
+    /// Lower thrust bound per motor (N).
+    pub lower: Vec<f64>,
+    /// Upper thrust bound per motor (N).
+    pub upper: Vec<f64>,
+}
+
+/// A scenario's outcome.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ScenarioResult {
+    /// The scenario.
+    pub kind: ScenarioKind,
+    /// The vehicle's name.
+    pub vehicle: String,
+    /// Its metrics.
+    pub metrics: Vec<Metric>,
+    /// Its runs' traces.
+    pub traces: Vec<Trace>,
+}
+
+impl ScenarioResult {
+    /// Whether every metric passes.
+    pub fn pass(&self) -> bool {
+        self.metrics.iter().all(Metric::passes)
+    }
+}
+
+/// The controller and the simulator, ticking together.
+pub struct ClosedLoop {
+    sim: Simulator,
+    controller: ChassisController,
+    /// Physics steps per controller tick.
+    steps_per_tick: u64,
+    /// Controller ticks per CAN transmission.
+    ticks_per_tx: u64,
+    /// Controller ticks per trace sample.
+    ticks_per_sample: u64,
+    tick: u64,
+    /// Commanded body twist (m/s, rad/s), like /cmd_vel.
+    pub command: Vector6<f64>,
+    pending_hold: Option<HoldCommand>,
+    trace: Trace,
+    last: Option<Outputs>,
+}
+
+impl ClosedLoop {
+    /// The controller built from `params` driving the simulator built from `sim_config`.
+    pub fn new(params: &ChassisControllerParams, sim_config: &SimConfig) -> Result<Self, SimError> {
+        let sim = Simulator::new(sim_config)?;
+        let controller =
+            ChassisController::new(params).map_err(|e| SimError::InvalidParameter {
+                name: "controller params".to_owned(),
+                value: String::new(),
+                rule: e.to_string(),
+            })?;
+        if controller.motor_count() != sim.motor_count() {
+            return Err(SimError::InvalidParameter {
+                name: "motor count".to_owned(),
+                value: format!("{} vs {}", controller.motor_count(), sim.motor_count()),
+                rule: "the controller's params and the simulated vehicle must have the same motors"
+                    .to_owned(),
+            });
+        }
+        let tick_ns = u64::from(params.dt_us) * 1000;
+        let step_ns = sim.dt_ns();
+        if !tick_ns.is_multiple_of(step_ns) {
+            return Err(SimError::InvalidParameter {
+                name: "dt_us".to_owned(),
+                value: params.dt_us.to_string(),
+                rule: format!(
+                    "the control period must be a multiple of the {step_ns} ns physics step"
+                ),
+            });
+        }
+        let tick_s = tick_ns as f64 * 1e-9;
+        Ok(Self {
+            steps_per_tick: tick_ns / step_ns,
+            ticks_per_tx: ((1.0 / CAN_TX_HZ) / tick_s).round().max(1.0) as u64,
+            ticks_per_sample: ((1.0 / TRACE_HZ) / tick_s).round().max(1.0) as u64,
+            tick: 0,
+            command: Vector6::zeros(),
+            pending_hold: None,
+            trace: Trace {
+                label: String::new(),
+                samples: Vec::new(),
+                lower: params.motor_lower_bounds.iter().copied().collect(),
+                upper: params.motor_upper_bounds.iter().copied().collect(),
+            },
+            last: None,
+            sim,
+            controller,
+        })
+    }
+
+    /// The simulator (true state, thrusters, failures).
+    pub fn sim(&mut self) -> &mut Simulator {
+        &mut self.sim
+    }
+
+    /// The controller.
+    pub fn controller(&mut self) -> &mut ChassisController {
+        &mut self.controller
+    }
+
+    /// Simulated time (s).
+    pub fn time_s(&self) -> f64 {
+        self.sim.time_s()
+    }
+
+    /// The last tick's outputs.
+    pub fn last_outputs(&self) -> Option<&Outputs> {
+        self.last.as_ref()
+    }
+
+    /// Sends a SetHoldPose request, applied at the next tick.
+    pub fn request_hold(&mut self, command: HoldCommand) {
+        self.pending_hold = Some(command);
+    }
+
+    /// Runs until simulated time `t_end_s`, calling `each_tick` after every controller tick.
+    pub fn run_until(
+        &mut self,
+        t_end_s: f64,
+        mut each_tick: impl FnMut(&Self, &Outputs),
+    ) -> Result<(), SimError> {
+        while self.sim.time_s() < t_end_s - 1e-12 {
+            let outputs = self.tick()?;
+            each_tick(self, &outputs);
+        }
+        Ok(())
+    }
+
+    /// One controller tick and the physics steps it spans.
+    pub fn tick(&mut self) -> Result<Outputs, SimError> {
+        let tick_s = self.steps_per_tick as f64 * self.sim.dt_s();
+        let inputs = match self.sim.latest_odometry() {
+            Some(odometry) => Inputs {
+                command: self.command,
+                odometry: Odometry {
+                    position: odometry.position_world_m,
+                    orientation: *odometry.orientation.quaternion(),
+                    twist: odometry.twist_body,
+                },
+                enabled: true,
+                hold_command: self.pending_hold.take(),
+            },
+            // No odometry yet: the node would not enable the controller.
+            None => Inputs::default(),
+        };
+        let outputs = self.controller.tick(&inputs, tick_s);
+        if self.tick.is_multiple_of(self.ticks_per_tx) {
+            self.sim.send_throttles(outputs.throttle())?;
+        }
+        if self.tick.is_multiple_of(self.ticks_per_sample) {
+            self.record(&outputs);
+        }
+        for _ in 0..self.steps_per_tick {
+            self.sim.step()?;
+        }
+        self.tick += 1;
+        self.last = Some(outputs);
+        Ok(outputs)
+    }
+
+    fn record(&mut self, outputs: &Outputs) {
+        let body = self.sim.body();
+        let target = outputs.hold_target;
+        self.trace.samples.push(Sample {
+            t: self.sim.time_s(),
+            position: body.position_world_m,
+            rpy_deg: rpy_deg(&body.orientation),
+            target_position: target.position,
+            target_rpy_deg: rpy_deg(&target.orientation),
+            twist: body.twist_body,
+            command: self.command,
+            thrust: outputs.thrust().to_vec(),
+            applied_thrust: self.sim.applied_thrust_n().to_vec(),
+            saturated: outputs.allocation.any_saturated(),
+            desired_wrench: outputs.wrench,
+            achieved_wrench: outputs.allocation.achieved,
+        });
+    }
+
+    /// The trace so far, labelled.
+    pub fn into_trace(self, label: &str) -> Trace {
+        Trace {
+            label: label.to_owned(),
+            ..self.trace
+        }
+    }
+}
+
+fn rpy_deg(q: &UnitQuaternion<f64>) -> Vector3<f64> {
+    let (r, p, y) = q.euler_angles();
+    Vector3::new(r, p, y).map(f64::to_degrees)
+}
+
+fn rms(values: impl Iterator<Item = f64>) -> f64 {
+    let (sum, count) = values.fold((0.0, 0usize), |(s, c), v| (s + v * v, c + 1));
+    if count == 0 {
+        f64::NAN
+    } else {
+        (sum / count as f64).sqrt()
+    }
+}
+
+fn max(values: impl Iterator<Item = f64>) -> f64 {
+    values.fold(f64::NAN, f64::max)
+}
+
+fn pose(position: Vector3<f64>, roll_deg: f64, pitch_deg: f64, yaw_deg: f64) -> Pose {
+    Pose {
+        position,
+        orientation: UnitQuaternion::from_euler_angles(
+            roll_deg.to_radians(),
+            pitch_deg.to_radians(),
+            yaw_deg.to_radians(),
+        ),
+    }
+}
+
+fn global(target: Pose) -> HoldCommand {
+    HoldCommand {
+        kind: HoldType::Global,
+        pose: target,
+    }
+}
+
+/// Attitude error (deg) between the true attitude and a target.
+fn attitude_error_deg(truth: &UnitQuaternion<f64>, target: &UnitQuaternion<f64>) -> f64 {
+    truth.angle_to(target).to_degrees()
+}
+
+/// Runs `kind` with the controller `params` on the simulated vehicle `sim_config`.
+pub fn run(
+    kind: ScenarioKind,
+    vehicle: &str,
+    params: &ChassisControllerParams,
+    sim_config: &SimConfig,
+) -> Result<ScenarioResult, SimError> {
+    let (metrics, traces) = match kind {
+        ScenarioKind::Hold => hold(params, sim_config)?,
+        ScenarioKind::Steps => steps(params, sim_config)?,
+        ScenarioKind::Release => release(params, sim_config)?,
+        ScenarioKind::Square => square(params, sim_config)?,
+        ScenarioKind::Tilt => tilt(params, sim_config)?,
+        ScenarioKind::Saturation => saturation(params, sim_config)?,
+        ScenarioKind::ThrusterOut => thruster_out(params, sim_config)?,
+    };
+    Ok(ScenarioResult {
+        kind,
+        vehicle: vehicle.to_owned(),
+        metrics,
+        traces,
+    })
+}
+
+type Outcome = (Vec<Metric>, Vec<Trace>);
+
+/// Settling time before a scenario starts measuring (s): the first odometry arrives, the
+/// controller enables and takes hold.
+const SETTLE_S: f64 = 5.0;
+
+fn cross_current(config: &SimConfig) -> SimConfig {
+    let mut config = config.clone();
+    config.current = CurrentSettings {
+        velocity_world_m_s: Vector3::new(0.0, 0.1, 0.0),
+        ..config.current
+    };
+    config
+}
+
+/// Station keeping errors of a held run from `from_s` on: RMS and max position error (m), RMS
+/// attitude error (deg), against the fixed hold pose `target`.
+fn hold_errors(trace: &Trace, target: &Pose, from_s: f64) -> (f64, f64, f64) {
+    let held = trace.samples.iter().filter(|s| s.t >= from_s);
+    let position = held.clone().map(|s| (s.position - target.position).norm());
+    let attitude = held.map(|s| {
+        let truth = UnitQuaternion::from_euler_angles(
+            s.rpy_deg.x.to_radians(),
+            s.rpy_deg.y.to_radians(),
+            s.rpy_deg.z.to_radians(),
+        );
+        attitude_error_deg(&truth, &target.orientation)
+    });
+    (rms(position.clone()), max(position), rms(attitude))
+}
+
+fn hold(params: &ChassisControllerParams, config: &SimConfig) -> Result<Outcome, SimError> {
+    let mut cl = ClosedLoop::new(params, &cross_current(config))?;
+    let target = pose(Vector3::zeros(), 0.0, 0.0, 0.0);
+    cl.request_hold(global(target));
+    cl.run_until(SETTLE_S + 60.0, |_, _| {})?;
+    let trace = cl.into_trace("hold");
+    let (rms_position, max_position, rms_attitude) = hold_errors(&trace, &target, SETTLE_S);
+    let metrics = vec![
+        Metric::judged(
+            "rms_position_error_m",
+            rms_position,
+            Threshold::AtMost(0.03),
+        ),
+        Metric::judged(
+            "max_position_error_m",
+            max_position,
+            Threshold::AtMost(0.10),
+        ),
+        Metric::judged(
+            "rms_attitude_error_deg",
+            rms_attitude,
+            Threshold::AtMost(1.0),
+        ),
+    ];
+    Ok((metrics, vec![trace]))
+}
+
+/// One velocity step: rise time 10-90 % (s), overshoot (% of the step), steady-state error
+/// (% of the step, mean over the step's last 3 s).
+fn step_response(
+    trace: &Trace,
+    axis: usize,
+    start_s: f64,
+    end_s: f64,
+    target: f64,
+) -> (f64, f64, f64) {
+    let samples: Vec<(f64, f64)> = trace
+        .samples
+        .iter()
+        .filter(|s| s.t >= start_s && s.t < end_s)
+        .map(|s| (s.t - start_s, s.twist[axis] / target))
+        .collect();
+    let crossing = |level: f64| samples.iter().find(|(_, v)| *v >= level).map(|(t, _)| *t);
+    let rise = match (crossing(0.1), crossing(0.9)) {
+        (Some(t10), Some(t90)) => t90 - t10,
+        _ => f64::INFINITY,
+    };
+    let overshoot = (max(samples.iter().map(|(_, v)| *v)) - 1.0).max(0.0) * 100.0;
+    let tail: Vec<f64> = samples
+        .iter()
+        .filter(|(t, _)| *t >= end_s - start_s - 3.0)
+        .map(|(_, v)| *v)
+        .collect();
+    let mean = tail.iter().sum::<f64>() / tail.len().max(1) as f64;
+    (rise, overshoot, (mean - 1.0).abs() * 100.0)
+}
+
+fn steps(params: &ChassisControllerParams, config: &SimConfig) -> Result<Outcome, SimError> {
+    let mut cl = ClosedLoop::new(params, config)?;
+    cl.run_until(SETTLE_S, |_, _| {})?;
+    let plan = [
+        ("surge", 0, 0.3),
+        ("sway", 1, 0.2),
+        ("heave", 2, 0.2),
+        ("yaw", 5, 0.3),
+    ];
+    let (on_s, off_s) = (10.0, 6.0);
+    let mut windows = Vec::new();
+    for (name, axis, value) in plan {
+        let start = cl.time_s();
+        cl.command = Vector6::zeros();
+        cl.command[axis] = value;
+        cl.run_until(start + on_s, |_, _| {})?;
+        cl.command = Vector6::zeros();
+        cl.run_until(start + on_s + off_s, |_, _| {})?;
+        windows.push((name, axis, value, start, start + on_s));
+    }
+    let trace = cl.into_trace("steps");
+    let mut metrics = Vec::new();
+    for (name, axis, value, start, end) in windows {
+        let (rise, overshoot, error) = step_response(&trace, axis, start, end, value);
+        metrics.push(Metric::judged(
+            format!("{name}_rise_time_s"),
+            rise,
+            Threshold::AtMost(3.0),
+        ));
+        metrics.push(Metric::judged(
+            format!("{name}_overshoot_pct"),
+            overshoot,
+            Threshold::AtMost(10.0),
+        ));
+        metrics.push(Metric::judged(
+            format!("{name}_steady_state_error_pct"),
+            error,
+            Threshold::AtMost(2.0),
+        ));
+    }
+    Ok((metrics, vec![trace]))
+}
+
+fn release(params: &ChassisControllerParams, config: &SimConfig) -> Result<Outcome, SimError> {
+    let mut cl = ClosedLoop::new(params, config)?;
+    cl.run_until(SETTLE_S, |_, _| {})?;
+    cl.command[0] = 0.3;
+    cl.run_until(SETTLE_S + 10.0, |_, _| {})?;
+    let release_x = cl.sim().body().position_world_m.x;
+    cl.command = Vector6::zeros();
+    cl.run_until(SETTLE_S + 25.0, |_, _| {})?;
+    let trace = cl.into_trace("release");
+    let after: Vec<&Sample> = trace
+        .samples
+        .iter()
+        .filter(|s| s.t >= SETTLE_S + 10.0)
+        .collect();
+    let peak = max(after.iter().map(|s| s.position.x));
+    let end = after.last().map_or(f64::NAN, |s| s.position.x);
+    let metrics = vec![
+        Metric::judged(
+            "pulled_back_m",
+            (peak - end).max(0.0),
+            Threshold::AtMost(0.03),
+        ),
+        Metric::reported("stopping_distance_m", peak - release_x),
+    ];
+    Ok((metrics, vec![trace]))
+}
+
+fn square(params: &ChassisControllerParams, config: &SimConfig) -> Result<Outcome, SimError> {
+    let mut cl = ClosedLoop::new(params, config)?;
+    cl.run_until(SETTLE_S, |_, _| {})?;
+    let corners = [
+        Vector3::new(0.0, 0.0, 0.0),
+        Vector3::new(2.0, 0.0, 0.0),
+        Vector3::new(2.0, 2.0, 0.0),
+        Vector3::new(0.0, 2.0, 0.0),
+        Vector3::new(0.0, 0.0, 0.0),
+    ];
+    let (per_side, interval_s) = (4, 4.0);
+    let start = cl.time_s();
+    let mut waypoint_time = start;
+    for side in corners.windows(2) {
+        for k in 1..=per_side {
+            let point = side[0] + (side[1] - side[0]) * (k as f64 / per_side as f64);
+            cl.request_hold(global(pose(point, 0.0, 0.0, 0.0)));
+            waypoint_time += interval_s;
+            cl.run_until(waypoint_time, |_, _| {})?;
+        }
+    }
+    let last_issued = waypoint_time - interval_s;
+    cl.run_until(waypoint_time + 15.0, |_, _| {})?;
+    let trace = cl.into_trace("square");
+    let cross_track = |p: &Vector3<f64>| {
+        corners
+            .windows(2)
+            .map(|side| distance_to_segment(p, &side[0], &side[1]))
+            .fold(f64::INFINITY, f64::min)
+    };
+    let during: Vec<&Sample> = trace.samples.iter().filter(|s| s.t >= start).collect();
+    let errors = during.iter().map(|s| cross_track(&s.position));
+    // Done when within 10 cm of the last waypoint and staying there.
+    let completion = during
+        .iter()
+        .rev()
+        .take_while(|s| s.position.norm() <= 0.10)
+        .last()
+        .filter(|s| s.t >= last_issued)
+        .map_or(f64::INFINITY, |s| s.t - start);
+    let metrics = vec![
+        Metric::judged(
+            "max_cross_track_error_m",
+            max(errors.clone()),
+            Threshold::AtMost(0.25),
+        ),
+        Metric::judged(
+            "rms_cross_track_error_m",
+            rms(errors),
+            Threshold::AtMost(0.10),
+        ),
+        Metric::judged("completion_time_s", completion, Threshold::AtMost(80.0)),
+    ];
+    Ok((metrics, vec![trace]))
+}
+
+fn distance_to_segment(p: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
+    let ab = b - a;
+    let t = ((p - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
+    (p - (a + ab * t)).norm()
+}
+
+fn tilt(params: &ChassisControllerParams, config: &SimConfig) -> Result<Outcome, SimError> {
+    let mut cl = ClosedLoop::new(params, config)?;
+    let origin = Vector3::zeros();
+    cl.request_hold(global(pose(origin, 0.0, 0.0, 0.0)));
+    cl.run_until(SETTLE_S, |_, _| {})?;
+    let phases = [(30.0, 0.0), (0.0, 0.0), (0.0, 30.0), (0.0, 0.0)];
+    let mut attitude_errors = Vec::new();
+    for (k, (roll, pitch)) in phases.iter().enumerate() {
+        let target = pose(origin, *roll, *pitch, 0.0);
+        cl.request_hold(global(target));
+        let phase_start = SETTLE_S + 15.0 * k as f64;
+        cl.run_until(phase_start + 15.0, |_, _| {})?;
+        let body = cl.sim().body().orientation;
+        attitude_errors.push(attitude_error_deg(&body, &target.orientation));
+    }
+    let trace = cl.into_trace("tilt");
+    let depth = trace
+        .samples
+        .iter()
+        .filter(|s| s.t >= SETTLE_S)
+        .map(|s| s.position.z.abs());
+    let metrics = vec![
+        Metric::judged("max_depth_error_m", max(depth), Threshold::AtMost(0.05)),
+        Metric::judged(
+            "roll_30_attitude_error_deg",
+            attitude_errors[0],
+            Threshold::AtMost(2.0),
+        ),
+        Metric::judged(
+            "pitch_30_attitude_error_deg",
+            attitude_errors[2],
+            Threshold::AtMost(2.0),
+        ),
+    ];
+    Ok((metrics, vec![trace]))
+}
+
+fn saturation(params: &ChassisControllerParams, config: &SimConfig) -> Result<Outcome, SimError> {
+    let mut cl = ClosedLoop::new(params, config)?;
+    cl.run_until(SETTLE_S, |_, _| {})?;
+    cl.command = Vector6::new(3.0, 0.0, 0.0, 0.0, 0.0, 2.0);
+    let mut angles = Vec::new();
+    let mut ticks = 0usize;
+    let mut saturated = 0usize;
+    cl.run_until(SETTLE_S + 10.0, |_, out| {
+        ticks += 1;
+        if out.allocation.any_saturated() {
+            saturated += 1;
+            let (desired, achieved) = (out.wrench, out.allocation.achieved);
+            let cosine = desired.dot(&achieved) / (desired.norm() * achieved.norm());
+            angles.push(cosine.clamp(-1.0, 1.0).acos().to_degrees());
+        }
+    })?;
+    cl.command = Vector6::zeros();
+    cl.run_until(SETTLE_S + 20.0, |_, _| {})?;
+    let trace = cl.into_trace("saturation");
+    let mean_angle = angles.iter().sum::<f64>() / angles.len().max(1) as f64;
+    let metrics = vec![
+        Metric::judged(
+            "saturated_fraction",
+            saturated as f64 / ticks.max(1) as f64,
+            Threshold::AtLeast(0.5),
+        ),
+        Metric::judged(
+            "mean_wrench_direction_error_deg",
+            mean_angle,
+            Threshold::AtMost(30.0),
+        ),
+        Metric::reported(
+            "max_wrench_direction_error_deg",
+            max(angles.iter().copied()),
+        ),
+    ];
+    Ok((metrics, vec![trace]))
+}
+
+fn thruster_out(params: &ChassisControllerParams, config: &SimConfig) -> Result<Outcome, SimError> {
+    const DEAD: usize = 4;
+    let target = pose(Vector3::zeros(), 0.0, 0.0, 0.0);
+    let mut results = Vec::new();
+    for aware in [false, true] {
+        let mut p = params.clone();
+        if aware {
+            p.disabled_motors = vec![DEAD];
+        }
+        let mut cl = ClosedLoop::new(&p, &cross_current(config))?;
+        cl.sim().set_motor_failed(DEAD, true)?;
+        cl.request_hold(global(target));
+        cl.run_until(SETTLE_S + 30.0, |_, _| {})?;
+        let trace = cl.into_trace(if aware { "disabled" } else { "unaware" });
+        let errors = hold_errors(&trace, &target, SETTLE_S);
+        results.push((errors, trace));
+    }
+    let ((unaware_rms, unaware_max, unaware_att), _) = &results[0];
+    let ((aware_rms, aware_max, aware_att), _) = &results[1];
+    let metrics = vec![
+        Metric::reported("unaware_rms_position_error_m", *unaware_rms),
+        Metric::reported("unaware_max_position_error_m", *unaware_max),
+        Metric::reported("unaware_rms_attitude_error_deg", *unaware_att),
+        Metric::judged(
+            "disabled_rms_position_error_m",
+            *aware_rms,
+            Threshold::AtMost(0.05),
+        ),
+        Metric::judged(
+            "disabled_max_position_error_m",
+            *aware_max,
+            Threshold::AtMost(0.15),
+        ),
+        Metric::judged(
+            "disabled_rms_attitude_error_deg",
+            *aware_att,
+            Threshold::AtMost(2.0),
+        ),
+    ];
+    Ok((metrics, results.into_iter().map(|(_, t)| t).collect()))
+}
