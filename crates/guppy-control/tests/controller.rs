@@ -4,45 +4,16 @@ use guppy_control::allocation::AllocationStatus;
 use guppy_control::controller::{
     ChassisController, Fault, InputField, Inputs, MAX_TICK_DT_S, Odometry, Outputs,
 };
-use guppy_control::geometry::MotorPose;
 use guppy_control::params::{ChassisControllerParams, PidGains};
 use guppy_control::station_keeping::{HoldCommand, HoldType, Pose};
 use guppy_control::thruster::ThrusterModel;
-use nalgebra::{DVector, Quaternion, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{Quaternion, UnitQuaternion, Vector3, Vector6};
 use proptest::prelude::*;
 
-const GRAVITY: f64 = 9.80665;
+mod common;
+use common::guppy_params;
 
-/// Guppy's geometry and mass properties (reference/guppy.md), CoB 8 cm above the CM.
-fn guppy_params() -> ChassisControllerParams {
-    let rows = [
-        [0.2789, 0.2461, -0.0191, 0.0, -45.0],
-        [0.2789, -0.2461, -0.0191, 0.0, 45.0],
-        [-0.2789, -0.2461, -0.0191, 0.0, 135.0],
-        [-0.2789, 0.2461, -0.0191, 0.0, -135.0],
-        [0.290, 0.0, -0.0243, -90.0, 0.0],
-        [0.0, -0.2649, -0.0243, -90.0, 0.0],
-        [-0.290, 0.0, -0.0243, -90.0, 0.0],
-        [0.0, 0.2649, -0.0243, -90.0, 0.0],
-    ];
-    let poses = rows.iter().map(|r| MotorPose::from_row(*r)).collect();
-    let mut p = ChassisControllerParams::from_motor_poses(
-        poses,
-        DVector::repeat(8, -49.382),
-        DVector::repeat(8, 64.23356),
-    );
-    p.robot_mass = 35.0;
-    p.robot_volume = 0.03963;
-    p.center_of_buoyancy = Vector3::new(0.0, 0.0, 0.08);
-    p.supply_voltage = 20.0;
-    p.pid_gains_vel_linear = PidGains::new(100.0, 0.0, 0.0);
-    p.pid_gains_vel_angular = PidGains::new(20.0, 0.0, 0.0);
-    p.pid_gains_pose_linear = PidGains::new(300.0, 0.0, 0.0);
-    p.pid_gains_pose_angular = PidGains::new(100.0, 0.0, 0.0);
-    p.pose_lock_deadband = Vector6::repeat(0.1);
-    p.validate().expect("valid Guppy parameters");
-    p
-}
+const GRAVITY: f64 = 9.80665;
 
 fn at_rest() -> Inputs {
     Inputs {

@@ -2,7 +2,9 @@
 //! allocation made on this thread while the allocator solves thousands of wrenches.
 
 use guppy_control::allocation::Allocator;
-use guppy_control::geometry::{MotorPose, motor_coefficients};
+use guppy_control::geometry::motor_coefficients;
+
+mod common;
 use nalgebra::{Matrix6, Vector6};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -40,17 +42,7 @@ fn allocations() -> usize {
 
 #[test]
 fn solve_does_not_allocate() {
-    let rows = [
-        [0.2789, 0.2461, -0.0191, 0.0, -45.0],
-        [0.2789, -0.2461, -0.0191, 0.0, 45.0],
-        [-0.2789, -0.2461, -0.0191, 0.0, 135.0],
-        [-0.2789, 0.2461, -0.0191, 0.0, -135.0],
-        [0.290, 0.0, -0.0243, -90.0, 0.0],
-        [0.0, -0.2649, -0.0243, -90.0, 0.0],
-        [-0.290, 0.0, -0.0243, -90.0, 0.0],
-        [0.0, 0.2649, -0.0243, -90.0, 0.0],
-    ];
-    let poses: Vec<MotorPose> = rows.iter().map(|r| MotorPose::from_row(*r)).collect();
+    let poses = common::guppy_poses();
     let a = motor_coefficients(&poses);
     let mut allocator = Allocator::new(&a, &Matrix6::identity(), 0.1, &[-49.4; 8], &[64.2; 8])
         .expect("valid problem");
@@ -99,33 +91,13 @@ fn solve_does_not_allocate() {
 #[test]
 fn tick_does_not_allocate() {
     use guppy_control::controller::{ChassisController, Inputs, Odometry};
-    use guppy_control::params::{ChassisControllerParams, PidGains};
+    use guppy_control::params::PidGains;
     use guppy_control::station_keeping::{HoldCommand, HoldType, Pose};
-    use nalgebra::{DVector, Quaternion, UnitQuaternion, Vector3};
+    use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
-    let rows = [
-        [0.2789, 0.2461, -0.0191, 0.0, -45.0],
-        [0.2789, -0.2461, -0.0191, 0.0, 45.0],
-        [-0.2789, -0.2461, -0.0191, 0.0, 135.0],
-        [-0.2789, 0.2461, -0.0191, 0.0, -135.0],
-        [0.290, 0.0, -0.0243, -90.0, 0.0],
-        [0.0, -0.2649, -0.0243, -90.0, 0.0],
-        [-0.290, 0.0, -0.0243, -90.0, 0.0],
-        [0.0, 0.2649, -0.0243, -90.0, 0.0],
-    ];
-    let poses = rows.iter().map(|r| MotorPose::from_row(*r)).collect();
-    let mut params = ChassisControllerParams::from_motor_poses(
-        poses,
-        DVector::repeat(8, -49.382),
-        DVector::repeat(8, 64.23356),
-    );
-    params.robot_mass = 35.0;
-    params.robot_volume = 0.03963;
-    params.center_of_buoyancy = Vector3::new(0.0, 0.0, 0.08);
-    params.supply_voltage = 20.0;
+    let mut params = common::guppy_params();
     params.pid_gains_vel_linear = PidGains::new(200.0, 20.0, 1.0);
     params.pid_gains_pose_linear = PidGains::new(300.0, 5.0, 12.0);
-    params.pose_lock_deadband = Vector6::repeat(0.1);
     params.drag_coefficients = Vector6::repeat(0.8);
     params.drag_areas = Vector6::repeat(0.1);
     let mut controller = ChassisController::new(&params).expect("valid");
