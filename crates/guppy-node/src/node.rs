@@ -97,6 +97,8 @@ pub struct NodeRunOptions {
     pub timing: LoopTiming,
     /// Stop after this long (for tests and benchmarks); `None` runs until a signal.
     pub run_for: Option<Duration>,
+    /// Stop when this is set (as a signal would), for callers that run the node in-process.
+    pub stop: Option<Arc<AtomicBool>>,
 }
 
 /// What a run did, for the exit log.
@@ -685,6 +687,10 @@ pub fn run_node(options: NodeRunOptions, env: RosEnv) -> Result<NodeSummary, Nod
         let shutdown = async {
             loop {
                 if term.load(Ordering::Acquire)
+                    || options
+                        .stop
+                        .as_ref()
+                        .is_some_and(|s| s.load(Ordering::Acquire))
                     || options
                         .run_for
                         .is_some_and(|limit| started.elapsed() >= limit)

@@ -200,6 +200,7 @@ pub fn run_node_cmd(args: NodeArgs) -> anyhow::Result<()> {
             realtime,
             timing,
             run_for: seconds(args.run_for, "--run-for")?,
+            stop: None,
         },
         env,
     )

@@ -1,0 +1,178 @@
+//! Runtime parameter changes over real DDS: a ros2-client parameter client (the Enhanced
+//! service mapping, as `ros2 param` with Fast DDS uses) against the node run in-process.
+//!
+//! Needs a network namespace with only loopback, like the interop tests: run by
+//! `tests/interop/run.sh` (from `scripts/test`) as
+//! `cargo test --profile ci -p guppy-node --test dds_params -- --ignored`.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use futures::{FutureExt, pin_mut};
+use guppy_control::params::ParamMap;
+use guppy_node::config::load_config;
+use guppy_node::control::LoopTiming;
+use guppy_node::node::{CanChoice, NodeRunOptions, run_node};
+use guppy_node::ros_env::RosEnv;
+use ros2_client::qos::History;
+use ros2_client::rcl_interfaces::{
+    GetParametersRequest, GetParametersResponse, SetParametersRequest, SetParametersResponse,
+};
+use ros2_client::ros2::QosProfile;
+use ros2_client::{
+    Name, NodeName, NodeOptions, Parameter, ParameterValue, ServiceMapping, ServiceTypeName,
+};
+
+fn repo(path: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(path)
+}
+
+fn env() -> RosEnv {
+    RosEnv {
+        domain_id: 77,
+        localhost_only: true,
+        service_mapping: ServiceMapping::Enhanced,
+        rmw_implementation: None,
+    }
+}
+
+#[test]
+#[ignore = "needs DDS on loopback in its own network namespace: run by tests/interop/run.sh"]
+fn ros2_param_set_is_validated_and_rejected_with_a_reason() {
+    let config = load_config(
+        &[repo("config/guppy.yaml"), repo("config/guppy_sim.yaml")],
+        "control_chassis",
+        &ParamMap::new(),
+    )
+    .expect("config");
+    let started = std::time::Instant::now();
+    let stop = Arc::new(AtomicBool::new(false));
+    let node_stop = stop.clone();
+    let node_thread = std::thread::spawn(move || {
+        run_node(
+            NodeRunOptions {
+                node_name: "control_chassis".to_owned(),
+                namespace: "/".to_owned(),
+                config,
+                can: CanChoice::None,
+                realtime: None,
+                timing: LoopTiming::default(),
+                run_for: Some(Duration::from_secs(60)),
+                stop: Some(node_stop),
+            },
+            env(),
+        )
+    });
+
+    let context = env().context().expect("context");
+    let mut node = context
+        .new_node(
+            NodeName::new("/", "param_test_client").expect("name"),
+            NodeOptions::new()
+                .enable_rosout(false)
+                .start_parameter_services(false),
+        )
+        .expect("node");
+    let qos = QosProfile::publisher_default().history(History::KeepLast { depth: 10 });
+    let set = node
+        .create_client::<SetParametersRequest, SetParametersResponse>(
+            ServiceMapping::Enhanced,
+            &Name::new("/control_chassis", "set_parameters").expect("name"),
+            &ServiceTypeName::new("rcl_interfaces", "SetParameters"),
+            qos.clone(),
+            qos.clone(),
+        )
+        .expect("client");
+    let get = node
+        .create_client::<GetParametersRequest, GetParametersResponse>(
+            ServiceMapping::Enhanced,
+            &Name::new("/control_chassis", "get_parameters").expect("name"),
+            &ServiceTypeName::new("rcl_interfaces", "GetParameters"),
+            qos.clone(),
+            qos,
+        )
+        .expect("client");
+    let spinner = node.spinner().expect("spinner");
+
+    let set_one = |name: &str, value: ParameterValue| {
+        let request = SetParametersRequest {
+            parameter: vec![
+                Parameter {
+                    name: name.to_owned(),
+                    value,
+                }
+                .into(),
+            ],
+        };
+        let set = &set;
+        async move {
+            let response = set
+                .async_call_service(request)
+                .await
+                .expect("set_parameters");
+            let result = &response.results[0];
+            (result.successful, result.reason.clone())
+        }
+    };
+
+    let checks = async {
+        set.wait_for_service(&node).await;
+        get.wait_for_service(&node).await;
+        let (ok, reason) = set_one("robot_mass", ParameterValue::Double(36.0)).await;
+        assert!(ok, "a valid change is accepted: {reason}");
+        let (ok, reason) = set_one("robot_mass", ParameterValue::Double(-1.0)).await;
+        assert!(!ok);
+        assert!(
+            reason.contains("robot_mass") && reason.contains("negative"),
+            "{reason}"
+        );
+        let (ok, reason) = set_one(
+            "motor_upper_bounds",
+            ParameterValue::DoubleArray(vec![1.0; 3]),
+        )
+        .await;
+        assert!(!ok);
+        assert!(reason.contains("motor_upper_bounds"), "{reason}");
+        let (ok, reason) =
+            set_one("can_interface", ParameterValue::String("can9".to_owned())).await;
+        assert!(!ok);
+        assert!(reason.contains("read-only"), "{reason}");
+        let (ok, reason) = set_one("odom_timeout", ParameterValue::Double(0.3)).await;
+        assert!(ok, "{reason}");
+        let response = get
+            .async_call_service(GetParametersRequest {
+                names: vec!["robot_mass".to_owned(), "odom_timeout".to_owned()],
+            })
+            .await
+            .expect("get_parameters");
+        let values: Vec<ParameterValue> = response.values.into_iter().map(Into::into).collect();
+        assert_eq!(
+            values,
+            [ParameterValue::Double(36.0), ParameterValue::Double(0.3)],
+            "the rejected change left the accepted value in force"
+        );
+    };
+    let timeout = async_io::Timer::after(Duration::from_secs(30)).map(|_| ());
+    let spin = spinner.spin().map(|_| ());
+    async_io::block_on(async {
+        pin_mut!(checks, timeout, spin);
+        futures::select! {
+            () = checks.fuse() => {},
+            () = timeout.fuse() => panic!("parameter services did not answer in 30 s"),
+            () = spin.fuse() => panic!("spinner ended"),
+        }
+    });
+    drop((set, get));
+    drop(node);
+    drop(context);
+    eprintln!("checks done after {:?}", started.elapsed());
+    stop.store(true, Ordering::Release);
+    let summary = node_thread.join().expect("node thread").expect("node ran");
+    eprintln!("node stopped after {:?}", started.elapsed());
+    assert!(summary.last.counters.ticks > 0);
+    assert!(summary.last.stopped);
+}

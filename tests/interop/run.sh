@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# The DDS interop step of scripts/test: the guppy node and sim-node against a Python Cyclone
+# DDS peer acting as a ROS 2 node (run_interop.py), and the ROS 2 parameter services against a
+# ros2-client parameter client (crates/guppy-node/tests/dds_params.rs).
+#
+# Installs what it needs, idempotently: a virtualenv in .venv with the PyPI package
+# cyclonedds 11.0.1 (which ships the Cyclone C library). Everything DDS runs inside its own
+# network namespace (unshare -n) with only loopback up, so nothing leaves the machine and no
+# other DDS traffic gets in. Needs root (or CAP_SYS_ADMIN) for unshare.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+
+CYCLONEDDS_VERSION=11.0.1
+PYTHON=${PYTHON:-python3}
+started=$(date +%s)
+
+if ! .venv/bin/python -c "import importlib.metadata as m, sys; sys.exit(m.version('cyclonedds') != '$CYCLONEDDS_VERSION')" 2>/dev/null; then
+    echo "-- installing cyclonedds $CYCLONEDDS_VERSION into .venv"
+    if ! "$PYTHON" -m venv .venv 2>/dev/null; then
+        apt-get update -qq && apt-get install -y -qq --no-install-recommends python3-venv
+        "$PYTHON" -m venv .venv
+    fi
+    .venv/bin/python -m pip install --quiet --disable-pip-version-check "cyclonedds==$CYCLONEDDS_VERSION"
+fi
+if ! command -v ip >/dev/null || ! command -v unshare >/dev/null; then
+    apt-get update -qq && apt-get install -y -qq --no-install-recommends iproute2 util-linux
+fi
+
+echo "-- building guppy and the parameter-service test (ci profile)"
+cargo build --profile ci -p guppy --locked
+cargo test --profile ci -p guppy-node --test dds_params --locked --no-run
+
+# Inside the namespace: loopback up, multicast routed to it (RustDDS announces itself by
+# multicast as well as to the localhost unicast ports).
+unshare -n bash -c '
+    set -euo pipefail
+    ip link set lo up
+    ip link set lo multicast on
+    ip route add 224.0.0.0/4 dev lo
+    export RUST_LOG="${RUST_LOG:-info,rustdds=warn,ros2_client=warn}"
+    cargo test --offline --profile ci -p guppy-node --test dds_params --locked -- --ignored
+    .venv/bin/python tests/interop/run_interop.py --guppy "${CARGO_TARGET_DIR:-target}/ci/guppy"
+'
+echo "-- interop step took $(( $(date +%s) - started )) s"
