@@ -346,7 +346,8 @@ def test_sim_node_surge_moves_about_one_metre(domain):
 
 
 def test_sigterm_zeroes_every_output_and_exits(domain):
-    """SIGTERM: the last message on every motor topic is zero and the node exits 0."""
+    """SIGTERM: the last message on every motor topic is zero, the node exits 0 and leaves the
+    graph (the peer's readers lose their matched writers)."""
     peer = RosPeer(domain)
     forces = Forces(peer)
     feed = OdometryFeed(peer)
@@ -359,6 +360,9 @@ def test_sigterm_zeroes_every_output_and_exits(domain):
         pump(forces, 1.0)
         check(code == 0, f"exit status {code}")
         check(all(v == 0.0 for v in forces.latest()), f"last forces after SIGTERM {forces.latest()}")
+        # The node left the graph: the peer's readers lose their matched writer.
+        left = wait_until(lambda: all(len(r.get_matched_publications()) == 0 for r in forces.readers), 10.0, 0.05)
+        check(left, "the node's writers are still matched 10 s after it exited")
     finally:
         feed.stop()
         node.terminate()

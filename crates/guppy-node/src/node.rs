@@ -469,13 +469,16 @@ pub fn run_node(options: NodeRunOptions, env: RosEnv) -> Result<NodeSummary, Nod
     let hold_ids = Cell::new(0u64);
     let started = Instant::now();
 
+    // Drop order at the end: the node while the spinner still runs (so the node's drop can
+    // tell it to stop), then the spinner, then the participant (so nothing is left to remove
+    // from a participant already gone).
+    let spin = spinner.spin().map(|result| {
+        if let Err(e) = result {
+            tracing::error!("ROS spinner stopped: {e:?}");
+        }
+    });
+    let mut spin = Box::pin(spin);
     let ros_side = async {
-        let spin = spinner.spin().map(|result| {
-            if let Err(e) = result {
-                tracing::error!("ROS spinner stopped: {e:?}");
-            }
-        });
-
         let cmd_task = async {
             let stream = cmd_sub.async_stream();
             pin_mut!(stream);
@@ -675,7 +678,6 @@ pub fn run_node(options: NodeRunOptions, env: RosEnv) -> Result<NodeSummary, Nod
 
         let work = async {
             futures::join!(
-                spin,
                 cmd_task,
                 odom_task,
                 state_task,
@@ -700,9 +702,13 @@ pub fn run_node(options: NodeRunOptions, env: RosEnv) -> Result<NodeSummary, Nod
                 Timer::after(Duration::from_millis(10)).await;
             }
         };
-        pin_mut!(work);
-        pin_mut!(shutdown);
-        futures::future::select(work, shutdown).await;
+        let until_shutdown = async {
+            pin_mut!(work);
+            pin_mut!(shutdown);
+            futures::future::select(work, shutdown).await;
+        };
+        pin_mut!(until_shutdown);
+        futures::future::select(spin.as_mut(), until_shutdown).await;
     };
     async_io::block_on(ros_side);
 
@@ -727,8 +733,12 @@ pub fn run_node(options: NodeRunOptions, env: RosEnv) -> Result<NodeSummary, Nod
         last,
         ros: *counters.borrow(),
     };
-    drop(force_pubs);
+    // Every reader and writer before the node, the node before the participant: the
+    // participant then announces its departure and the node leaves the graph.
+    drop((cmd_sub, odom_sub, state_sub, server));
+    drop((force_pubs, desired_pub, achieved_pub, diag_pub));
     drop(node);
+    drop(spin);
     drop(context);
     Ok(summary)
 }

@@ -192,8 +192,12 @@ pub fn run_sim_node(options: SimNodeOptions, env: RosEnv) -> Result<SimSummary, 
     let start_stamp_ns = Time::now().as_nanos();
     let started = Instant::now();
 
+    // Drop order at the end: the node while the spinner still runs (so the node's drop can
+    // tell it to stop), then the spinner, then the participant (so nothing is left to remove
+    // from a participant already gone).
+    let spin = spinner.spin().map(|_| ());
+    let mut spin = Box::pin(spin);
     let ros_side = async {
-        let spin = spinner.spin().map(|_| ());
         let force_tasks =
             futures::future::join_all(force_subs.iter().enumerate().map(|(motor, sub)| {
                 let forces = &forces;
@@ -265,7 +269,7 @@ pub fn run_sim_node(options: SimNodeOptions, env: RosEnv) -> Result<SimSummary, 
         };
 
         let work = async {
-            futures::join!(spin, force_tasks, step_task);
+            futures::join!(force_tasks, step_task);
         };
         let shutdown = async {
             loop {
@@ -279,14 +283,19 @@ pub fn run_sim_node(options: SimNodeOptions, env: RosEnv) -> Result<SimSummary, 
                 Timer::after(Duration::from_millis(10)).await;
             }
         };
-        pin_mut!(work);
-        pin_mut!(shutdown);
-        futures::future::select(work, shutdown).await;
+        let until_shutdown = async {
+            pin_mut!(work);
+            pin_mut!(shutdown);
+            futures::future::select(work, shutdown).await;
+        };
+        pin_mut!(until_shutdown);
+        futures::future::select(spin.as_mut(), until_shutdown).await;
     };
     async_io::block_on(ros_side);
     let summary = *summary.borrow();
-    drop(force_subs);
+    drop((force_subs, odom_pub, truth_pub));
     drop(node);
+    drop(spin);
     drop(context);
     Ok(summary)
 }
