@@ -165,6 +165,9 @@ pub struct Sample {
     pub desired_wrench: Vector6<f64>,
     /// Wrench of the allocated thrusts (N, N m).
     pub achieved_wrench: Vector6<f64>,
+    /// The odometry the controller read at this tick (the sensor's latest: noisy and late);
+    /// `None` before the first sample arrived.
+    pub measured: Option<crate::Odometry>,
 }
 
 /// The trace of one closed-loop run.
@@ -353,6 +356,7 @@ impl ClosedLoop {
             saturated: outputs.allocation.any_saturated(),
             desired_wrench: outputs.wrench,
             achieved_wrench: outputs.allocation.achieved,
+            measured: self.sim.latest_odometry().copied(),
         });
     }
 
