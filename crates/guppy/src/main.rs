@@ -9,6 +9,7 @@ mod check;
 mod node_cmd;
 mod replay_cmd;
 mod sim_cmd;
+mod sim_record;
 mod sim_report;
 mod t200_cmd;
 mod vehicles;

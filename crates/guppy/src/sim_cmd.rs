@@ -54,6 +54,10 @@ pub struct Args {
     /// Print the metrics JSON on stdout instead of the table.
     #[arg(long)]
     json: bool,
+    /// Also record the runs as a ROS 2 bag in MCAP (odometry, cmd_vel, motor forces, wrenches;
+    /// CDR with the message definitions).
+    #[arg(long, value_name = "FILE.mcap")]
+    record: Option<PathBuf>,
 }
 
 /// A built-in simulated vehicle, by its command-line name.
@@ -150,8 +154,15 @@ fn scenarios(args: &Args) -> anyhow::Result<()> {
         results.push(result);
     }
     let json = crate::sim_report::metrics_json(&results);
-    crate::sim_report::write_report(&args.report, &results, &json)
+    crate::sim_report::write_report(&args.report, &results, &json, sim_config.seed)
         .with_context(|| format!("writing the report to {}", args.report.display()))?;
+    let recording = match &args.record {
+        Some(path) => Some(
+            crate::sim_record::write_recording(path, &results, sim_config.seed)
+                .with_context(|| format!("recording to {}", path.display()))?,
+        ),
+        None => None,
+    };
     let mut out = std::io::stdout().lock();
     if args.json {
         serde_json::to_writer_pretty(&mut out, &json)?;
@@ -159,6 +170,16 @@ fn scenarios(args: &Args) -> anyhow::Result<()> {
     } else {
         crate::sim_report::print_table(&mut out, &results)?;
         writeln!(out, "report: {}", args.report.join("index.html").display())?;
+        if let (Some(path), Some(recording)) = (&args.record, &recording) {
+            writeln!(
+                out,
+                "recording: {} ({} messages on {} topics, {} runs)",
+                path.display(),
+                recording.messages,
+                recording.topics,
+                recording.runs
+            )?;
+        }
     }
     let failed: Vec<&str> = results
         .iter()

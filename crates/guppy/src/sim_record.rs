@@ -1,0 +1,463 @@
+//! `guppy sim --record FILE.mcap`: the scenario runs as a ROS 2 recording that Foxglove and
+//! `ros2 bag` open.
+//!
+//! The file is MCAP (profile `ros2`): zstd-compressed chunks with message indexes, and a
+//! summary section (schemas, channels, statistics, chunk and metadata indexes). Every schema is
+//! encoding `ros2msg`: the `.msg` text of the type with its dependencies appended the way
+//! rosbag2 does (a line of 80 `=`, then `MSG: pkg/Type`, then that type's text). Every channel
+//! is `cdr`: ROS 2 CDR, little endian, after the 4-byte encapsulation header `00 01 00 00`,
+//! written by the CDR encoder ros2-client uses, from the `guppy-msgs` types the node publishes.
+//!
+//! Topics, at the trace rate (50 Hz):
+//! - `/odometry/filtered` (`nav_msgs/msg/Odometry`, `odom` / `base_link`): the noisy, late
+//!   odometry the controller read, each sample once, logged when it became readable and
+//!   stamped with its measurement time;
+//! - `/cmd_vel` (`geometry_msgs/msg/Twist`): the commanded body twist;
+//! - `/sim/motor_forces/m_0` .. `m_{N-1}` (`std_msgs/msg/Float32`): the allocated thrust (N);
+//! - `/control_chassis/wrench_desired` and `/control_chassis/wrench_achieved`
+//!   (`geometry_msgs/msg/WrenchStamped`, `base_link`): the controller's wrench and that of the
+//!   allocated thrusts.
+//!
+//! Time: log time, publish time and header stamps are simulated time in ns. The runs (each
+//! scenario, and each run of a scenario with several) follow one another on one timeline in
+//! report order: a run starts at the first whole second at least 1 s after the previous one's
+//! last message. A metadata record `guppy_sim_run` per run gives its scenario, run label,
+//! vehicle, seed, verdict and `start_ns` / `end_ns`; one `guppy_sim_scenario` per scenario holds
+//! its metrics and thresholds.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::{BufWriter, Seek, Write};
+use std::path::Path;
+
+use anyhow::Context;
+use byteorder::LittleEndian;
+use guppy_msgs::RosMessage;
+use guppy_msgs::builtin_interfaces::Time;
+use guppy_msgs::geometry_msgs::{Twist, Vector3, Wrench, WrenchStamped};
+use guppy_msgs::nav_msgs::Odometry;
+use guppy_msgs::std_msgs::{Float32, Header};
+use guppy_sim::scenario::{ScenarioResult, Trace};
+use mcap::records::{MessageHeader, Metadata};
+use nalgebra::Vector6;
+use serde::Serialize;
+
+/// The CDR encapsulation header of a little-endian plain CDR payload (representation
+/// identifier `CDR_LE` = 0x0001, options 0).
+pub const CDR_LE_HEADER: [u8; 4] = [0x00, 0x01, 0x00, 0x00];
+
+/// Gap between consecutive runs on the recording's timeline (ns), before rounding up to a whole
+/// second.
+const RUN_GAP_NS: u64 = 1_000_000_000;
+
+/// The `.msg` text of every type the recording uses (ROS 2's definitions, comments left out),
+/// by `pkg/Type`. Field types name their package, so each text stands on its own.
+const DEFINITIONS: &[(&str, &str)] = &[
+    ("builtin_interfaces/Time", "int32 sec\nuint32 nanosec"),
+    (
+        "std_msgs/Header",
+        "builtin_interfaces/Time stamp\nstring frame_id",
+    ),
+    ("std_msgs/Float32", "float32 data"),
+    ("geometry_msgs/Vector3", "float64 x\nfloat64 y\nfloat64 z"),
+    ("geometry_msgs/Point", "float64 x\nfloat64 y\nfloat64 z"),
+    (
+        "geometry_msgs/Quaternion",
+        "float64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1",
+    ),
+    (
+        "geometry_msgs/Pose",
+        "geometry_msgs/Point position\ngeometry_msgs/Quaternion orientation",
+    ),
+    (
+        "geometry_msgs/PoseWithCovariance",
+        "geometry_msgs/Pose pose\nfloat64[36] covariance",
+    ),
+    (
+        "geometry_msgs/Twist",
+        "geometry_msgs/Vector3 linear\ngeometry_msgs/Vector3 angular",
+    ),
+    (
+        "geometry_msgs/TwistWithCovariance",
+        "geometry_msgs/Twist twist\nfloat64[36] covariance",
+    ),
+    (
+        "geometry_msgs/Wrench",
+        "geometry_msgs/Vector3 force\ngeometry_msgs/Vector3 torque",
+    ),
+    (
+        "geometry_msgs/WrenchStamped",
+        "std_msgs/Header header\ngeometry_msgs/Wrench wrench",
+    ),
+    (
+        "nav_msgs/Odometry",
+        "std_msgs/Header header\nstring child_frame_id\n\
+         geometry_msgs/PoseWithCovariance pose\ngeometry_msgs/TwistWithCovariance twist",
+    ),
+];
+
+fn definition_text(name: &str) -> anyhow::Result<&'static str> {
+    DEFINITIONS
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, text)| *text)
+        .with_context(|| format!("no message definition for {name}"))
+}
+
+/// The complex field types of a `.msg` text, in order (`pkg/Type`, array suffixes dropped).
+fn field_types(text: &str) -> Vec<&str> {
+    text.lines()
+        .filter_map(|line| line.split_whitespace().next())
+        .map(|ty| ty.split('[').next().unwrap_or(ty))
+        .filter(|ty| ty.contains('/'))
+        .collect()
+}
+
+/// The `ros2msg` schema of `pkg/Type`: its text, then every type it depends on (depth first,
+/// each once) after the rosbag2 separator.
+pub fn message_definition(root: &str) -> anyhow::Result<String> {
+    let mut text = definition_text(root)?.to_owned();
+    let mut done = vec![root.to_owned()];
+    let mut stack: Vec<String> = field_types(definition_text(root)?)
+        .into_iter()
+        .rev()
+        .map(str::to_owned)
+        .collect();
+    while let Some(name) = stack.pop() {
+        if done.contains(&name) {
+            continue;
+        }
+        let body = definition_text(&name)?;
+        text.push_str("\n================================================================================\nMSG: ");
+        text.push_str(&name);
+        text.push('\n');
+        text.push_str(body);
+        stack.extend(field_types(body).into_iter().rev().map(str::to_owned));
+        done.push(name);
+    }
+    Ok(text)
+}
+
+/// `message` as a ROS 2 CDR payload: the encapsulation header, then the little-endian CDR body
+/// (aligned from the end of the header, as ROS 2 does).
+pub fn cdr<T: Serialize>(message: &T) -> anyhow::Result<Vec<u8>> {
+    let mut bytes = CDR_LE_HEADER.to_vec();
+    cdr_encoding::to_writer::<T, LittleEndian, _>(&mut bytes, message).context("CDR encoding")?;
+    Ok(bytes)
+}
+
+/// What a recording holds.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct RecordingSummary {
+    /// Messages written.
+    pub messages: u64,
+    /// Topics.
+    pub topics: usize,
+    /// Runs on the timeline.
+    pub runs: usize,
+}
+
+struct Channel {
+    id: u16,
+    sequence: u32,
+}
+
+struct Recorder<W: Write + Seek> {
+    writer: mcap::Writer<W>,
+    messages: u64,
+    topics: usize,
+}
+
+impl<W: Write + Seek> Recorder<W> {
+    fn channel<T: RosMessage>(&mut self, topic: &str) -> anyhow::Result<Channel> {
+        let root = format!("{}/{}", T::PACKAGE, T::NAME);
+        let schema = self.writer.add_schema(
+            &T::ros_type_name(),
+            "ros2msg",
+            message_definition(&root)?.as_bytes(),
+        )?;
+        let id = self
+            .writer
+            .add_channel(schema, topic, "cdr", &BTreeMap::new())?;
+        self.topics += 1;
+        Ok(Channel { id, sequence: 0 })
+    }
+
+    fn write<T: Serialize>(
+        &mut self,
+        channel: &mut Channel,
+        log_time_ns: u64,
+        message: &T,
+    ) -> anyhow::Result<()> {
+        let header = MessageHeader {
+            channel_id: channel.id,
+            sequence: channel.sequence,
+            log_time: log_time_ns,
+            publish_time: log_time_ns,
+        };
+        self.writer
+            .write_to_known_channel(&header, &cdr(message)?)?;
+        channel.sequence = channel.sequence.wrapping_add(1);
+        self.messages += 1;
+        Ok(())
+    }
+}
+
+/// The channels of the recording.
+struct Channels {
+    odometry: Channel,
+    cmd_vel: Channel,
+    motors: Vec<Channel>,
+    desired: Channel,
+    achieved: Channel,
+}
+
+fn seconds_to_ns(t: f64) -> u64 {
+    (t * 1e9).round().max(0.0) as u64
+}
+
+fn stamp(ns: u64) -> Time {
+    Time::from_nanos(i64::try_from(ns).unwrap_or(i64::MAX))
+}
+
+fn twist(v: &Vector6<f64>) -> Twist {
+    Twist {
+        linear: Vector3 {
+            x: v[0],
+            y: v[1],
+            z: v[2],
+        },
+        angular: Vector3 {
+            x: v[3],
+            y: v[4],
+            z: v[5],
+        },
+    }
+}
+
+fn wrench(v: &Vector6<f64>, ns: u64) -> WrenchStamped {
+    WrenchStamped {
+        header: Header {
+            stamp: stamp(ns),
+            frame_id: "base_link".to_owned(),
+        },
+        wrench: Wrench {
+            force: Vector3 {
+                x: v[0],
+                y: v[1],
+                z: v[2],
+            },
+            torque: Vector3 {
+                x: v[3],
+                y: v[4],
+                z: v[5],
+            },
+        },
+    }
+}
+
+/// Writes one run, its samples offset by `offset_ns`; returns the time of its last message.
+fn record_trace<W: Write + Seek>(
+    recorder: &mut Recorder<W>,
+    channels: &mut Channels,
+    trace: &Trace,
+    offset_ns: u64,
+) -> anyhow::Result<u64> {
+    let mut last_stamp = None;
+    let mut end_ns = offset_ns;
+    for sample in &trace.samples {
+        let t_ns = offset_ns + seconds_to_ns(sample.t);
+        // The odometry first: it became readable at or before this sample's time.
+        if let Some(odometry) = &sample.measured
+            && last_stamp != Some(odometry.stamp_ns)
+        {
+            last_stamp = Some(odometry.stamp_ns);
+            let message: Odometry = guppy_node::sim_node::odometry_msg(
+                stamp(offset_ns + odometry.stamp_ns),
+                &odometry.position_world_m,
+                &odometry.orientation,
+                &odometry.twist_body,
+            );
+            let log_ns = (offset_ns + odometry.available_ns).min(t_ns);
+            recorder.write(&mut channels.odometry, log_ns, &message)?;
+        }
+        recorder.write(&mut channels.cmd_vel, t_ns, &twist(&sample.command))?;
+        for (motor, thrust) in sample.thrust.iter().enumerate() {
+            while channels.motors.len() <= motor {
+                let topic = format!(
+                    "{}{}",
+                    guppy_node::node::MOTOR_FORCE_PREFIX,
+                    channels.motors.len()
+                );
+                let channel = recorder.channel::<Float32>(&topic)?;
+                channels.motors.push(channel);
+            }
+            let message = Float32 {
+                data: *thrust as f32,
+            };
+            recorder.write(&mut channels.motors[motor], t_ns, &message)?;
+        }
+        recorder.write(
+            &mut channels.desired,
+            t_ns,
+            &wrench(&sample.desired_wrench, t_ns),
+        )?;
+        recorder.write(
+            &mut channels.achieved,
+            t_ns,
+            &wrench(&sample.achieved_wrench, t_ns),
+        )?;
+        end_ns = t_ns;
+    }
+    Ok(end_ns)
+}
+
+/// Records every run of `results` (from a simulation with `seed`) into `path`.
+pub fn write_recording(
+    path: &Path,
+    results: &[ScenarioResult],
+    seed: u64,
+) -> anyhow::Result<RecordingSummary> {
+    let file = File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
+    let options = mcap::WriteOptions::new()
+        .profile("ros2")
+        .compression(Some(mcap::Compression::Zstd))
+        // One thread: the same input gives the same bytes on any machine.
+        .compression_threads(0);
+    let writer = options.create(BufWriter::new(file))?;
+    let mut recorder = Recorder {
+        writer,
+        messages: 0,
+        topics: 0,
+    };
+    let node = guppy_config::DEFAULT_NODE_NAME;
+    let mut channels = Channels {
+        odometry: recorder.channel::<Odometry>(guppy_node::config::DEFAULT_ODOM_TOPIC)?,
+        cmd_vel: recorder.channel::<Twist>("/cmd_vel")?,
+        motors: Vec::new(),
+        desired: recorder.channel::<WrenchStamped>(&format!(
+            "/{node}/{}",
+            guppy_node::node::WRENCH_DESIRED_TOPIC
+        ))?,
+        achieved: recorder.channel::<WrenchStamped>(&format!(
+            "/{node}/{}",
+            guppy_node::node::WRENCH_ACHIEVED_TOPIC
+        ))?,
+    };
+    let mut runs = Vec::new();
+    let mut offset_ns = 0;
+    for result in results {
+        for trace in &result.traces {
+            let end_ns = record_trace(&mut recorder, &mut channels, trace, offset_ns)?;
+            runs.push(BTreeMap::from([
+                ("scenario".to_owned(), result.kind.name().to_owned()),
+                ("run".to_owned(), trace.label.clone()),
+                ("vehicle".to_owned(), result.vehicle.clone()),
+                ("seed".to_owned(), seed.to_string()),
+                ("pass".to_owned(), result.pass().to_string()),
+                ("start_ns".to_owned(), offset_ns.to_string()),
+                ("end_ns".to_owned(), end_ns.to_string()),
+            ]));
+            offset_ns = (end_ns + RUN_GAP_NS).div_ceil(1_000_000_000) * 1_000_000_000;
+        }
+    }
+    // Metadata records end the current chunk, so they come after the messages.
+    for run in &runs {
+        recorder.writer.write_metadata(&Metadata {
+            name: "guppy_sim_run".to_owned(),
+            metadata: run.clone(),
+        })?;
+    }
+    for result in results {
+        let mut metadata = BTreeMap::from([
+            ("scenario".to_owned(), result.kind.name().to_owned()),
+            (
+                "description".to_owned(),
+                result.kind.description().to_owned(),
+            ),
+            ("vehicle".to_owned(), result.vehicle.clone()),
+            ("seed".to_owned(), seed.to_string()),
+            ("pass".to_owned(), result.pass().to_string()),
+        ]);
+        for metric in &result.metrics {
+            metadata.insert(format!("metric.{}", metric.name), metric.value.to_string());
+            if let Some(threshold) = metric.threshold {
+                let text = match threshold {
+                    guppy_sim::scenario::Threshold::AtMost(v) => format!("<= {v}"),
+                    guppy_sim::scenario::Threshold::AtLeast(v) => format!(">= {v}"),
+                };
+                metadata.insert(format!("threshold.{}", metric.name), text);
+            }
+        }
+        recorder.writer.write_metadata(&Metadata {
+            name: "guppy_sim_scenario".to_owned(),
+            metadata,
+        })?;
+    }
+    recorder.writer.finish()?;
+    let summary = RecordingSummary {
+        messages: recorder.messages,
+        topics: recorder.topics,
+        runs: runs.len(),
+    };
+    recorder
+        .writer
+        .into_inner()
+        .into_inner()
+        .map_err(|e| e.into_error())
+        .and_then(|file| file.sync_all())
+        .with_context(|| format!("writing {}", path.display()))?;
+    Ok(summary)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn odometry_definition_has_every_dependency_once() {
+        let text = message_definition("nav_msgs/Odometry").expect("known");
+        assert!(text.starts_with("std_msgs/Header header\n"));
+        for dependency in [
+            "std_msgs/Header",
+            "builtin_interfaces/Time",
+            "geometry_msgs/PoseWithCovariance",
+            "geometry_msgs/Pose",
+            "geometry_msgs/Point",
+            "geometry_msgs/Quaternion",
+            "geometry_msgs/TwistWithCovariance",
+            "geometry_msgs/Twist",
+            "geometry_msgs/Vector3",
+        ] {
+            let marker = format!(
+                "\n================================================================================\nMSG: {dependency}\n"
+            );
+            assert_eq!(text.matches(&marker).count(), 1, "{dependency} in\n{text}");
+        }
+        assert_eq!(text.matches("MSG: ").count(), 9);
+        assert_eq!(
+            message_definition("std_msgs/Float32").expect("known"),
+            "float32 data"
+        );
+    }
+
+    #[test]
+    fn cdr_has_the_header_and_ros_alignment() {
+        let bytes = cdr(&Float32 { data: 1.5 }).expect("encodes");
+        assert_eq!(bytes, [0, 1, 0, 0, 0, 0, 0xc0, 0x3f]);
+        // Header: sec, nanosec, "odom" (length 5 with the NUL); the f64 force.x then starts at
+        // offset 24 of the body: 4 + 4 + 4 + 5 = 17, padded to 24.
+        let message = wrench(&Vector6::new(1.0, 2.0, 3.0, 4.0, 5.0, 6.0), 1_500_000_000);
+        let mut message = message;
+        message.header.frame_id = "odom".to_owned();
+        let bytes = cdr(&message).expect("encodes");
+        let body = &bytes[4..];
+        assert_eq!(&body[0..4], &1i32.to_le_bytes());
+        assert_eq!(&body[4..8], &500_000_000u32.to_le_bytes());
+        assert_eq!(&body[8..12], &5u32.to_le_bytes());
+        assert_eq!(&body[12..17], b"odom\0");
+        assert_eq!(&body[17..24], &[0; 7]);
+        assert_eq!(&body[24..32], &1.0f64.to_le_bytes());
+        assert_eq!(body.len(), 24 + 6 * 8);
+    }
+}
