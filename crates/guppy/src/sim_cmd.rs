@@ -56,7 +56,7 @@ pub struct Args {
     json: bool,
     /// Also record the runs as a ROS 2 bag in MCAP (odometry, cmd_vel, motor forces, wrenches;
     /// CDR with the message definitions).
-    #[arg(long, value_name = "FILE.mcap")]
+    #[arg(long, value_name = "FILE.mcap", conflicts_with_all = ["open_loop", "bench"])]
     record: Option<PathBuf>,
 }
 
