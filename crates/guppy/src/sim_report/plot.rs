@@ -212,8 +212,8 @@ impl Plot {
             );
         }
         // Grid and ticks.
-        let mut x_step = nice_step((xb - xa) / ((right - left) / 70.0).max(2.0));
-        let mut y_step = nice_step((yb - ya) / ((bottom - top) / 34.0).max(2.0));
+        let mut x_step = tick_step(xa, xb, ((right - left) / 70.0).max(2.0));
+        let mut y_step = tick_step(ya, yb, ((bottom - top) / 34.0).max(2.0));
         if self.equal_aspect {
             x_step = x_step.max(y_step);
             y_step = x_step;
@@ -422,6 +422,20 @@ pub fn nice_step(raw: f64) -> f64 {
     nice * magnitude
 }
 
+/// A 1-2-5 tick step giving about `count` ticks over [lo, hi], and at least three.
+fn tick_step(lo: f64, hi: f64, count: f64) -> f64 {
+    let mut step = nice_step((hi - lo) / count);
+    for _ in 0..6 {
+        if ticks(lo, hi, step).len() >= 3 {
+            break;
+        }
+        // The next smaller 1-2-5 step: 5 -> 2, 2 -> 1, 1 -> 0.5.
+        let mantissa = step / 10f64.powf(step.log10().floor());
+        step *= if mantissa > 4.0 { 0.4 } else { 0.5 };
+    }
+    step
+}
+
 /// The multiples of `step` within [lo, hi].
 fn ticks(lo: f64, hi: f64, step: f64) -> Vec<f64> {
     let first = (lo / step - 1e-9).ceil() as i64;
@@ -585,6 +599,14 @@ mod tests {
         assert_eq!(tick_label(-0.0, 0.1), "0.0");
         assert_eq!(tick_label(-1e-17, 0.5), "0.0");
         assert_eq!(tick_label(-2.5, 0.5), "\u{2212}2.5");
+    }
+
+    #[test]
+    fn at_least_three_ticks() {
+        let step = tick_step(-4.6, 4.8, 3.6);
+        assert_eq!(step, 2.0);
+        assert!(ticks(-4.6, 4.8, step).len() >= 3);
+        assert_eq!(tick_step(0.0, 65.0, 5.0), 20.0);
     }
 
     #[test]
