@@ -75,8 +75,9 @@ enum Command {
     },
     /// Drive T200 thrusters over SocketCAN from throttle lines on stdin (a bench test tool).
     T200(t200_cmd::Args),
-    /// Simulate a vehicle: open-loop force runs (--open-loop) and the simulator benchmark
-    /// (--bench).
+    /// The closed-loop scenarios on a simulated vehicle (the main job): metrics table, report,
+    /// exit 0 only if every threshold holds. Also open-loop force runs (--open-loop) and the
+    /// simulator benchmark (--bench).
     Sim(sim_cmd::Args),
     /// The control_chassis ROS 2 node (DDS, real-time control thread, CAN); also its loop
     /// and latency benchmarks.

@@ -1,11 +1,13 @@
 //! `guppy sim`: the simulator from the command line.
 //!
+//! - `guppy sim [--vehicle NAME] [--scenario NAME] [--seed N] [--report DIR] [--json]
+//!   [--record FILE.mcap]`: the closed-loop scenarios of [`guppy_sim::scenario`], the controller
+//!   against the simulated vehicle; a table (or the metrics JSON), the report, exit status 0
+//!   only if every threshold holds.
 //! - `guppy sim --vehicle NAME --open-loop FILE.csv`: per-motor forces in, true states out
 //!   (see [`guppy_sim::open_loop`] for both CSV formats); `-` reads stdin.
 //! - `guppy sim --bench [--vehicle NAME]`: simulated seconds per wall-clock second of the full
 //!   simulator (1 kHz RK4, thruster chain, current variation, noisy odometry) per vehicle.
-//!
-//! The closed-loop scenarios (`guppy sim` with no mode) come with the controller.
 
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
