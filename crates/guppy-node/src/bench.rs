@@ -18,7 +18,7 @@ use guppy_msgs::std_msgs::Float32;
 use nalgebra::{UnitQuaternion, Vector3, Vector6};
 use ros2_client::{NodeName, NodeOptions, Publisher, Subscription};
 
-use crate::clock::{make_current_thread_realtime, mono_ns};
+use crate::clock::{make_current_thread_realtime, minimise_timer_slack, mono_ns};
 use crate::control::{ControlLoop, LoopTiming, NoThrusters};
 use crate::diagnostics::Percentiles;
 use crate::error::{NodeError, ros};
@@ -73,6 +73,7 @@ pub fn bench_loop(
     let handle = std::thread::Builder::new()
         .name("control".to_owned())
         .spawn(move || {
+            minimise_timer_slack();
             let report = realtime.map(|rt| make_current_thread_realtime(rt.priority, rt.cpu));
             let mut lateness: Vec<u64> = Vec::with_capacity(expected);
             let mut cost: Vec<u64> = Vec::with_capacity(expected);
@@ -141,6 +142,10 @@ pub struct LatencyResult {
     pub latencies_ns: Vec<u64>,
     /// Samples that got no answer within the timeout.
     pub timeouts: u64,
+    /// Time to the first force message of any sign after each publication (ns).
+    pub first_message_ns: Vec<u64>,
+    /// Force messages that still carried the old sign, over all samples.
+    pub stale_messages: u64,
 }
 
 impl LatencyResult {
@@ -163,7 +168,7 @@ fn odom_with_surge(u: f64) -> nav_msgs::Odometry {
 /// Measures a running node's odometry -> motor force latency over DDS: publishes the HOLDING
 /// state and odometry whose surge speed alternates in sign (the velocity loop then flips the
 /// sign of motor 0's force), and times each flip from publication to the first force message
-/// of the new sign. `samples` flips, one every `gap`.
+/// of the new sign. `samples` flips, one every `gap` plus 0-10 ms.
 pub fn probe_latency(
     env: &RosEnv,
     odom_topic: &str,
@@ -249,6 +254,7 @@ pub fn probe_latency(
     on_progress("measuring");
     let mut result = LatencyResult::default();
     let mut surge = 0.05;
+    let mut jitter = 0x853c_49e6_748f_ea9b_u64;
     for _ in 0..samples {
         surge = -surge;
         let expected = if surge > 0.0 {
@@ -263,12 +269,16 @@ pub fn probe_latency(
             .map_err(ros("publish"))?;
         let timeout = sent + Duration::from_secs(1);
         let mut got = None;
+        let mut first = None;
+        let mut stale = 0u64;
         while Instant::now() < timeout && got.is_none() {
             while let Ok(Some((msg, _))) = force_sub.take() {
+                first.get_or_insert_with(|| sent.elapsed());
                 if msg.data.abs() > 1.0 && msg.data.signum() == expected {
                     got = Some(sent.elapsed());
                     break;
                 }
+                stale += 1;
             }
             if got.is_none() {
                 std::hint::spin_loop();
@@ -276,13 +286,29 @@ pub fn probe_latency(
             }
         }
         match got {
-            Some(latency) => result.latencies_ns.push(latency.as_nanos() as u64),
+            Some(latency) => {
+                result.latencies_ns.push(latency.as_nanos() as u64);
+                result
+                    .first_message_ns
+                    .push(first.unwrap_or(latency).as_nanos() as u64);
+                result.stale_messages += stale;
+            }
             None => result.timeouts += 1,
         }
-        // Keep the odometry fresh until the next flip.
-        let until = Instant::now() + gap;
-        while Instant::now() < until {
-            std::thread::sleep(Duration::from_millis(10).min(gap));
+        // Keep the odometry fresh until the next flip, after `gap` plus a pseudo-random 0-10 ms
+        // so the flips do not lock to the phase of the node's tick and publish timers.
+        jitter = jitter
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        let until = Instant::now() + gap + Duration::from_micros((jitter >> 33) % 10_000);
+        // (The last sleep ends at `until` exactly, not on a 10 ms step, which would lock the
+        // flips to the phase of the replies.)
+        loop {
+            let left = until.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                break;
+            }
+            std::thread::sleep(left.min(Duration::from_millis(10)));
             let _ = odom_pub.publish(odom_with_surge(surge));
         }
     }

@@ -49,6 +49,14 @@ pub fn wait_until_ns(deadline_ns: u64, spin_ns: u64) {
     }
 }
 
+/// Sets the calling thread's timer slack to 1 ns (Linux lets an ordinary thread's timers fire
+/// up to 50 us late by default, to batch wake-ups; real-time threads have no slack). Returns
+/// whether it was accepted.
+pub fn minimise_timer_slack() -> bool {
+    // SAFETY: PR_SET_TIMERSLACK takes one integer argument and affects only this thread.
+    unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong, 0, 0, 0) == 0 }
+}
+
 /// What `--realtime` asked for and what it got.
 #[derive(Clone, Debug, Default)]
 pub struct RealtimeReport {

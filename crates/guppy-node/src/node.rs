@@ -41,7 +41,7 @@ use guppy_msgs::std_msgs::{Float32, Header};
 use nalgebra::{Quaternion, Vector6};
 use ros2_client::{NodeName, NodeOptions, Publisher, ServiceTypeName};
 
-use crate::clock::{RealtimeReport, make_current_thread_realtime, mono_ns};
+use crate::clock::{RealtimeReport, make_current_thread_realtime, minimise_timer_slack, mono_ns};
 use crate::config::{NodeConfig, NodeParams};
 use crate::control::{ControlLoop, LoopTiming, NoThrusters, ThrusterOutput};
 use crate::diagnostics::{Percentiles, RosCounters, Window, diagnostic_array};
@@ -235,6 +235,7 @@ fn spawn_control_thread<T: ThrusterOutput + 'static>(
     let handle = std::thread::Builder::new()
         .name("control".to_owned())
         .spawn(move || {
+            minimise_timer_slack();
             let report = match realtime {
                 Some(rt) => make_current_thread_realtime(rt.priority, rt.cpu),
                 None => RealtimeReport::default(),

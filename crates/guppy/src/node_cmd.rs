@@ -10,6 +10,7 @@ use guppy_node::NodeError;
 use guppy_node::bench::{LoopBenchResult, bench_loop, probe_latency};
 use guppy_node::config::{NodeConfig, load_config, parse_overrides};
 use guppy_node::control::LoopTiming;
+use guppy_node::diagnostics::Percentiles;
 use guppy_node::node::{CanChoice, NodeRunOptions, RealtimeOptions, run_node};
 use guppy_node::ros_env::RosEnv;
 use guppy_node::sim_node::{SimNodeOptions, run_sim_node};
@@ -285,6 +286,7 @@ fn bench_latency(args: &NodeArgs, samples: usize) -> anyhow::Result<()> {
     )
     .map_err(node_error)?;
     let p = result.percentiles();
+    let first = Percentiles::of(&mut result.first_message_ns.clone());
     println!(
         "odometry -> motor force over DDS (loopback), {} samples, {} timeouts, node \
          sim_publish_hz {}, dt_us {}: median {} us, p99 {} us, max {} us",
@@ -295,6 +297,14 @@ fn bench_latency(args: &NodeArgs, samples: usize) -> anyhow::Result<()> {
         us(p.p50),
         us(p.p99),
         us(p.max)
+    );
+    println!(
+        "  first force message of any sign after the odometry: median {} us, p99 {} us; {} \
+         messages still of the old sign ({:.2} per sample)",
+        us(first.p50),
+        us(first.p99),
+        result.stale_messages,
+        result.stale_messages as f64 / p.count.max(1) as f64
     );
     Ok(())
 }
