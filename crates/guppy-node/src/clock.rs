@@ -82,19 +82,22 @@ impl RealtimeReport {
         if let Some(fifo) = &self.fifo {
             lines.push(match fifo {
                 Ok(priority) => format!("SCHED_FIFO priority {priority}: granted"),
-                Err(e) => format!("SCHED_FIFO: NOT granted ({e})"),
+                Err(e) => format!(
+                    "SCHED_FIFO: NOT granted ({e}); the control thread runs with ordinary \
+                     scheduling"
+                ),
             });
         }
         if let Some(lock) = &self.mlockall {
             lines.push(match lock {
                 Ok(()) => "mlockall: granted".to_owned(),
-                Err(e) => format!("mlockall: NOT granted ({e})"),
+                Err(e) => format!("mlockall: NOT granted ({e}); memory may be paged out"),
             });
         }
         if let Some(affinity) = &self.affinity {
             lines.push(match affinity {
                 Ok(cpu) => format!("CPU affinity: pinned to CPU {cpu}"),
-                Err(e) => format!("CPU affinity: NOT set ({e})"),
+                Err(e) => format!("CPU affinity: NOT set ({e}); the thread may migrate"),
             });
         }
         lines
@@ -103,10 +106,10 @@ impl RealtimeReport {
 
 fn last_os_error(what: &str) -> String {
     let error = std::io::Error::last_os_error();
-    let hint = if error.raw_os_error() == Some(libc::EPERM) {
-        " - needs root, CAP_SYS_NICE / CAP_IPC_LOCK, or an rtprio / memlock limit"
-    } else {
-        ""
+    let hint = match error.raw_os_error() {
+        Some(libc::EPERM) => " - needs root or the capability (CAP_IPC_LOCK, CAP_SYS_NICE)",
+        Some(libc::ENOMEM) => " - the locked-memory limit (ulimit -l) is too small",
+        _ => "",
     };
     format!("{what}: {error}{hint}")
 }

@@ -251,7 +251,7 @@ fn spawn_control_thread<T: ThrusterOutput + 'static>(
 pub fn log_realtime_report(report: &RealtimeReport) {
     for line in report.lines() {
         if line.contains("NOT") {
-            tracing::warn!("--realtime: {line}; the control loop runs with ordinary scheduling");
+            tracing::warn!("--realtime: {line}");
         } else {
             tracing::info!("--realtime: {line}");
         }
