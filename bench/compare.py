@@ -568,6 +568,13 @@ def versions() -> dict:
     return {name: version(name) for name in ("proxsuite", "daqp", "osqp", "numpy", "scipy")}
 
 
+def read_commit_file(guppy: Path) -> str | None:
+    """A COMMIT file at the root of the tree the binary was built in (target/release/guppy),
+    if someone left one there: which commit a snapshot build is of."""
+    candidate = guppy.resolve().parent.parent.parent / "COMMIT"
+    return candidate.read_text().strip() if candidate.is_file() else None
+
+
 def git_state() -> dict:
     def git(*args: str) -> str:
         return subprocess.run(
@@ -713,6 +720,11 @@ def main() -> int:
         "load_average_at_start": load_average(),
         "versions": versions(),
         "git": git_state(),
+        "guppy_binary": {
+            "path": str(args.guppy),
+            "version": run_guppy(["--version"], args.guppy).strip(),
+            "commit_file": read_commit_file(args.guppy),
+        },
         "passes": args.passes,
         "wrong_threshold_n": WRONG_THRESHOLD_N,
         "timers": {
@@ -820,6 +832,10 @@ def main() -> int:
     report["load_average_at_end"] = load_average()
     report["wall_seconds"] = round(time.monotonic() - started, 1)
     args.out.write_text(json.dumps(report, indent=2) + "\n")
+    import table  # bench/table.py, beside this file
+
+    markdown = args.out.with_suffix(".md")
+    markdown.write_text(table.render(report) + "\n" + table.render_targets(report))
 
     print()
     print(
@@ -835,7 +851,8 @@ def main() -> int:
                 f"{'HOLDS' if check['holds'] else 'FAILS':<6} {check['vehicle']:<15} "
                 f"{check['target']}: {check['value']}"
             )
-    print(f"\nwrote {args.out.relative_to(REPO) if args.out.is_relative_to(REPO) else args.out}")
+    for path in (args.out, markdown):
+        print(f"wrote {path.relative_to(REPO) if path.is_relative_to(REPO) else path}")
     return 0
 
 
