@@ -96,11 +96,6 @@ pub struct Allocation {
     pub achieved: Vector6<f64>,
     /// Desired minus achieved wrench, `s - A x` (N, N m, body FLU).
     pub residual: Vector6<f64>,
-    /// The wrench the saturated motors' bounds cost: `A (x_free - x)`, with `x_free` the
-    /// optimum when only fixed motors are held (N, N m, body FLU). Zero when no motor is
-    /// saturated. Unlike the residual it does not contain the regularisation's bias, so its
-    /// sign tells which way each axis is saturated.
-    pub saturation_loss: Vector6<f64>,
     /// Active-set subproblems solved (1 when nothing saturates).
     pub iterations: u32,
     /// How the solve ended.
@@ -119,7 +114,6 @@ impl Allocation {
             bound_state: [BoundState::Free; M],
             achieved: Vector6::zeros(),
             residual: Vector6::zeros(),
-            saturation_loss: Vector6::zeros(),
             iterations: 0,
             status: AllocationStatus::Idle,
             start: StartPoint::Cold,
@@ -406,7 +400,6 @@ impl Allocator {
                 achieved,
                 // The desired wrench is unusable: report what the thrusts do.
                 residual: -achieved,
-                saturation_loss: Vector6::zeros(),
                 iterations: 0,
                 status: AllocationStatus::InvalidInput,
                 start: StartPoint::Cold,
@@ -437,7 +430,6 @@ impl Allocator {
         self.warm_state = work.state;
 
         let achieved = self.wrench_of(&work.x);
-        let saturation_loss = self.saturation_loss(&mut work, &achieved);
         let mut bound_state = work.state;
         for (i, state) in bound_state[..n].iter_mut().enumerate() {
             if self.is_fixed(i) {
@@ -450,36 +442,46 @@ impl Allocator {
             bound_state,
             achieved,
             residual: wrench - achieved,
-            saturation_loss,
             iterations,
             status,
             start,
         }
     }
 
-    /// `A (x_free - x)` for the solution in `work` (see [`Allocation::saturation_loss`]).
-    fn saturation_loss(&self, work: &mut Work, achieved: &Vector6<f64>) -> Vector6<f64> {
-        let n = self.motor_count;
-        let saturated = (0..n).any(|i| !self.is_fixed(i) && work.state[i] != BoundState::Free);
-        if !saturated {
+    /// The wrench that the saturated motors' bounds cost in `allocation` (the solution for
+    /// `wrench`): `A (x_free - x)`, with `x_free` the optimum when only fixed motors are held
+    /// (N, N m, body FLU). Zero when no motor is saturated. Unlike the residual it holds none
+    /// of the regularisation's bias, so its sign tells which way each axis is saturated (the
+    /// controller's anti-windup). Computed on request, so solves that do not need it pay
+    /// nothing; does not allocate.
+    pub fn saturation_loss(&self, wrench: &Vector6<f64>, allocation: &Allocation) -> Vector6<f64> {
+        if !allocation.any_saturated() {
             return Vector6::zeros();
         }
+        let n = self.motor_count;
+        let mut work = Work {
+            x: [0.0; M],
+            state: [BoundState::Free; M],
+            x_unconstrained: self.unconstrained(wrench),
+            g: [0.0; M],
+            x_sub: [0.0; M],
+            multiplier: [0.0; M],
+            cold_state: [BoundState::Free; M],
+        };
         let mut fixed_only = [BoundState::Free; M];
-        let mut any_fixed = false;
         for (i, state) in fixed_only[..n].iter_mut().enumerate() {
             if self.is_fixed(i) {
                 *state = BoundState::Lower;
-                any_fixed = true;
             }
         }
-        let free_optimum = if !any_fixed {
+        let free_optimum = if fixed_only == [BoundState::Free; M] {
             work.x_unconstrained
-        } else if self.solve_subproblem(&fixed_only, work) {
+        } else if self.solve_subproblem(&fixed_only, &mut work) {
             work.x_sub
         } else {
             return Vector6::zeros();
         };
-        self.wrench_of(&free_optimum) - achieved
+        self.wrench_of(&free_optimum) - allocation.achieved
     }
 
     /// The objective `1/2 x'Hx + g'x` at thrusts `thrust` for the wrench `wrench`.

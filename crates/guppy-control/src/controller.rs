@@ -249,16 +249,25 @@ impl ChassisController {
     }
 
     /// Replaces the parameters between ticks, keeping the controller's state (integrals, hold
-    /// target). On error nothing changes.
+    /// target). On error nothing changes. Allocates (it builds a new allocator): a real-time
+    /// loop should build the new controller elsewhere and call [`Self::adopt_state`].
     pub fn set_params(&mut self, params: &ChassisControllerParams) -> Result<(), ControllerError> {
         let mut next = Self::new(params)?;
-        next.velocity_pids = self.velocity_pids;
-        next.keeper = self.keeper;
-        next.saturation = self.saturation;
-        next.was_tracking = self.was_tracking;
-        next.was_enabled = self.was_enabled;
+        next.adopt_state(self);
         *self = next;
         Ok(())
+    }
+
+    /// Takes over `previous`'s state: PID integrals and filters, the hold target and each
+    /// axis's mode, the saturation flags and whether it was enabled. A controller built from
+    /// new parameters off the control thread can then replace the running one between ticks
+    /// with no jump and no allocation.
+    pub fn adopt_state(&mut self, previous: &ChassisController) {
+        self.velocity_pids = previous.velocity_pids;
+        self.keeper = previous.keeper;
+        self.saturation = previous.saturation;
+        self.was_tracking = previous.was_tracking;
+        self.was_enabled = previous.was_enabled;
     }
 
     /// The parameters in use.
@@ -378,7 +387,8 @@ impl ChassisController {
         }
 
         let allocation = self.allocator.solve(&wrench);
-        self.saturation = axis_saturation(&allocation, &wrench);
+        let loss = self.allocator.saturation_loss(&wrench, &allocation);
+        self.saturation = axis_saturation(&loss, &wrench);
         let mut throttle = [0.0; MAX_MOTORS];
         for (i, &thrust) in allocation.thrust().iter().enumerate() {
             if !self.disabled[i] {
@@ -409,12 +419,12 @@ impl ChassisController {
     }
 }
 
-/// Per axis, which way the thrust bounds cut the wrench: the sign of the allocation's
+/// Per axis, which way the thrust bounds cut the wrench: the sign of the allocator's
 /// saturation loss where it is more than round-off (the regularisation's bias does not count:
 /// integral action is what removes it).
-fn axis_saturation(allocation: &Allocation, wrench: &Vector6<f64>) -> [Saturation; 6] {
+fn axis_saturation(saturation_loss: &Vector6<f64>, wrench: &Vector6<f64>) -> [Saturation; 6] {
     std::array::from_fn(|k| {
-        let loss = allocation.saturation_loss[k];
+        let loss = saturation_loss[k];
         let significant = 1e-9 * (1.0 + wrench[k].abs());
         if loss > significant {
             Saturation::Positive

@@ -131,6 +131,19 @@ proptest! {
                 .filter(|(_, s)| matches!(s, BoundState::Lower | BoundState::Upper))
                 .map(|(i, _)| i).collect();
             prop_assert_eq!(saturated, on_bound);
+
+            // The saturation loss: zero unless a motor saturates; without fixed motors, the
+            // wrench of the unconstrained optimum minus the achieved one.
+            let loss = allocator.saturation_loss(wrench, &result);
+            if !result.any_saturated() {
+                prop_assert_eq!(loss, Vector6::zeros());
+            } else if p.lower.iter().zip(&p.upper).all(|(lo, hi)| lo < hi) {
+                let free = nalgebra::DVector::from_column_slice(
+                    &allocator.unconstrained(wrench)[..p.lower.len()],
+                );
+                let expected = &p.coefficients * free - result.achieved;
+                prop_assert!((loss - expected).amax() <= 1e-9 * (1.0 + expected.amax()));
+            }
         }
     }
 }

@@ -194,20 +194,18 @@ impl<T: ThrusterOutput> ControlLoop<T> {
                         self.ack_hold(old, false);
                     }
                 }
-                ControlCommand::Params(params) => {
-                    // set_params keeps the controller's state (integrals, hold target).
-                    // It rebuilds the allocator and so allocates: the one exception to the
-                    // no-allocation rule, taken between ticks on an explicit `ros2 param set`.
-                    match self.controller.set_params(&params) {
-                        Ok(()) => self
-                            .ends
-                            .acks
-                            .params_applied
-                            .fetch_add(1, Ordering::Release),
-                        Err(_) => self.ends.acks.params_failed.fetch_add(1, Ordering::Release),
-                    };
-                    // Freed on the ROS side; if its queue is full the box is dropped here.
-                    let _ = self.ends.returned.push(Returned::Params(params));
+                ControlCommand::Controller(mut next) => {
+                    // Built (and so allocated) on the ROS side; here it only takes over the
+                    // running state and is swapped in.
+                    next.adopt_state(&self.controller);
+                    std::mem::swap(&mut *next, &mut self.controller);
+                    self.ends
+                        .acks
+                        .params_applied
+                        .fetch_add(1, Ordering::Release);
+                    // The old controller is freed on the ROS side; if its queue is full the
+                    // box is dropped here.
+                    let _ = self.ends.returned.push(Returned::Controller(next));
                 }
                 ControlCommand::Timeouts {
                     cmd_timeout_ns,
@@ -233,7 +231,7 @@ impl<T: ThrusterOutput> ControlLoop<T> {
     }
 
     /// One tick at monotonic time `now_ns`: commands, inputs, watchdogs, controller, thrusters,
-    /// outputs. Does not allocate (parameter updates aside, see [`ControlCommand::Params`]).
+    /// outputs. Does not allocate, parameter updates included ([`ControlCommand::Controller`]).
     pub fn step(&mut self, now_ns: u64) -> &LoopOutputs {
         self.apply_commands();
         let period_ns = self.period_ns();

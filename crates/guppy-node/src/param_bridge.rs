@@ -192,7 +192,10 @@ impl ParamGate {
                 for warning in &warnings {
                     tracing::warn!("after parameter update: {warning}");
                 }
-                self.push(ControlCommand::Params(params.clone()))?;
+                // Built here, off the control thread, so swapping it in allocates nothing there.
+                let controller = ChassisController::new(&params)
+                    .map_err(|e| format!("the controller cannot use these parameters: {e}"))?;
+                self.push(ControlCommand::Controller(Box::new(controller)))?;
                 self.controller = *params;
                 self.accepted += 1;
                 tracing::info!("controller parameters updated (applied at the next tick)");
@@ -249,7 +252,7 @@ mod tests {
         gate.apply("robot_mass", &RosValue::Double(36.0))
             .expect("valid");
         match rx.pop() {
-            Ok(ControlCommand::Params(p)) => assert_eq!(p.robot_mass, 36.0),
+            Ok(ControlCommand::Controller(c)) => assert_eq!(c.params().robot_mass, 36.0),
             other => panic!("expected params, got {other:?}"),
         }
         gate.apply(node_names::ODOM_TIMEOUT, &RosValue::Double(0.5))

@@ -11,8 +11,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use guppy_can::{Counters as CanCounters, DisableReasons};
 use guppy_control::MAX_MOTORS;
-use guppy_control::controller::{Fault, Odometry};
-use guppy_control::params::ChassisControllerParams;
+use guppy_control::controller::{ChassisController, Fault, Odometry};
 use guppy_control::station_keeping::{HoldCommand, Pose};
 use nalgebra::Vector6;
 use triple_buffer::triple_buffer;
@@ -52,8 +51,9 @@ pub enum ControlCommand {
         /// The request.
         command: HoldCommand,
     },
-    /// New controller parameters, validated on the ROS side.
-    Params(Box<ChassisControllerParams>),
+    /// A controller built on the ROS side from new, validated parameters; the control thread
+    /// gives it the running controller's state and swaps it in.
+    Controller(Box<ChassisController>),
     /// New watchdog timeouts (ns).
     Timeouts {
         /// cmd_vel timeout.
@@ -66,8 +66,8 @@ pub enum ControlCommand {
 /// What the control thread hands back to be freed on the ROS side (so it never frees).
 #[derive(Debug)]
 pub enum Returned {
-    /// A parameter set it has applied.
-    Params(Box<ChassisControllerParams>),
+    /// The controller it has replaced.
+    Controller(Box<ChassisController>),
 }
 
 /// Acknowledgements from the control thread.
@@ -78,8 +78,6 @@ pub struct Acks {
     pub hold: AtomicU64,
     /// Parameter updates applied.
     pub params_applied: AtomicU64,
-    /// Parameter updates the controller refused (should not happen: they are validated first).
-    pub params_failed: AtomicU64,
 }
 
 impl Acks {

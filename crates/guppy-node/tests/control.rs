@@ -4,6 +4,7 @@
 mod common;
 
 use common::*;
+use guppy_control::controller::ChassisController;
 use guppy_control::station_keeping::{HoldCommand, HoldType, Pose};
 use guppy_node::control::{LoopTiming, NoThrusters};
 use guppy_node::shared::{ControlCommand, Returned};
@@ -143,13 +144,17 @@ fn parameter_updates_apply_between_ticks_and_come_back_to_be_freed() {
     let (mut control, mut ros) = make_loop(NoThrusters, VehicleState::Holding);
     let mut params = guppy_params();
     params.dt_us = 500;
+    let controller = ChassisController::new(&params).expect("valid");
     ros.commands
-        .push(ControlCommand::Params(Box::new(params)))
+        .push(ControlCommand::Controller(Box::new(controller)))
         .expect("queue");
     control.step(ms(0));
     assert_eq!(ros.acks.params_applied.load(Ordering::Acquire), 1);
     assert_eq!(control.period_ns(), 500_000);
-    assert!(matches!(ros.returned.pop(), Ok(Returned::Params(_))));
+    match ros.returned.pop() {
+        Ok(Returned::Controller(old)) => assert_eq!(old.params().dt_us, 1000, "the old one"),
+        other => panic!("expected the replaced controller back, got {other:?}"),
+    }
     ros.commands
         .push(ControlCommand::Timeouts {
             cmd_timeout_ns: 1,

@@ -55,6 +55,14 @@ fn control_tick_does_not_allocate_or_free() {
             ..Pose::default()
         },
     };
+    // Parameter updates arrive as controllers built on the ROS side (here, before counting).
+    let mut updates: Vec<Box<guppy_control::controller::ChassisController>> = (0..3)
+        .map(|k| {
+            let mut params = control.controller().params().clone();
+            params.robot_mass += f64::from(k);
+            Box::new(guppy_control::controller::ChassisController::new(&params).expect("valid"))
+        })
+        .collect();
     // Warm-up.
     for t in 0..100 {
         feed_odometry(&mut ros, ms(t), 0.01);
@@ -86,6 +94,11 @@ fn control_tick_does_not_allocate_or_free() {
         if t % 3000 == 100 {
             feed_state(&mut ros, ms(t), VehicleState::Nav);
         }
+        if t % 3000 == 1500
+            && let Some(update) = updates.pop()
+        {
+            let _ = ros.commands.push(ControlCommand::Controller(update));
+        }
         if t == 5000 {
             let _ = ros.commands.push(ControlCommand::Timeouts {
                 cmd_timeout_ns: 400_000_000,
@@ -101,6 +114,16 @@ fn control_tick_does_not_allocate_or_free() {
         while ros.lateness.pop().is_ok() {}
     }
     let count = heap_operations() - before;
+    assert!(updates.is_empty(), "every parameter update was sent");
+    let mut replaced = Vec::new();
+    while let Ok(old) = ros.returned.pop() {
+        replaced.push(old);
+    }
+    assert_eq!(
+        replaced.len(),
+        3,
+        "the replaced controllers come back to be freed"
+    );
     assert_eq!(count, 0, "{count} heap operations in 10 000 ticks");
     assert!(
         active > 1000 && idle > 500,
