@@ -112,3 +112,20 @@ control_chassis:
     hold_capture_speed: [0.02, 0.02, 0.02, 0.02, 0.02, 0.02]
     hold_capture_timeout_s: 3.0
     gravity: 9.80665   # m/s^2
+
+    # ---- The control_chassis node (guppy node; the controller itself ignores these) ----
+    # State until a /state message arrives. DISABLED on the vehicle: nothing thrusts until
+    # the state manager publishes HOLDING, NAV, TASK or TELEOP (config/guppy_sim.yaml starts
+    # a simulation in HOLDING).
+    initial_state: "DISABLED"
+    cmd_timeout: 0.5              # s: an older /cmd_vel counts as a zero command (hold)
+    odom_timeout: 0.25            # s: older odometry gives zero thrust and ERROR diagnostics
+    odom_topic: "/odometry/filtered"
+    sim_publish_hz: 100.0         # Hz: /sim/motor_forces/m_i and the wrench topics
+    # Thruster board over SocketCAN: one 4-byte frame per motor per round (guppy check prints
+    # the bus load: 8 x 100 frames/s is 15 % of 500 kbit/s, worst-case bit stuffing).
+    can_interface: "can0"
+    can_tx_hz: 100.0              # Hz: the board updates the ESCs at 50 Hz anyway
+    can_bitrate: 500000           # bit/s
+    can_heartbeat_timeout: 2.0    # s without the board's heartbeat (0x010) disables output
+    can_board_state_hz: 10.0      # Hz of the board state frame (0x201)

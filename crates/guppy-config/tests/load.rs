@@ -64,10 +64,33 @@ fn six_motor_file(node_key: &str, extra: &str) -> String {
 
 // ---------------------------------------------------------------- shipped files
 
+/// The shipped files also carry the ROS node's own parameters (guppy-node reads them); those
+/// are the only names the controller does not know.
+fn assert_only_node_parameters(warnings: &[ParamWarning]) {
+    const NODE: [&str; 10] = [
+        "initial_state",
+        "cmd_timeout",
+        "odom_timeout",
+        "odom_topic",
+        "sim_publish_hz",
+        "can_interface",
+        "can_tx_hz",
+        "can_bitrate",
+        "can_heartbeat_timeout",
+        "can_board_state_hz",
+    ];
+    for warning in warnings {
+        match warning {
+            ParamWarning::UnknownParameter { name, .. } if NODE.contains(&name.as_str()) => {}
+            other => panic!("unexpected warning: {other}"),
+        }
+    }
+}
+
 #[test]
 fn shipped_guppy_config_loads() {
     let loaded = load_file(&repo_file("config/guppy.yaml"));
-    assert!(loaded.warnings.is_empty(), "{:?}", loaded.warnings);
+    assert_only_node_parameters(&loaded.warnings);
     assert_eq!(loaded.node_keys, ["control_chassis"]);
     let params = &loaded.params;
     assert_eq!(params.motor_count(), 8);
@@ -107,7 +130,7 @@ fn shipped_guppy_config_loads() {
 #[test]
 fn shipped_bluerov2_heavy_config_loads() {
     let loaded = load_file(&repo_file("config/bluerov2_heavy.yaml"));
-    assert!(loaded.warnings.is_empty(), "{:?}", loaded.warnings);
+    assert_only_node_parameters(&loaded.warnings);
     let params = &loaded.params;
     assert_eq!(params.motor_count(), 8);
     assert_eq!(params.robot_mass, 13.5);

@@ -1,8 +1,10 @@
 //! `guppy check`: validate a params file and describe what the vehicle can do with it.
 
+use guppy_can::{BusVerdict, bus_load};
 use guppy_control::AXIS_NAMES;
 use guppy_control::params::ChassisControllerParams;
 use guppy_control::thruster::{T200Curve, ThrusterModel};
+use guppy_node::config::NodeParams;
 use microlp::{ComparisonOp, OptimizationDirection, Problem};
 use nalgebra::{DMatrix, Matrix6xX};
 
@@ -100,8 +102,49 @@ pub fn thruster_curve_warnings(params: &ChassisControllerParams) -> Vec<String> 
     )]
 }
 
+/// The CAN bus budget of the node's throttle frames: one frame per motor per `can_tx_hz`
+/// round at `can_bitrate`, worst-case bit stuffing.
+pub struct BusBudget {
+    /// The load line to print.
+    pub summary: String,
+    /// Above 50 %: a warning.
+    pub warning: Option<String>,
+    /// Above 90 %: the node refuses to start.
+    pub refusal: Option<String>,
+}
+
+/// The bus budget for these parameters (see [`BusBudget`]).
+pub fn bus_budget(params: &ChassisControllerParams, node: &NodeParams) -> BusBudget {
+    let frames_per_second = node.can_tx_hz * params.motor_count() as f64;
+    let load = bus_load(frames_per_second, node.can_bitrate);
+    let summary = format!(
+        "CAN bus (can_interface {}, can_tx_hz {}, can_bitrate {}): {load}",
+        node.can_interface, node.can_tx_hz, node.can_bitrate
+    );
+    let (warning, refusal) = match load.verdict() {
+        BusVerdict::Ok => (None, None),
+        BusVerdict::Warn => (Some(format!("CAN bus load above 50 %: {load}")), None),
+        BusVerdict::Refuse => (
+            None,
+            Some(format!(
+                "CAN bus load above 90 %, the node would refuse to start: {load}; lower can_tx_hz"
+            )),
+        ),
+    };
+    BusBudget {
+        summary,
+        warning,
+        refusal,
+    }
+}
+
 /// Prints the report for a validated parameter set.
-pub fn print_report(source: &str, params: &ChassisControllerParams, warnings: usize) {
+pub fn print_report(
+    source: &str,
+    params: &ChassisControllerParams,
+    bus: &BusBudget,
+    warnings: usize,
+) {
     let a = &params.motor_coefficients;
     let n = a.ncols();
     let lower = params.motor_lower_bounds.as_slice();
@@ -163,6 +206,7 @@ pub fn print_report(source: &str, params: &ChassisControllerParams, warnings: us
             params.disabled_motors
         );
     }
+    println!("{}", bus.summary);
 
     println!();
     println!("Largest pure wrench along each axis (other five axes zero, thrusts within bounds):");

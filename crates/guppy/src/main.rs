@@ -156,7 +156,10 @@ fn main() -> ExitCode {
     tracing_subscriber::fmt()
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
+                // DDS logs chatter at info; keep it to warnings unless RUST_LOG says otherwise.
+                .unwrap_or_else(|_| {
+                    tracing_subscriber::EnvFilter::new("info,rustdds=warn,ros2_client=warn")
+                }),
         )
         .with_writer(std::io::stderr)
         .with_target(false)
@@ -198,15 +201,25 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Check { params, node_name } => {
             let loaded = vehicles::load(&params, &node_name)?;
+            let node = guppy_node::config::NodeParams::from_param_map(&loaded.map)
+                .map_err(|e| InputError(format!("{}: {e}", params.display())))?;
             let curve_warnings = check::thruster_curve_warnings(&loaded.params);
             for warning in &curve_warnings {
+                tracing::warn!("{}: {warning}", params.display());
+            }
+            let bus = check::bus_budget(&loaded.params, &node);
+            if let Some(warning) = &bus.warning {
                 tracing::warn!("{}: {warning}", params.display());
             }
             check::print_report(
                 &format!("{} (node {node_name})", params.display()),
                 &loaded.params,
-                loaded.warnings.len() + curve_warnings.len(),
+                &bus,
+                loaded.warnings.len() + curve_warnings.len() + usize::from(bus.warning.is_some()),
             );
+            if let Some(refusal) = bus.refusal {
+                return Err(InputError(format!("{}: {refusal}", params.display())).into());
+            }
             Ok(())
         }
         Command::Alloc {

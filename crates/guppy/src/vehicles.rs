@@ -47,9 +47,12 @@ impl Vehicle {
     }
 }
 
-/// Loads a params file for `node_name`, reporting its warnings through `tracing`.
+/// Loads a params file for `node_name`, reporting its warnings through `tracing`. The node's
+/// own parameters (guppy-node reads them from the same file) are not unknown.
 pub fn load(path: &Path, node_name: &str) -> anyhow::Result<LoadedParams> {
-    let loaded = load_params_file(path, node_name).map_err(|e| crate::InputError(e.to_string()))?;
+    let mut loaded =
+        load_params_file(path, node_name).map_err(|e| crate::InputError(e.to_string()))?;
+    loaded.warnings = guppy_node::config::without_node_parameters(loaded.warnings);
     for warning in &loaded.warnings {
         tracing::warn!("{}: {warning}", path.display());
     }
