@@ -59,6 +59,10 @@ pub fn time_allocator(
 ) -> AllocTiming {
     let overhead = clock_overhead_ns();
     let mut allocator = allocator.clone();
+    // One untimed pass first: caches, branch predictors and the CPU clock settle.
+    for wrench in wrenches {
+        black_box(allocator.solve(black_box(wrench)));
+    }
     allocator.reset_warm_start();
     let passes = passes.max(1);
     let mut samples = Vec::with_capacity(wrenches.len() * passes);
@@ -222,6 +226,11 @@ pub fn time_ticks(
     inputs: &[guppy_control::controller::Inputs],
 ) -> TickTiming {
     let overhead = clock_overhead_ns();
+    // One untimed pass on a copy first: caches, branch predictors and the CPU clock settle.
+    let mut warm_up = controller.clone();
+    for inputs in inputs {
+        black_box(warm_up.tick(black_box(inputs), 0.001));
+    }
     let mut samples = Vec::with_capacity(inputs.len());
     let mut saturated = 0usize;
     for inputs in inputs {
