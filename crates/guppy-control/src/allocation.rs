@@ -527,11 +527,8 @@ impl Allocator {
 
     /// The wrench `A x` (N, N m, body FLU) of the thrusts `thrust`.
     pub fn wrench_of(&self, thrust: &[f64]) -> Vector6<f64> {
-        Vector6::from_fn(|axis, _| {
-            (0..self.motor_count)
-                .map(|motor| self.coefficients[axis][motor] * thrust[motor])
-                .sum()
-        })
+        let n = self.motor_count;
+        Vector6::from_fn(|axis, _| dot(&self.coefficients[axis][..n], &thrust[..n]))
     }
 
     /// The minimiser of the objective without bounds, `(A'WA + lambda I)^-1 A'W s` (N).
@@ -747,12 +744,13 @@ impl Allocator {
 
     fn objective_with(&self, g: &[f64; M], x: &[f64; M]) -> f64 {
         let n = self.motor_count;
-        let mut value = 0.0;
-        for i in 0..n {
-            let hx: f64 = (0..n).map(|j| self.hessian[i][j] * x[j]).sum();
-            value += x[i] * (0.5 * hx + g[i]);
-        }
-        value
+        let x = &x[..n];
+        self.hessian[..n]
+            .iter()
+            .zip(x)
+            .zip(&g[..n])
+            .map(|((row, xi), gi)| xi * (0.5 * dot(&row[..n], x) + gi))
+            .sum()
     }
 
     /// Minimises the objective with the motors in `state` held on their bounds: fills
@@ -782,12 +780,13 @@ impl Allocator {
         if !cholesky_solve_in_place(&mut schur, &mut mu, k) {
             return false;
         }
-        for i in 0..n {
-            let mut value = work.x_unconstrained[i];
-            for r in 0..k {
-                value += self.hessian_inverse[i][active[r]] * mu[r];
+        // x = x_u + H^-1[:, B] mu, by rows of the symmetric H^-1 (contiguous, vectorised).
+        work.x_sub = work.x_unconstrained;
+        for (&motor, &m) in active[..k].iter().zip(&mu[..k]) {
+            let column = &self.hessian_inverse[motor][..n];
+            for (x, h) in work.x_sub[..n].iter_mut().zip(column) {
+                *x += h * m;
             }
-            work.x_sub[i] = value;
         }
         for r in 0..k {
             let i = active[r];
@@ -801,8 +800,12 @@ impl Allocator {
 /// Solves `S y = b` for the symmetric positive definite `k x k` matrix in the lower triangle of
 /// `s` (overwritten by its Cholesky factor); `b` is overwritten by `y`. False if a pivot is not
 /// positive.
+/// The dot product of two equally long slices.
+fn dot(x: &[f64], y: &[f64]) -> f64 {
+    x.iter().zip(y).map(|(a, b)| a * b).sum()
+}
+
 fn cholesky_solve_in_place(s: &mut [[f64; M]; M], b: &mut [f64; M], k: usize) -> bool {
-    let dot = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(a, b)| a * b).sum::<f64>();
     for j in 0..k {
         let pivot = s[j][j] - dot(&s[j][..j], &s[j][..j]);
         // Also false for NaN.
