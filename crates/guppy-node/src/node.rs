@@ -130,6 +130,27 @@ pub fn can_config(node: &NodeParams, motors: usize) -> Result<T200Config, NodeEr
     })
 }
 
+/// Drives the node's spinner and `work` until `stop_requested` says so (checked every 10 ms),
+/// `work` ends, or the spinner does.
+pub(crate) async fn run_until_stopped(
+    spin: std::pin::Pin<&mut impl std::future::Future<Output = ()>>,
+    work: impl std::future::Future,
+    stop_requested: impl Fn() -> bool,
+) {
+    let shutdown = async {
+        while !stop_requested() {
+            Timer::after(Duration::from_millis(10)).await;
+        }
+    };
+    let until_shutdown = async {
+        pin_mut!(work);
+        pin_mut!(shutdown);
+        futures::future::select(work, shutdown).await;
+    };
+    pin_mut!(until_shutdown);
+    futures::future::select(spin, until_shutdown).await;
+}
+
 fn vector6(twist: &Twist) -> Vector6<f64> {
     Vector6::new(
         twist.linear.x,
@@ -687,29 +708,17 @@ pub fn run_node(options: NodeRunOptions, env: RosEnv) -> Result<NodeSummary, Nod
                 diagnostics_task
             );
         };
-        let shutdown = async {
-            loop {
-                if term.load(Ordering::Acquire)
-                    || options
-                        .stop
-                        .as_ref()
-                        .is_some_and(|s| s.load(Ordering::Acquire))
-                    || options
-                        .run_for
-                        .is_some_and(|limit| started.elapsed() >= limit)
-                {
-                    break;
-                }
-                Timer::after(Duration::from_millis(10)).await;
-            }
+        let stop_requested = || {
+            term.load(Ordering::Acquire)
+                || options
+                    .stop
+                    .as_ref()
+                    .is_some_and(|s| s.load(Ordering::Acquire))
+                || options
+                    .run_for
+                    .is_some_and(|limit| started.elapsed() >= limit)
         };
-        let until_shutdown = async {
-            pin_mut!(work);
-            pin_mut!(shutdown);
-            futures::future::select(work, shutdown).await;
-        };
-        pin_mut!(until_shutdown);
-        futures::future::select(spin.as_mut(), until_shutdown).await;
+        run_until_stopped(spin.as_mut(), work, stop_requested).await;
     };
     async_io::block_on(ros_side);
 

@@ -26,7 +26,7 @@ use nalgebra::{UnitQuaternion, Vector6};
 use ros2_client::{NodeName, NodeOptions, Publisher, Subscription};
 
 use crate::error::{NodeError, ros};
-use crate::node::MOTOR_FORCE_PREFIX;
+use crate::node::{MOTOR_FORCE_PREFIX, run_until_stopped};
 use crate::ros_env::{RosEnv, default_qos, ros_name, type_name};
 
 /// Forces below this magnitude (N) are taken as zero, as Gazebo's thruster plugin does.
@@ -271,25 +271,13 @@ pub fn run_sim_node(options: SimNodeOptions, env: RosEnv) -> Result<SimSummary, 
         let work = async {
             futures::join!(force_tasks, step_task);
         };
-        let shutdown = async {
-            loop {
-                if term.load(Ordering::Acquire)
-                    || options
-                        .run_for
-                        .is_some_and(|limit| started.elapsed() >= limit)
-                {
-                    break;
-                }
-                Timer::after(Duration::from_millis(10)).await;
-            }
+        let stop_requested = || {
+            term.load(Ordering::Acquire)
+                || options
+                    .run_for
+                    .is_some_and(|limit| started.elapsed() >= limit)
         };
-        let until_shutdown = async {
-            pin_mut!(work);
-            pin_mut!(shutdown);
-            futures::future::select(work, shutdown).await;
-        };
-        pin_mut!(until_shutdown);
-        futures::future::select(spin.as_mut(), until_shutdown).await;
+        run_until_stopped(spin.as_mut(), work, stop_requested).await;
     };
     async_io::block_on(ros_side);
     let summary = *summary.borrow();

@@ -1,29 +1,10 @@
 //! `guppy sim` as a user runs it: open-loop runs checked against hand-derived solutions, bad
 //! input, and the benchmark's output.
 
-use std::io::Write;
-use std::process::{Command, Output, Stdio};
+use std::process::Output;
 
-fn guppy(args: &[&str], stdin: &str) -> Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_guppy"))
-        .args(args)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("guppy starts");
-    child
-        .stdin
-        .take()
-        .expect("stdin")
-        .write_all(stdin.as_bytes())
-        .expect("write stdin");
-    child.wait_with_output().expect("guppy ends")
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
+mod common;
+use common::{guppy, text};
 
 /// Parses the output CSV into rows of 14 numbers, checking the header.
 fn states(out: &Output) -> Vec<[f64; 14]> {
