@@ -261,7 +261,16 @@ impl<T: ThrusterOutput> ControlLoop<T> {
         } else {
             Vector6::zeros()
         };
-        let enabled = state.drives() && odom_fresh;
+        // The thruster board's own reasons (e-stop engaged, heartbeat lost), as its interface
+        // saw them last tick, disable the controller too: zero on every output, sim topics
+        // included, and the PIDs start afresh when it comes back.
+        let board_blocks = self.last.can.is_some_and(|can| {
+            can.disable_reasons.estop_engaged || can.disable_reasons.heartbeat.is_some()
+        });
+        if board_blocks {
+            self.counters.board_disabled_ticks += 1;
+        }
+        let enabled = state.drives() && odom_fresh && !board_blocks;
         let hold_command = if enabled {
             self.pending_hold.map(|(_, c)| c)
         } else {

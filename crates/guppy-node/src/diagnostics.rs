@@ -274,6 +274,11 @@ pub fn diagnostic_array(
                     kv("disabled_rounds", c.disabled_rounds),
                     kv("estop_engaged", reasons.estop_engaged),
                     kv("heartbeat_ok", reasons.heartbeat.is_none()),
+                    kv("output", reasons.to_string()),
+                    kv(
+                        "controller_disabled_ticks_total",
+                        out.counters.board_disabled_ticks,
+                    ),
                 ],
             }
         }

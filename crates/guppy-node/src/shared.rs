@@ -116,6 +116,8 @@ pub struct LoopCounters {
     pub odom_lost: u64,
     /// Ticks in which cmd_vel was stale (a zero command was used).
     pub cmd_stale_ticks: u64,
+    /// Ticks with the controller disabled by the thruster board (e-stop, lost heartbeat).
+    pub board_disabled_ticks: u64,
     /// Hold requests applied / dropped (thrust was off).
     pub holds_applied: u64,
     /// Hold requests dropped because thrust was off.

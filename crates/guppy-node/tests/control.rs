@@ -231,3 +231,55 @@ fn run_ticks_until_stopped_and_finishes_with_zeros() {
     }
     assert!(samples > 0, "lateness samples reach the ROS side");
 }
+
+/// The board's e-stop, read by the real T200 interface (on the in-memory bus), disables the
+/// controller itself: zero thrust on every output, counted, and control resumes on release.
+#[test]
+fn board_estop_disables_the_controller_until_released() {
+    use guppy_can::codec::{EstopPolarity, EstopStatus, encode_estop};
+    use guppy_can::{LoopbackBus, T200Config, T200Interface};
+
+    let bus = LoopbackBus::new();
+    let config = T200Config {
+        heartbeat_timeout: None,
+        ..T200Config::default()
+    };
+    let interface = T200Interface::new(bus.clone(), config, std::time::Instant::now())
+        .expect("interface on the loopback bus");
+    let (mut control, mut ros) = make_loop(interface, VehicleState::Holding);
+    let mut t = 0;
+    let mut step = |control: &mut guppy_node::control::ControlLoop<_>, ros: &mut _| {
+        feed_odometry(ros, ms(t), 0.1);
+        let out = *control.step(ms(t));
+        t += 1;
+        out
+    };
+    for _ in 0..3 {
+        step(&mut control, &mut ros);
+    }
+    assert!(
+        step(&mut control, &mut ros).active,
+        "driving before the e-stop"
+    );
+
+    bus.inject(encode_estop(EstopStatus::Engaged, EstopPolarity::default()));
+    step(&mut control, &mut ros); // the interface reads the frame
+    let stopped = step(&mut control, &mut ros);
+    assert!(!stopped.active, "the e-stop disables the controller");
+    assert!(
+        stopped.thrust_n.iter().all(|&f| f == 0.0),
+        "zero on the sim topics too"
+    );
+    assert!(stopped.counters.board_disabled_ticks >= 1);
+    assert!(stopped.can.is_some_and(|c| c.disable_reasons.estop_engaged));
+
+    bus.inject(encode_estop(
+        EstopStatus::Released,
+        EstopPolarity::default(),
+    ));
+    step(&mut control, &mut ros);
+    assert!(
+        step(&mut control, &mut ros).active,
+        "control resumes after release"
+    );
+}
