@@ -195,3 +195,91 @@ mod tests {
         assert_eq!(Quaternion::default().w, 1.0);
     }
 }
+
+/// Conversions from and to nalgebra, component for component: vectors `[x, y, z]`, twists and
+/// wrenches `[linear/force x, y, z, angular/torque x, y, z]`, quaternions ROS `(x, y, z, w)`.
+mod nalgebra_conversions {
+    use super::{Point, Quaternion, Twist, Vector3, Wrench};
+
+    impl From<&nalgebra::Vector3<f64>> for Vector3 {
+        fn from(v: &nalgebra::Vector3<f64>) -> Self {
+            Self {
+                x: v.x,
+                y: v.y,
+                z: v.z,
+            }
+        }
+    }
+
+    impl From<&nalgebra::Vector3<f64>> for Point {
+        fn from(v: &nalgebra::Vector3<f64>) -> Self {
+            Self {
+                x: v.x,
+                y: v.y,
+                z: v.z,
+            }
+        }
+    }
+
+    impl From<&nalgebra::UnitQuaternion<f64>> for Quaternion {
+        fn from(q: &nalgebra::UnitQuaternion<f64>) -> Self {
+            let q = q.quaternion();
+            Self {
+                x: q.i,
+                y: q.j,
+                z: q.k,
+                w: q.w,
+            }
+        }
+    }
+
+    impl From<&nalgebra::Vector6<f64>> for Twist {
+        fn from(v: &nalgebra::Vector6<f64>) -> Self {
+            Self {
+                linear: (&v.fixed_rows::<3>(0).into_owned()).into(),
+                angular: (&v.fixed_rows::<3>(3).into_owned()).into(),
+            }
+        }
+    }
+
+    impl From<&Twist> for nalgebra::Vector6<f64> {
+        fn from(t: &Twist) -> Self {
+            Self::new(
+                t.linear.x,
+                t.linear.y,
+                t.linear.z,
+                t.angular.x,
+                t.angular.y,
+                t.angular.z,
+            )
+        }
+    }
+
+    impl From<&nalgebra::Vector6<f64>> for Wrench {
+        fn from(v: &nalgebra::Vector6<f64>) -> Self {
+            Self {
+                force: (&v.fixed_rows::<3>(0).into_owned()).into(),
+                torque: (&v.fixed_rows::<3>(3).into_owned()).into(),
+            }
+        }
+    }
+
+    #[cfg(test)]
+    mod tests {
+        use super::*;
+
+        #[test]
+        fn conversions_keep_every_component_in_order() {
+            let v = nalgebra::Vector6::new(1.0, 2.0, 3.0, 4.0, 5.0, 6.0);
+            let twist = Twist::from(&v);
+            assert_eq!((twist.linear.z, twist.angular.x), (3.0, 4.0));
+            assert_eq!(nalgebra::Vector6::from(&twist), v);
+            let wrench = Wrench::from(&v);
+            assert_eq!((wrench.force.x, wrench.torque.z), (1.0, 6.0));
+            let q = nalgebra::UnitQuaternion::from_euler_angles(0.0, 0.0, 1.0);
+            let ros = Quaternion::from(&q);
+            assert_eq!((ros.x, ros.y), (0.0, 0.0));
+            assert!((ros.z - 0.5f64.sin()).abs() < 1e-15 && (ros.w - 0.5f64.cos()).abs() < 1e-15);
+        }
+    }
+}

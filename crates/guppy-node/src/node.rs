@@ -34,7 +34,7 @@ use guppy_control::station_keeping::{HoldCommand, HoldType, Pose};
 use guppy_msgs::RosService;
 use guppy_msgs::builtin_interfaces::Time;
 use guppy_msgs::diagnostic_msgs::DiagnosticArray;
-use guppy_msgs::geometry_msgs::{Twist, Vector3, Wrench, WrenchStamped};
+use guppy_msgs::geometry_msgs::{Twist, WrenchStamped};
 use guppy_msgs::guppy_msgs::{SetHoldPose, SetHoldPoseRequest, SetHoldPoseResponse, State};
 use guppy_msgs::nav_msgs;
 use guppy_msgs::std_msgs::{Float32, Header};
@@ -151,20 +151,9 @@ pub(crate) async fn run_until_stopped(
     futures::future::select(spin, until_shutdown).await;
 }
 
-fn vector6(twist: &Twist) -> Vector6<f64> {
-    Vector6::new(
-        twist.linear.x,
-        twist.linear.y,
-        twist.linear.z,
-        twist.angular.x,
-        twist.angular.y,
-        twist.angular.z,
-    )
-}
-
 /// A `/cmd_vel` as the controller's command, or `None` if it must be dropped.
 pub fn command_from_twist(twist: &Twist) -> Option<Vector6<f64>> {
-    let v = vector6(twist);
+    let v = Vector6::from(twist);
     (v.iter().all(|x| x.is_finite()) && v.amax() <= MAX_SPEED).then_some(v)
 }
 
@@ -177,7 +166,7 @@ pub fn odometry_from_msg(msg: &nav_msgs::Odometry) -> Option<Odometry> {
     let odometry = Odometry {
         position: nalgebra::Vector3::new(p.x, p.y, p.z),
         orientation: Quaternion::new(q.w, q.x, q.y, q.z),
-        twist: vector6(&msg.twist.twist),
+        twist: Vector6::from(&msg.twist.twist),
     };
     let finite = odometry.position.iter().all(|v| v.is_finite())
         && odometry.orientation.coords.iter().all(|v| v.is_finite())
@@ -220,24 +209,13 @@ pub fn hold_from_request(request: &SetHoldPoseRequest) -> Result<HoldCommand, St
     })
 }
 
-fn vector3(v: &nalgebra::Vector6<f64>, offset: usize) -> Vector3 {
-    Vector3 {
-        x: v[offset],
-        y: v[offset + 1],
-        z: v[offset + 2],
-    }
-}
-
 fn wrench_msg(w: &Vector6<f64>, stamp: Time) -> WrenchStamped {
     WrenchStamped {
         header: Header {
             stamp,
             frame_id: "base_link".to_owned(),
         },
-        wrench: Wrench {
-            force: vector3(w, 0),
-            torque: vector3(w, 3),
-        },
+        wrench: w.into(),
     }
 }
 

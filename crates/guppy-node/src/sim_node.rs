@@ -16,9 +16,7 @@ use std::time::{Duration, Instant};
 use async_io::Timer;
 use futures::{FutureExt, StreamExt, pin_mut};
 use guppy_msgs::builtin_interfaces::Time;
-use guppy_msgs::geometry_msgs::{
-    Point, Pose, PoseWithCovariance, Quaternion, Twist, TwistWithCovariance, Vector3,
-};
+use guppy_msgs::geometry_msgs::{Pose, PoseWithCovariance, TwistWithCovariance};
 use guppy_msgs::nav_msgs::Odometry;
 use guppy_msgs::std_msgs::{Float32, Header};
 use guppy_sim::{SimConfig, Simulator};
@@ -66,39 +64,6 @@ pub struct SimSummary {
     pub dropped_s: f64,
 }
 
-fn point(v: &nalgebra::Vector3<f64>) -> Point {
-    Point {
-        x: v.x,
-        y: v.y,
-        z: v.z,
-    }
-}
-
-fn quaternion(q: &UnitQuaternion<f64>) -> Quaternion {
-    let q = q.quaternion();
-    Quaternion {
-        x: q.i,
-        y: q.j,
-        z: q.k,
-        w: q.w,
-    }
-}
-
-fn twist(v: &Vector6<f64>) -> Twist {
-    Twist {
-        linear: Vector3 {
-            x: v[0],
-            y: v[1],
-            z: v[2],
-        },
-        angular: Vector3 {
-            x: v[3],
-            y: v[4],
-            z: v[5],
-        },
-    }
-}
-
 /// A nav_msgs/Odometry in `odom` (pose) and `base_link` (twist).
 pub fn odometry_msg(
     stamp: Time,
@@ -114,13 +79,13 @@ pub fn odometry_msg(
         child_frame_id: "base_link".to_owned(),
         pose: PoseWithCovariance {
             pose: Pose {
-                position: point(position),
-                orientation: quaternion(orientation),
+                position: position.into(),
+                orientation: orientation.into(),
             },
             ..PoseWithCovariance::default()
         },
         twist: TwistWithCovariance {
-            twist: twist(twist_body),
+            twist: twist_body.into(),
             ..TwistWithCovariance::default()
         },
     }

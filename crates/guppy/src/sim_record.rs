@@ -34,7 +34,7 @@ use anyhow::Context;
 use byteorder::LittleEndian;
 use guppy_msgs::RosMessage;
 use guppy_msgs::builtin_interfaces::Time;
-use guppy_msgs::geometry_msgs::{Twist, Vector3, Wrench, WrenchStamped};
+use guppy_msgs::geometry_msgs::{Twist, WrenchStamped};
 use guppy_msgs::nav_msgs::Odometry;
 use guppy_msgs::std_msgs::{Float32, Header};
 use guppy_sim::scenario::{ScenarioResult, Trace};
@@ -220,39 +220,13 @@ fn stamp(ns: u64) -> Time {
     Time::from_nanos(i64::try_from(ns).unwrap_or(i64::MAX))
 }
 
-fn twist(v: &Vector6<f64>) -> Twist {
-    Twist {
-        linear: Vector3 {
-            x: v[0],
-            y: v[1],
-            z: v[2],
-        },
-        angular: Vector3 {
-            x: v[3],
-            y: v[4],
-            z: v[5],
-        },
-    }
-}
-
 fn wrench(v: &Vector6<f64>, ns: u64) -> WrenchStamped {
     WrenchStamped {
         header: Header {
             stamp: stamp(ns),
             frame_id: "base_link".to_owned(),
         },
-        wrench: Wrench {
-            force: Vector3 {
-                x: v[0],
-                y: v[1],
-                z: v[2],
-            },
-            torque: Vector3 {
-                x: v[3],
-                y: v[4],
-                z: v[5],
-            },
-        },
+        wrench: v.into(),
     }
 }
 
@@ -281,7 +255,7 @@ fn record_trace<W: Write + Seek>(
             let log_ns = (offset_ns + odometry.available_ns).min(t_ns);
             recorder.write(&mut channels.odometry, log_ns, &message)?;
         }
-        recorder.write(&mut channels.cmd_vel, t_ns, &twist(&sample.command))?;
+        recorder.write(&mut channels.cmd_vel, t_ns, &Twist::from(&sample.command))?;
         for (motor, thrust) in sample.thrust.iter().enumerate() {
             while channels.motors.len() <= motor {
                 let topic = format!(
