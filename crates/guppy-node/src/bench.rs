@@ -22,7 +22,7 @@ use crate::clock::{make_current_thread_realtime, minimise_timer_slack, mono_ns};
 use crate::control::{ControlLoop, LoopTiming, NoThrusters};
 use crate::diagnostics::Percentiles;
 use crate::error::{NodeError, ros};
-use crate::node::{MOTOR_FORCE_PREFIX, RealtimeOptions, log_realtime_report};
+use crate::node::{RealtimeOptions, log_realtime_report, motor_force_topic};
 use crate::ros_env::{RosEnv, default_qos, latched_qos, ros_name, type_name};
 use crate::shared::{LoopOutputs, Stamped, channels};
 use crate::sim_node::odometry_msg;
@@ -201,13 +201,7 @@ pub fn probe_latency(
     let state_pub: Publisher<State> = node
         .create_publisher(&state_t, Some(latched_qos()))
         .map_err(ros("publisher"))?;
-    let force_t = node
-        .create_topic(
-            &ros_name(&format!("{MOTOR_FORCE_PREFIX}0"))?,
-            type_name::<Float32>(),
-            &default_qos(),
-        )
-        .map_err(ros("topic"))?;
+    let force_t = motor_force_topic(&node, 0)?;
     let force_sub: Subscription<Float32> = node
         .create_subscription(&force_t, Some(default_qos()))
         .map_err(ros("subscription"))?;

@@ -74,15 +74,17 @@ impl<T: ThrusterOutput + ?Sized> ThrusterOutput for Box<T> {
     }
 }
 
-fn board_state(state: VehicleState) -> BoardState {
-    match state {
-        VehicleState::Startup => BoardState::Startup,
-        VehicleState::Holding => BoardState::Holding,
-        VehicleState::Nav => BoardState::Nav,
-        VehicleState::Task => BoardState::Task,
-        VehicleState::Teleop => BoardState::Teleop,
-        VehicleState::Disabled => BoardState::Disabled,
-        VehicleState::Fault => BoardState::Fault,
+impl From<VehicleState> for BoardState {
+    fn from(state: VehicleState) -> BoardState {
+        match state {
+            VehicleState::Startup => BoardState::Startup,
+            VehicleState::Holding => BoardState::Holding,
+            VehicleState::Nav => BoardState::Nav,
+            VehicleState::Task => BoardState::Task,
+            VehicleState::Teleop => BoardState::Teleop,
+            VehicleState::Disabled => BoardState::Disabled,
+            VehicleState::Fault => BoardState::Fault,
+        }
     }
 }
 
@@ -95,7 +97,7 @@ impl<B: CanBus + Send> ThrusterOutput for T200Interface<B> {
         state: VehicleState,
     ) -> Option<CanStatus> {
         self.set_output_enabled(enabled);
-        self.set_board_state(board_state(state));
+        self.set_board_state(state.into());
         // Errors here are the caller's (wrong count, use after shutdown) and are counted in
         // the interface; the loop carries on.
         let _ = T200Interface::update(self, now, throttles);

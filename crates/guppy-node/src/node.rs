@@ -57,6 +57,20 @@ pub const WRENCH_DESIRED_TOPIC: &str = "wrench_desired";
 pub const WRENCH_ACHIEVED_TOPIC: &str = "wrench_achieved";
 /// Prefix of the motor force topics (`/sim/motor_forces/m_0`, ...).
 pub const MOTOR_FORCE_PREFIX: &str = "/sim/motor_forces/m_";
+
+/// The `/sim/motor_forces/m_<motor>` topic (std_msgs/Float32, default QoS), as the node
+/// publishes it and the sim-node and benchmarks subscribe to it.
+pub(crate) fn motor_force_topic(
+    node: &ros2_client::Node,
+    motor: usize,
+) -> Result<ros2_client::dds::rustdds::Topic, NodeError> {
+    node.create_topic(
+        &ros_name(&format!("{MOTOR_FORCE_PREFIX}{motor}"))?,
+        type_name::<Float32>(),
+        &default_qos(),
+    )
+    .map_err(ros("motor force topic"))
+}
 /// The hold-pose service.
 pub const HOLD_SERVICE: &str = "/reset_holding_pose";
 /// How long a hold request waits for the control thread (s).
@@ -381,13 +395,7 @@ pub fn run_node(options: NodeRunOptions, env: RosEnv) -> Result<NodeSummary, Nod
     // Publishers.
     let mut force_pubs: Vec<Publisher<Float32>> = Vec::with_capacity(motors);
     for i in 0..motors {
-        let topic = node
-            .create_topic(
-                &ros_name(&format!("{MOTOR_FORCE_PREFIX}{i}"))?,
-                type_name::<Float32>(),
-                &default_qos(),
-            )
-            .map_err(ros("motor force topic"))?;
+        let topic = motor_force_topic(&node, i)?;
         force_pubs.push(
             node.create_publisher(&topic, None)
                 .map_err(ros("motor force publisher"))?,

@@ -24,7 +24,7 @@ use nalgebra::{UnitQuaternion, Vector6};
 use ros2_client::{NodeName, NodeOptions, Publisher, Subscription};
 
 use crate::error::{NodeError, ros};
-use crate::node::{MOTOR_FORCE_PREFIX, run_until_stopped};
+use crate::node::{motor_force_topic, run_until_stopped};
 use crate::ros_env::{RosEnv, default_qos, ros_name, type_name};
 
 /// Forces below this magnitude (N) are taken as zero, as Gazebo's thruster plugin does.
@@ -112,13 +112,7 @@ pub fn run_sim_node(options: SimNodeOptions, env: RosEnv) -> Result<SimSummary, 
 
     let mut force_subs: Vec<Subscription<Float32>> = Vec::with_capacity(motors);
     for i in 0..motors {
-        let topic = node
-            .create_topic(
-                &ros_name(&format!("{MOTOR_FORCE_PREFIX}{i}"))?,
-                type_name::<Float32>(),
-                &default_qos(),
-            )
-            .map_err(ros("motor force topic"))?;
+        let topic = motor_force_topic(&node, i)?;
         force_subs.push(
             node.create_subscription(&topic, Some(default_qos()))
                 .map_err(ros("motor force subscription"))?,

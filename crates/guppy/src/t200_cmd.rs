@@ -11,9 +11,10 @@
 use crate::InputError;
 use anyhow::Context;
 use guppy_can::{
-    BoardState, BusVerdict, CanError, Counters, DisableReasons, ErrorKind, EstopPolarity,
-    StandardId, T200Config, T200Interface, default_throttle_ids, parse_standard_id,
+    BusVerdict, CanError, Counters, DisableReasons, ErrorKind, EstopPolarity, StandardId,
+    T200Config, T200Interface, default_throttle_ids, parse_standard_id,
 };
+use guppy_node::vehicle_state::VehicleState;
 use std::io::BufRead;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -53,8 +54,8 @@ pub struct Args {
     estop_polarity: PolarityArg,
     /// Also send this controller state on 0x201 (the board drives motors only in holding, nav,
     /// task or teleop); DISABLED is sent while output is disabled and at the end.
-    #[arg(long, value_enum, value_name = "STATE")]
-    board_state: Option<StateArg>,
+    #[arg(long, value_name = "STATE", value_parser = parse_state)]
+    board_state: Option<VehicleState>,
     /// Board state frames per second, with --board-state.
     #[arg(long, value_name = "HZ", default_value_t = 10.0)]
     state_hz: f64,
@@ -75,30 +76,11 @@ enum PolarityArg {
     ZeroEngaged,
 }
 
-/// `--board-state` values (guppy_msgs/State).
-#[derive(clap::ValueEnum, Clone, Copy, Debug)]
-enum StateArg {
-    Startup,
-    Holding,
-    Nav,
-    Task,
-    Teleop,
-    Disabled,
-    Fault,
-}
-
-impl StateArg {
-    fn state(self) -> BoardState {
-        match self {
-            StateArg::Startup => BoardState::Startup,
-            StateArg::Holding => BoardState::Holding,
-            StateArg::Nav => BoardState::Nav,
-            StateArg::Task => BoardState::Task,
-            StateArg::Teleop => BoardState::Teleop,
-            StateArg::Disabled => BoardState::Disabled,
-            StateArg::Fault => BoardState::Fault,
-        }
-    }
+fn parse_state(text: &str) -> Result<VehicleState, String> {
+    VehicleState::from_name(text).ok_or_else(|| {
+        let names: Vec<&str> = VehicleState::ALL.iter().map(|s| s.name()).collect();
+        format!("{text:?} is not a state: one of {}", names.join(", "))
+    })
 }
 
 fn parse_id(text: &str) -> Result<StandardId, String> {
@@ -231,7 +213,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         other => anyhow::Error::new(other),
     })?;
     if let Some(state) = args.board_state {
-        iface.set_board_state(state.state());
+        iface.set_board_state(state.into());
     }
     tracing::info!(
         "t200: {} motors on {} (ids {ids_text}), {} Hz; bus budget {load}",
