@@ -60,6 +60,16 @@ pub struct Pose {
     pub orientation: Quaternion,
 }
 
+/// `geometry_msgs/msg/PoseStamped`: a pose in `header.frame_id` (e.g. the controller's hold
+/// target in `odom`, ENU: position in m, orientation body to world).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PoseStamped {
+    /// Stamp and frame.
+    pub header: Header,
+    /// The pose.
+    pub pose: Pose,
+}
+
 /// `geometry_msgs/msg/Twist`: linear (m/s) and angular (rad/s) velocity. On `/cmd_vel`, body
 /// frame FLU.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -160,6 +170,7 @@ ros_message!(Pose, "geometry_msgs", "Pose");
 ros_message!(Twist, "geometry_msgs", "Twist");
 ros_message!(Wrench, "geometry_msgs", "Wrench");
 ros_message!(WrenchStamped, "geometry_msgs", "WrenchStamped");
+ros_message!(PoseStamped, "geometry_msgs", "PoseStamped");
 ros_message!(PoseWithCovariance, "geometry_msgs", "PoseWithCovariance");
 ros_message!(TwistWithCovariance, "geometry_msgs", "TwistWithCovariance");
 

@@ -17,6 +17,7 @@
 //!   thrust at the supply voltage -> first-order lag; or direct forces (Gazebo-style).
 //! - [`Odometry`]: what the sensor fusion reports ([`odometry`] documents the noise model).
 //! - [`open_loop`]: forces-in, states-out runs for model validation (`guppy sim --open-loop`).
+//! - [`bag`]: reads MCAP recordings (its own and `ros2 bag`'s) back, decoded per topic.
 //! - [`report`]: the scenarios' table, metrics JSON, CSV traces and HTML report with SVG plots;
 //!   [`record`]: the scenario runs as an MCAP ROS 2 recording.
 //! - [`SimError`]: every error, naming the parameter or the simulated time.
@@ -64,6 +65,7 @@
 
 #![warn(missing_docs)]
 
+pub mod bag;
 pub mod bench;
 pub mod board;
 pub mod closed_loop;

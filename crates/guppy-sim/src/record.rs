@@ -102,6 +102,10 @@ const DEFINITIONS: &[(&str, &str)] = &[
         "geometry_msgs/Point position\ngeometry_msgs/Quaternion orientation",
     ),
     (
+        "geometry_msgs/PoseStamped",
+        "std_msgs/Header header\ngeometry_msgs/Pose pose",
+    ),
+    (
         "geometry_msgs/PoseWithCovariance",
         "geometry_msgs/Pose pose\nfloat64[36] covariance",
     ),
