@@ -16,7 +16,6 @@
 //! declared. A file that ends early or goes bad after some messages (a recording cut by a power
 //! loss) keeps what came before, and [`Recording::damage`] says what went wrong where.
 
-use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::Read;
@@ -324,10 +323,8 @@ impl State<'_> {
     fn take(&mut self, record: Record<'_>) -> Result<(), BagError> {
         self.records += 1;
         match record {
-            Record::Schema { header, .. } => {
-                if self.schemas.len() < MAX_CHANNELS {
-                    self.schemas.insert(header.id, header.name);
-                }
+            Record::Schema { header, .. } if self.schemas.len() < MAX_CHANNELS => {
+                self.schemas.insert(header.id, header.name);
             }
             Record::Channel(channel) => {
                 if self.channels.len() >= MAX_CHANNELS && !self.channels.contains_key(&channel.id) {
@@ -348,12 +345,10 @@ impl State<'_> {
                 }
                 self.message(header.channel_id, header.log_time, &data);
             }
-            Record::Metadata(metadata) => {
-                if self.recording.metadata.len() < MAX_CHANNELS {
-                    self.recording
-                        .metadata
-                        .push((metadata.name, metadata.metadata));
-                }
+            Record::Metadata(metadata) if self.recording.metadata.len() < MAX_CHANNELS => {
+                self.recording
+                    .metadata
+                    .push((metadata.name, metadata.metadata));
             }
             _ => {}
         }
@@ -376,7 +371,7 @@ impl State<'_> {
         }
     }
 
-    fn message(&mut self, channel_id: u16, log_time_ns: u64, data: &Cow<'_, [u8]>) {
+    fn message(&mut self, channel_id: u16, log_time_ns: u64, data: &[u8]) {
         let Some(channel) = self.channels.get(&channel_id) else {
             skip(
                 &mut self.recording.skipped,
@@ -420,7 +415,8 @@ fn skip(skipped: &mut BTreeMap<String, Skipped>, topic: &str, type_name: &str, r
         .count += 1;
 }
 
-/// One decoded message, before it joins its topic.
+/// One decoded message, before it joins its topic (moved once, so its size does not matter).
+#[allow(clippy::large_enum_variant)]
 enum Decoded {
     Odometry(Stamped<Odometry>),
     Float32(Stamped<Float32>),
