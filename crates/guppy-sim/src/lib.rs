@@ -73,6 +73,7 @@ pub mod config;
 pub mod current;
 pub mod dynamics;
 mod error;
+pub mod identify;
 pub mod model;
 pub mod odometry;
 pub mod open_loop;

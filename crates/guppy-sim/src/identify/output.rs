@@ -1,0 +1,155 @@
+//! What an identification writes: the model file (the simulated-vehicle format of
+//! [`crate::config`], which `guppy sim --model` reads) and the fit report.
+
+use std::fmt::Write;
+
+use nalgebra::{Matrix3, Matrix6, Vector3};
+
+use super::{Identified, Source};
+use crate::SimConfig;
+use crate::config::SIM_NODE_NAME;
+
+fn list(values: impl IntoIterator<Item = f64>) -> String {
+    let items: Vec<String> = values.into_iter().map(|v| format!("{v:?}")).collect();
+    format!("[{}]", items.join(", "))
+}
+
+fn vector3(v: &Vector3<f64>) -> String {
+    list(v.iter().copied())
+}
+
+fn matrix3(m: &Matrix3<f64>) -> String {
+    list((0..3).flat_map(|r| (0..3).map(move |c| m[(r, c)])))
+}
+
+fn matrix6(m: &Matrix6<f64>) -> String {
+    list((0..6).flat_map(|r| (0..6).map(move |c| m[(r, c)])))
+}
+
+/// `config` as a simulated-vehicle file (node `guppy_sim`), every parameter written;
+/// `comment` lines go at the top after `# `.
+pub fn model_yaml(config: &SimConfig, comment: &[String]) -> String {
+    let v = &config.vehicle;
+    let t = &config.thrusters;
+    let c = &config.current;
+    let o = &config.odometry;
+    let mut s = String::new();
+    for line in comment {
+        let _ = writeln!(s, "# {line}");
+    }
+    let _ = writeln!(s, "{SIM_NODE_NAME}:\n  ros__parameters:");
+    let mut p = |name: &str, value: String| {
+        let _ = writeln!(s, "    {name}: {value}");
+    };
+    p("robot_mass", format!("{:?}", v.mass_kg));
+    p("robot_volume", format!("{:?}", v.volume_m3));
+    p("water_density", format!("{:?}", v.water_density_kg_m3));
+    p("gravity", format!("{:?}", v.gravity_m_s2));
+    p("inertia", matrix3(&v.inertia_cg_kg_m2));
+    p("center_of_gravity", vector3(&v.center_of_gravity_m));
+    p("center_of_buoyancy", vector3(&v.center_of_buoyancy_m));
+    p("added_mass", matrix6(&v.added_mass));
+    p("linear_damping", matrix6(&v.linear_damping));
+    p("quadratic_damping", list(v.quadratic_damping.iter().copied()));
+    let poses = v.motor_poses.iter().flat_map(|m| {
+        [
+            m.position_m.x,
+            m.position_m.y,
+            m.position_m.z,
+            m.phi_deg,
+            m.theta_deg,
+        ]
+    });
+    p("motor_positions", list(poses));
+    p("thrusters.supply_voltage_v", format!("{:?}", t.supply_voltage_v));
+    p("thrusters.time_constant_s", format!("{:?}", t.time_constant_s));
+    p("thrusters.pwm_rate_hz", format!("{:?}", t.pwm_rate_hz));
+    p("thrusters.frame_timeout_s", format!("{:?}", t.frame_timeout_s));
+    p("current.velocity_m_s", vector3(&c.velocity_world_m_s));
+    p("current.variation_sigma_m_s", vector3(&c.variation_sigma_m_s));
+    p(
+        "current.variation_time_constant_s",
+        format!("{:?}", c.variation_time_constant_s),
+    );
+    p("odometry.rate_hz", format!("{:?}", o.rate_hz));
+    p("odometry.latency_s", format!("{:?}", o.latency_s));
+    p("odometry.position_noise_m", vector3(&o.position_noise_m));
+    p(
+        "odometry.position_drift_sigma_m",
+        format!("{:?}", o.position_drift_sigma_m),
+    );
+    p(
+        "odometry.position_drift_time_constant_s",
+        format!("{:?}", o.position_drift_time_constant_s),
+    );
+    p("odometry.attitude_noise_rad", vector3(&o.attitude_noise_rad));
+    p(
+        "odometry.linear_velocity_noise_m_s",
+        vector3(&o.linear_velocity_noise_m_s),
+    );
+    p(
+        "odometry.angular_velocity_noise_rad_s",
+        vector3(&o.angular_velocity_noise_rad_s),
+    );
+    p("physics_rate_hz", config.physics_rate_hz.to_string());
+    p("seed", config.seed.to_string());
+    s
+}
+
+/// The fit report in Markdown: the figures with their 1-sigma uncertainty, the prior and
+/// where each came from; the held-out prediction error; the time-constant search; the notes.
+pub fn report_markdown(identified: &Identified, title: &str) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "# {title}\n");
+    let _ = writeln!(
+        s,
+        "Fit on {:.1} s ({} odometry samples); held out: {:.1} s.\n",
+        identified.fit_seconds, identified.fit_samples, identified.holdout.seconds
+    );
+    let _ = writeln!(s, "| figure | value | 1 sigma | unit | prior | source |");
+    let _ = writeln!(s, "|---|---:|---:|---|---:|---|");
+    for f in &identified.figures {
+        let source = match &f.source {
+            Source::Fitted => "fitted".to_owned(),
+            Source::Prior(why) => format!("PRIOR KEPT ({why})"),
+        };
+        let _ = writeln!(
+            s,
+            "| {} | {:.4} | {:.4} | {} | {:.4} | {source} |",
+            f.name, f.value, f.sigma, f.unit, f.prior
+        );
+    }
+    let h = &identified.holdout;
+    let _ = writeln!(s, "\n## Held-out prediction (free run of the identified model)\n");
+    let _ = writeln!(s, "| axis | RMS error | RMS measured | error / measured | noise |");
+    let _ = writeln!(s, "|---|---:|---:|---:|---:|");
+    for (axis, e) in super::AXES.iter().zip(&h.axes) {
+        let _ = writeln!(
+            s,
+            "| {axis} | {:.4} | {:.4} | {:.1} % | {:.4} |",
+            e.rms_error,
+            e.rms_measured,
+            100.0 * e.relative(),
+            e.noise
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\nLinear (u, v, w): {:.1} %; angular (p, q, r): {:.1} % (RMS error over RMS measured).",
+        100.0 * h.linear_relative,
+        100.0 * h.angular_relative
+    );
+    let _ = writeln!(s, "\n## Thruster time constant search\n");
+    let _ = writeln!(s, "| time constant (s) | weighted residual |");
+    let _ = writeln!(s, "|---:|---:|");
+    for (tau, ssr) in identified.lag_curve.iter().step_by(4) {
+        let _ = writeln!(s, "| {tau:.3} | {ssr:.1} |");
+    }
+    if !identified.notes.is_empty() {
+        let _ = writeln!(s, "\n## Notes\n");
+        for note in &identified.notes {
+            let _ = writeln!(s, "- {note}");
+        }
+    }
+    s
+}
