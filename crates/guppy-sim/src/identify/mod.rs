@@ -153,6 +153,9 @@ pub struct Identified {
     pub config: SimConfig,
     /// Every figure, with its uncertainty.
     pub figures: Vec<Figure>,
+    /// The dead time between a recorded thrust and the start of its lag (s), searched with
+    /// the time constant; not a model-file figure (the simulator's board makes its own).
+    pub thrust_delay_s: f64,
     /// The time-constant search: (time constant in s, weighted residual sum).
     pub lag_curve: Vec<(f64, f64)>,
     /// The prediction of the held-out part.
@@ -192,10 +195,11 @@ pub fn identify(
     let search = search_lag(&prepared, data, setup, options)?;
     let mut notes = data.notes.clone();
     let (config, figures) = build_model(setup, &search, &mut notes)?;
-    let holdout = predict::holdout(&config, data, setup, &prepared.holdout_ranges)?;
+    let holdout = predict::holdout(&config, data, setup, search.delay_s, &prepared.holdout_ranges)?;
     Ok(Identified {
         config,
         figures,
+        thrust_delay_s: search.delay_s,
         lag_curve: search.curve,
         holdout,
         fit_seconds: prepared.fit_seconds,
@@ -234,8 +238,6 @@ struct Prepared {
     filter: Biquad,
     fit_seconds: f64,
     fit_samples: usize,
-    /// The board's mean sample-and-hold delay (s).
-    delay_s: f64,
 }
 
 fn prepare(
@@ -263,7 +265,6 @@ fn prepare(
         filter,
         fit_seconds: 0.0,
         fit_samples: 0,
-        delay_s: 0.5 / setup.prior.thrusters.pwm_rate_hz,
     };
     let edge = (EDGE_S * rate).ceil() as usize;
     for range in segments(odometry, MAX_GAP_S) {
@@ -322,19 +323,21 @@ fn known_wrench(samples: &[OdometrySample], setup: &Setup) -> Vec<Vector6<f64>> 
         .collect()
 }
 
-/// The filtered thrust wrench of every design for time constant `tau_s`.
+/// The filtered thrust wrench of every design for time constant `tau_s` and dead time
+/// `delay_s`.
 fn wrenches(
     prepared: &Prepared,
     data: &IdentData,
     setup: &Setup,
     tau_s: f64,
+    delay_s: f64,
 ) -> Vec<Vec<[f64; 6]>> {
     prepared
         .ranges
         .iter()
         .map(|range| {
             let times: Vec<f64> = data.odometry[range.clone()].iter().map(|o| o.t_s).collect();
-            let raw = thrust_wrench(data, setup, tau_s, prepared.delay_s, &times);
+            let raw = thrust_wrench(data, setup, tau_s, delay_s, &times);
             fit::filter_wrenches(&raw, &prepared.filter)
         })
         .collect()
@@ -391,18 +394,23 @@ fn solve_at(
     fit::solve(&parts, problem)
 }
 
-/// The best solution, its time constant and that one's 1-sigma, the search curve, and the
-/// problem solved (which unknowns were held at the prior).
+/// The best solution, its time constant and that one's 1-sigma, the dead time, the search
+/// curve, and the problem solved (which unknowns were held at the prior).
 struct LagSearch {
     solution: Solution,
     tau: f64,
     tau_sigma: f64,
+    delay_s: f64,
     curve: Vec<(f64, f64)>,
     problem: Problem,
 }
 
-/// Weights from a first fit at the prior's lag, the unexcited axes held at the prior, then the
-/// time constant with the smallest weighted residual (5 ms grid, refined by a parabola).
+/// Largest dead time searched between a recorded thrust and its effect (s).
+const MAX_DELAY_S: f64 = 0.04;
+
+/// Weights from a first fit at the prior's lag, the unexcited axes held at the prior; then in
+/// turn the time constant (5 ms grid) and the dead time (2 ms grid) with the smallest
+/// weighted residual, each refined by a parabola, twice over.
 fn search_lag(
     prepared: &Prepared,
     data: &IdentData,
@@ -410,29 +418,40 @@ fn search_lag(
     options: &IdentifyOptions,
 ) -> Result<LagSearch, IdentifyError> {
     let prior_tau = setup.prior.thrusters.time_constant_s;
-    let problem = weighted_problem(prepared, data, setup, options, prior_tau)?;
-    let steps = (options.max_time_constant_s / 0.005).round() as usize;
-    let mut curve = Vec::with_capacity(steps + 1);
-    for step in 0..=steps {
-        let tau = step as f64 * 0.005;
-        let w = wrenches(prepared, data, setup, tau);
-        if let Some(solution) = solve_at(prepared, &w, &problem) {
-            curve.push((tau, solution.ssr));
-        }
+    // The board samples the latest command every PWM period at an unknown phase.
+    let mut delay = 0.5 / setup.prior.thrusters.pwm_rate_hz;
+    let problem = weighted_problem(prepared, data, setup, options, prior_tau, delay)?;
+    let tau_grid: Vec<f64> = (0..=(options.max_time_constant_s / 0.005).round() as usize)
+        .map(|k| k as f64 * 0.005)
+        .collect();
+    let delay_grid: Vec<f64> = (0..=(MAX_DELAY_S / 0.002).round() as usize)
+        .map(|k| k as f64 * 0.002)
+        .collect();
+    let ssr = |tau: f64, delay: f64| {
+        let w = wrenches(prepared, data, setup, tau, delay);
+        solve_at(prepared, &w, &problem).map(|s| s.ssr)
+    };
+    let mut curve = Vec::new();
+    let mut tau = prior_tau;
+    let mut curvature = 0.0;
+    for _ in 0..2 {
+        curve = tau_grid
+            .iter()
+            .filter_map(|&t| ssr(t, delay).map(|v| (t, v)))
+            .collect();
+        (tau, curvature) = minimum(&curve)?;
+        let delays: Vec<(f64, f64)> = delay_grid
+            .iter()
+            .filter_map(|&d| ssr(tau, d).map(|v| (d, v)))
+            .collect();
+        delay = minimum(&delays)?.0;
     }
-    let best = curve
-        .iter()
-        .enumerate()
-        .min_by(|a, b| a.1.1.total_cmp(&b.1.1))
-        .map(|(i, _)| i)
-        .ok_or_else(|| IdentifyError::Undetermined("no time constant gives a solution".into()))?;
-    let (tau, curvature) = refine(&curve, best);
-    let w = wrenches(prepared, data, setup, tau);
+    let w = wrenches(prepared, data, setup, tau, delay);
     let solution = solve_at(prepared, &w, &problem)
         .ok_or_else(|| IdentifyError::Undetermined("at the best time constant".into()))?;
     // chi^2 = ssr / variance changes by 1 at one sigma: sigma^2 = 2 variance / ssr''.
     let variance = solution.ssr / solution.equations.max(1) as f64 * solution.inflation;
-    let sigma = if curvature > 0.0 {
+    let tau_sigma = if curvature > 0.0 {
         (2.0 * variance / curvature).sqrt()
     } else {
         f64::NAN
@@ -440,10 +459,22 @@ fn search_lag(
     Ok(LagSearch {
         solution,
         tau,
-        tau_sigma: sigma,
+        tau_sigma,
+        delay_s: delay,
         curve,
         problem,
     })
+}
+
+/// The grid's minimum refined by a parabola, and the parabola's second derivative.
+fn minimum(curve: &[(f64, f64)]) -> Result<(f64, f64), IdentifyError> {
+    let best = curve
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.1.total_cmp(&b.1.1))
+        .map(|(i, _)| i)
+        .ok_or_else(|| IdentifyError::Undetermined("no thruster lag gives a solution".into()))?;
+    Ok(refine(curve, best))
 }
 
 /// The minimum of the parabola through the best grid point and its neighbours, and the
@@ -473,8 +504,9 @@ fn weighted_problem(
     setup: &Setup,
     options: &IdentifyOptions,
     tau: f64,
+    delay: f64,
 ) -> Result<Problem, IdentifyError> {
-    let w = wrenches(prepared, data, setup, tau);
+    let w = wrenches(prepared, data, setup, tau, delay);
     let mut problem = base_problem();
     let prior = prior_theta(setup);
     for _ in 0..3 {

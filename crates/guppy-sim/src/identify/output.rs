@@ -139,7 +139,11 @@ pub fn report_markdown(identified: &Identified, title: &str) -> String {
         100.0 * h.linear_relative,
         100.0 * h.angular_relative
     );
-    let _ = writeln!(s, "\n## Thruster time constant search\n");
+    let _ = writeln!(
+        s,
+        "\n## Thruster time constant search\n\nDead time found with it: {:.1} ms.\n",
+        1e3 * identified.thrust_delay_s
+    );
     let _ = writeln!(s, "| time constant (s) | weighted residual |");
     let _ = writeln!(s, "|---:|---:|");
     for (tau, ssr) in identified.lag_curve.iter().step_by(4) {

@@ -45,11 +45,11 @@ pub fn holdout(
     config: &SimConfig,
     data: &IdentData,
     setup: &Setup,
+    delay: f64,
     ranges: &[std::ops::Range<usize>],
 ) -> Result<Holdout, IdentifyError> {
     let dynamics = Dynamics::new(&config.vehicle)?;
     let tau = config.thrusters.time_constant_s;
-    let delay = 0.5 / config.thrusters.pwm_rate_hz;
     let mut predicted = Vec::new();
     let mut measured = Vec::new();
     let mut seconds = 0.0;
