@@ -8,6 +8,7 @@ mod bench;
 mod bench_cmd;
 mod check;
 mod flags;
+mod identify_cmd;
 mod node_cmd;
 mod output;
 mod replay_cmd;
@@ -76,6 +77,9 @@ enum Command {
     /// exit 0 only if every threshold holds. Also open-loop force runs (--open-loop) and the
     /// simulator benchmark (--bench).
     Sim(sim_cmd::Args),
+    /// Fit the simulator's vehicle model to a recording (odometry and allocated thrusts):
+    /// per axis mass, damping; buoyancy; thruster lag. Writes a `guppy sim --model` file.
+    Identify(identify_cmd::Args),
     /// The control_chassis ROS 2 node (DDS, real-time control thread, CAN); also its loop
     /// and latency benchmarks.
     Node(node_cmd::NodeArgs),
@@ -126,6 +130,8 @@ fn input_at_fault(cause: &(dyn std::error::Error + 'static)) -> bool {
         || cause.is::<guppy_control::allocation::AllocationError>()
         || cause.is::<guppy_can::drive::ThrottleLineError>()
         || cause.is::<guppy_config::lines::LineError>()
+        || cause.is::<guppy_sim::bag::BagError>()
+        || cause.is::<guppy_sim::identify::IdentifyError>()
     {
         return true;
     }
@@ -212,6 +218,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Bench { what } => bench_cmd::run(what),
         Command::T200(args) => t200_cmd::run(args),
         Command::Sim(args) => sim_cmd::run(args),
+        Command::Identify(args) => identify_cmd::run(args),
         Command::Node(args) => node_cmd::run_node_cmd(args),
         Command::SimNode(args) => sim_node_cmd::run_sim_node_cmd(args),
     }

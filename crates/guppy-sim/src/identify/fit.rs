@@ -163,104 +163,141 @@ pub struct Part<'a> {
     pub range: std::ops::Range<usize>,
 }
 
-/// Solves `problem` over `parts`; `None` when the free unknowns are not determined.
-pub fn solve(parts: &[Part<'_>], problem: &Problem) -> Option<Solution> {
+/// The weighted normal equations of all samples with every unknown free: A = sum w^2 phi
+/// phi^T, b = sum w^2 phi y, c = sum w^2 y^2 (y the thrust plus known wrench). A held unknown
+/// is then solved for by algebra, without another pass over the samples.
+#[derive(Clone, Debug)]
+pub struct Moments {
+    a: DMatrix<f64>,
+    b: DVector<f64>,
+    c: f64,
+    equations: usize,
+}
+
+/// The moments of `parts` with `weights`.
+pub fn moments(parts: &[Part<'_>], weights: &[f64; 6]) -> Moments {
+    let mut a = DMatrix::<f64>::zeros(P, P);
+    let mut b = DVector::<f64>::zeros(P);
+    let mut c = 0.0;
+    let mut equations = 0;
+    for part in parts {
+        for n in part.range.clone() {
+            for axis in 0..6 {
+                let w2 = weights[axis].powi(2);
+                let row = &part.design.phi[n][axis];
+                let y = part.wrench[n][axis] + part.design.known[n][axis];
+                c += w2 * y * y;
+                for i in (0..P).filter(|&i| row[i] != 0.0) {
+                    b[i] += w2 * row[i] * y;
+                    for j in (0..P).filter(|&j| row[j] != 0.0) {
+                        a[(i, j)] += w2 * row[i] * row[j];
+                    }
+                }
+            }
+            equations += 6;
+        }
+    }
+    Moments { a, b, c, equations }
+}
+
+/// A solution from the moments: the unknowns, the weighted residual sum, and the inverse of
+/// the free unknowns' normal matrix (for their covariance).
+pub struct Quick {
+    /// The unknowns.
+    pub theta: [f64; P],
+    /// Weighted residual sum of squares.
+    pub ssr: f64,
+    /// Free unknowns and the inverse normal matrix over them.
+    free: Vec<usize>,
+    inverse: DMatrix<f64>,
+}
+
+/// Solves with held unknowns `fixed` and non-negativity (active set: the most negative is
+/// held at 0 and the rest solved again); `None` when the free unknowns are not determined.
+pub fn solve_moments(m: &Moments, problem: &Problem) -> Option<Quick> {
     let mut fixed = problem.fixed;
     for _ in 0..P {
-        let solution = solve_with(parts, problem, &fixed)?;
-        // Active set: hold the most negative constrained unknown at 0 and solve again.
+        let quick = solve_fixed(m, &fixed)?;
         let worst = (0..P)
-            .filter(|&j| problem.nonneg[j] && fixed[j].is_none() && solution.theta[j] < 0.0)
-            .min_by(|&a, &b| solution.theta[a].total_cmp(&solution.theta[b]));
+            .filter(|&j| problem.nonneg[j] && fixed[j].is_none() && quick.theta[j] < 0.0)
+            .min_by(|&a, &b| quick.theta[a].total_cmp(&quick.theta[b]));
         match worst {
             Some(j) => fixed[j] = Some(0.0),
-            None => return Some(solution),
+            None => return Some(quick),
         }
     }
     None
 }
 
-fn rhs(part: &Part<'_>, n: usize, axis: usize, theta_fixed: &[Option<f64>; P]) -> f64 {
-    let row = &part.design.phi[n][axis];
-    let held: f64 = (0..P)
-        .filter_map(|j| theta_fixed[j].map(|v| v * row[j]))
-        .sum();
-    part.wrench[n][axis] + part.design.known[n][axis] - held
-}
-
-fn solve_with(
-    parts: &[Part<'_>],
-    problem: &Problem,
-    fixed: &[Option<f64>; P],
-) -> Option<Solution> {
+fn solve_fixed(m: &Moments, fixed: &[Option<f64>; P]) -> Option<Quick> {
     let free: Vec<usize> = (0..P).filter(|&j| fixed[j].is_none()).collect();
     let k = free.len();
-    let mut a = DMatrix::<f64>::zeros(k, k);
-    let mut b = DVector::<f64>::zeros(k);
-    for part in parts {
-        for n in part.range.clone() {
-            for axis in 0..6 {
-                let w2 = problem.weights[axis].powi(2);
-                let row = &part.design.phi[n][axis];
-                let y = rhs(part, n, axis, fixed);
-                for (ia, &ja) in free.iter().enumerate() {
-                    if row[ja] == 0.0 {
-                        continue;
-                    }
-                    b[ia] += w2 * row[ja] * y;
-                    for (ib, &jb) in free.iter().enumerate() {
-                        a[(ia, ib)] += w2 * row[ja] * row[jb];
-                    }
-                }
-            }
-        }
+    let mut theta = [0.0; P];
+    for j in 0..P {
+        theta[j] = fixed[j].unwrap_or(0.0);
     }
-    // Scale to unit diagonal so that the conditioning test means something across units.
-    let scale: Vec<f64> = (0..k).map(|i| a[(i, i)].sqrt().max(1e-300)).collect();
-    let scaled = DMatrix::from_fn(k, k, |i, j| a[(i, j)] / (scale[i] * scale[j]));
-    let eigen = scaled.clone().symmetric_eigen();
-    let smallest = eigen.eigenvalues.iter().copied().fold(f64::INFINITY, f64::min);
+    let held = DVector::from_fn(P, |j, _| theta[j]);
+    let rhs_all = &m.b - &m.a * &held;
+    // Scaled to unit diagonal so that the conditioning test means something across units.
+    let scale: Vec<f64> = free.iter().map(|&j| m.a[(j, j)].sqrt().max(1e-300)).collect();
+    let scaled = DMatrix::from_fn(k, k, |i, j| m.a[(free[i], free[j])] / (scale[i] * scale[j]));
+    let smallest = scaled
+        .clone()
+        .symmetric_eigen()
+        .eigenvalues
+        .iter()
+        .copied()
+        .fold(f64::INFINITY, f64::min);
     if k > 0 && !(smallest > 1e-10) {
         return None;
     }
     let inverse_scaled = scaled.cholesky()?.inverse();
     let inverse = DMatrix::from_fn(k, k, |i, j| inverse_scaled[(i, j)] / (scale[i] * scale[j]));
-    let x = &inverse * b;
-    let mut theta = [0.0; P];
-    for j in 0..P {
-        theta[j] = fixed[j].unwrap_or(0.0);
-    }
+    let rhs = DVector::from_fn(k, |i, _| rhs_all[free[i]]);
+    let x = &inverse * rhs;
     for (i, &j) in free.iter().enumerate() {
         theta[j] = x[i];
     }
-    let stats = residual_stats(parts, problem, &theta);
-    let dof = (stats.equations as f64 - k as f64).max(1.0);
-    let variance = stats.ssr / dof * stats.inflation;
+    let t = DVector::from_fn(P, |j, _| theta[j]);
+    let ssr = (m.c - 2.0 * t.dot(&m.b) + t.dot(&(&m.a * &t))).max(0.0);
+    Some(Quick {
+        theta,
+        ssr,
+        free,
+        inverse,
+    })
+}
+
+/// Solves `problem` over `parts` with the uncertainties (a pass over the residuals);
+/// `None` when the free unknowns are not determined.
+pub fn solve(parts: &[Part<'_>], problem: &Problem) -> Option<Solution> {
+    let m = moments(parts, &problem.weights);
+    let quick = solve_moments(&m, problem)?;
+    let stats = residual_stats(parts, &quick.theta);
+    let dof = (m.equations as f64 - quick.free.len() as f64).max(1.0);
+    let variance = quick.ssr / dof * stats.inflation;
     let mut sigma = [0.0; P];
-    for (i, &j) in free.iter().enumerate() {
-        sigma[j] = (inverse[(i, i)] * variance).max(0.0).sqrt();
+    for (i, &j) in quick.free.iter().enumerate() {
+        sigma[j] = (quick.inverse[(i, i)] * variance).max(0.0).sqrt();
     }
     Some(Solution {
-        theta,
+        theta: quick.theta,
         sigma,
-        ssr: stats.ssr,
-        equations: stats.equations,
+        ssr: quick.ssr,
+        equations: m.equations,
         residual_rms: stats.rms,
         inflation: stats.inflation,
     })
 }
 
 struct Stats {
-    ssr: f64,
-    equations: usize,
     rms: [f64; 6],
     inflation: f64,
 }
 
 /// Residual sums, and the variance inflation 1 + 2 sum of the residuals' autocorrelation
 /// (summed while positive, up to 200 lags), averaged over the axes.
-fn residual_stats(parts: &[Part<'_>], problem: &Problem, theta: &[f64; P]) -> Stats {
-    let mut ssr = 0.0;
+fn residual_stats(parts: &[Part<'_>], theta: &[f64; P]) -> Stats {
     let mut count = 0;
     let mut sums = [0.0; 6];
     let mut inflation = 0.0;
@@ -276,14 +313,11 @@ fn residual_stats(parts: &[Part<'_>], problem: &Problem, theta: &[f64; P]) -> St
         }
         let sq: f64 = residuals.iter().map(|r| r * r).sum();
         sums[axis] = sq;
-        ssr += sq * problem.weights[axis].powi(2);
         count += residuals.len();
         inflation += correlation_inflation(&residuals);
     }
     let per_axis = (count / 6).max(1) as f64;
     Stats {
-        ssr,
-        equations: count,
         rms: sums.map(|s| (s / per_axis).sqrt()),
         inflation: inflation / 6.0,
     }

@@ -16,11 +16,13 @@ mod data;
 mod fit;
 mod output;
 mod predict;
+mod prior;
 pub mod signal;
 
 pub use data::{IdentData, OdometrySample, from_recording, segments};
-pub use output::{model_yaml, report_markdown};
-pub use predict::{AxisError, Holdout};
+pub use output::{model_yaml, report_json, report_markdown};
+pub use predict::{AxisError, Holdout, predict};
+pub use prior::prior_from_params;
 
 use nalgebra::{Matrix6, Matrix6xX, Vector3, Vector6};
 
@@ -174,7 +176,7 @@ pub const AXES: [&str; 6] = ["u", "v", "w", "p", "q", "r"];
 /// Samples trimmed at each end of a segment, where the filter has no data on one side.
 const EDGE_S: f64 = 1.0;
 /// A gap in the odometry longer than this starts a new segment (s).
-const MAX_GAP_S: f64 = 0.1;
+pub(crate) const MAX_GAP_S: f64 = 0.1;
 
 /// Identifies the model of `setup` from `data` (see the module docs).
 pub fn identify(
@@ -375,12 +377,8 @@ fn base_problem() -> Problem {
     }
 }
 
-fn solve_at(
-    prepared: &Prepared,
-    wrenches: &[Vec<[f64; 6]>],
-    problem: &Problem,
-) -> Option<Solution> {
-    let parts: Vec<Part<'_>> = prepared
+fn parts<'a>(prepared: &'a Prepared, wrenches: &'a [Vec<[f64; 6]>]) -> Vec<Part<'a>> {
+    prepared
         .designs
         .iter()
         .zip(wrenches)
@@ -390,8 +388,15 @@ fn solve_at(
             wrench,
             range: range.clone(),
         })
-        .collect();
-    fit::solve(&parts, problem)
+        .collect()
+}
+
+fn solve_at(
+    prepared: &Prepared,
+    wrenches: &[Vec<[f64; 6]>],
+    problem: &Problem,
+) -> Option<Solution> {
+    fit::solve(&parts(prepared, wrenches), problem)
 }
 
 /// The best solution, its time constant and that one's 1-sigma, the dead time, the search
@@ -429,7 +434,8 @@ fn search_lag(
         .collect();
     let ssr = |tau: f64, delay: f64| {
         let w = wrenches(prepared, data, setup, tau, delay);
-        solve_at(prepared, &w, &problem).map(|s| s.ssr)
+        let m = fit::moments(&parts(prepared, &w), &problem.weights);
+        fit::solve_moments(&m, &problem).map(|q| q.ssr)
     };
     let mut curve = Vec::new();
     let mut tau = prior_tau;

@@ -96,6 +96,15 @@ pub fn model_yaml(config: &SimConfig, comment: &[String]) -> String {
     s
 }
 
+/// `value` with 4 significant digits.
+fn significant(value: f64) -> String {
+    if value == 0.0 || !value.is_finite() {
+        return format!("{value}");
+    }
+    let digits = (3 - value.abs().log10().floor() as i32).clamp(0, 12) as usize;
+    format!("{value:.digits$}")
+}
+
 /// The fit report in Markdown: the figures with their 1-sigma uncertainty, the prior and
 /// where each came from; the held-out prediction error; the time-constant search; the notes.
 pub fn report_markdown(identified: &Identified, title: &str) -> String {
@@ -115,29 +124,41 @@ pub fn report_markdown(identified: &Identified, title: &str) -> String {
         };
         let _ = writeln!(
             s,
-            "| {} | {:.4} | {:.4} | {} | {:.4} | {source} |",
-            f.name, f.value, f.sigma, f.unit, f.prior
+            "| {} | {} | {} | {} | {} | {source} |",
+            f.name,
+            significant(f.value),
+            significant(f.sigma),
+            f.unit,
+            significant(f.prior)
         );
     }
     let h = &identified.holdout;
     let _ = writeln!(s, "\n## Held-out prediction (free run of the identified model)\n");
-    let _ = writeln!(s, "| axis | RMS error | RMS measured | error / measured | noise |");
-    let _ = writeln!(s, "|---|---:|---:|---:|---:|");
+    let _ = writeln!(
+        s,
+        "| axis | RMS error | RMS measured | noise | error / measured | noise out |"
+    );
+    let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|");
     for (axis, e) in super::AXES.iter().zip(&h.axes) {
         let _ = writeln!(
             s,
-            "| {axis} | {:.4} | {:.4} | {:.1} % | {:.4} |",
+            "| {axis} | {:.4} | {:.4} | {:.4} | {:.1} % | {:.1} % |",
             e.rms_error,
             e.rms_measured,
-            100.0 * e.relative(),
-            e.noise
+            e.noise,
+            100.0 * e.relative_raw(),
+            100.0 * e.relative()
         );
     }
     let _ = writeln!(
         s,
-        "\nLinear (u, v, w): {:.1} %; angular (p, q, r): {:.1} % (RMS error over RMS measured).",
+        "\nRMS error over RMS measured, the measurement noise (estimated from second \
+         differences) taken out of both: linear (u, v, w) {:.1} %, angular (p, q, r) {:.1} %; \
+         with the noise left in: {:.1} %, {:.1} %.",
         100.0 * h.linear_relative,
-        100.0 * h.angular_relative
+        100.0 * h.angular_relative,
+        100.0 * h.linear_relative_raw,
+        100.0 * h.angular_relative_raw
     );
     let _ = writeln!(
         s,
@@ -156,4 +177,51 @@ pub fn report_markdown(identified: &Identified, title: &str) -> String {
         }
     }
     s
+}
+
+/// The fit report as JSON: `figures` (name, unit, value, sigma, prior, source), `holdout`
+/// (per axis and grouped), `thrust_delay_s`, `fit_seconds`, `notes`. Non-finite numbers are
+/// null.
+pub fn report_json(identified: &Identified) -> serde_json::Value {
+    use serde_json::json;
+    let figures: Vec<serde_json::Value> = identified
+        .figures
+        .iter()
+        .map(|f| {
+            let (source, why) = match &f.source {
+                Source::Fitted => ("fitted", None),
+                Source::Prior(why) => ("prior", Some(why.clone())),
+            };
+            json!({
+                "name": f.name, "unit": f.unit, "value": f.value, "sigma": f.sigma,
+                "prior": f.prior, "source": source, "prior_reason": why,
+            })
+        })
+        .collect();
+    let h = &identified.holdout;
+    let axes: Vec<serde_json::Value> = super::AXES
+        .iter()
+        .zip(&h.axes)
+        .map(|(axis, e)| {
+            json!({
+                "axis": axis, "rms_error": e.rms_error, "rms_measured": e.rms_measured,
+                "noise": e.noise, "relative": e.relative(), "relative_raw": e.relative_raw(),
+            })
+        })
+        .collect();
+    json!({
+        "figures": figures,
+        "holdout": {
+            "seconds": h.seconds,
+            "axes": axes,
+            "linear_relative": h.linear_relative,
+            "angular_relative": h.angular_relative,
+            "linear_relative_raw": h.linear_relative_raw,
+            "angular_relative_raw": h.angular_relative_raw,
+        },
+        "thrust_delay_s": identified.thrust_delay_s,
+        "fit_seconds": identified.fit_seconds,
+        "fit_samples": identified.fit_samples,
+        "notes": identified.notes,
+    })
 }

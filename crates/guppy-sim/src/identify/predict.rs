@@ -21,9 +21,19 @@ pub struct AxisError {
 }
 
 impl AxisError {
-    /// `rms_error / rms_measured`.
-    pub fn relative(&self) -> f64 {
+    /// `rms_error / rms_measured`, the measurement noise included in both.
+    pub fn relative_raw(&self) -> f64 {
         self.rms_error / self.rms_measured.max(1e-12)
+    }
+
+    /// The same with the measurement noise taken out of both in quadrature: the measured
+    /// velocity is the true one plus white noise independent of the prediction, so the mean
+    /// square error is the model's plus the noise's.
+    pub fn relative(&self) -> f64 {
+        let noise = self.noise * self.noise;
+        let error = (self.rms_error.powi(2) - noise).max(0.0);
+        let power = (self.rms_measured.powi(2) - noise).max(1e-24);
+        (error / power).sqrt()
     }
 }
 
@@ -34,14 +44,35 @@ pub struct Holdout {
     pub seconds: f64,
     /// Per axis `[u, v, w, p, q, r]`; empty without a held-out part.
     pub axes: Vec<AxisError>,
-    /// Over u, v, w: RMS error / RMS measured (m/s over m/s).
+    /// Over u, v, w: RMS error / RMS measured, the measurement noise taken out of both
+    /// ([`AxisError::relative`]).
     pub linear_relative: f64,
     /// Over p, q, r.
     pub angular_relative: f64,
+    /// Over u, v, w, the noise left in ([`AxisError::relative_raw`]).
+    pub linear_relative_raw: f64,
+    /// Over p, q, r, the noise left in.
+    pub angular_relative_raw: f64,
+}
+
+/// Predicts the whole of `data` (each piece between odometry gaps over 0.1 s from its first
+/// measured state) with `config`, the recorded thrusts delayed by `delay` s (the dead time
+/// [`super::Identified::thrust_delay_s`]) and lagged by the model's time constant.
+pub fn predict(
+    config: &SimConfig,
+    data: &IdentData,
+    setup: &Setup,
+    delay: f64,
+) -> Result<Holdout, IdentifyError> {
+    let ranges: Vec<_> = super::segments(&data.odometry, super::MAX_GAP_S)
+        .into_iter()
+        .filter(|r| r.len() > 25)
+        .collect();
+    holdout(config, data, setup, delay, &ranges)
 }
 
 /// Predicts each of `ranges` (odometry index ranges of `data`) with `config`.
-pub fn holdout(
+pub(crate) fn holdout(
     config: &SimConfig,
     data: &IdentData,
     setup: &Setup,
@@ -134,15 +165,24 @@ fn summarise(predicted: &[Vector6<f64>], measured: &[Vector6<f64>], seconds: f64
             }
         })
         .collect();
-    let group = |range: std::ops::Range<usize>| {
-        let error: f64 = axes[range.clone()].iter().map(|a| a.rms_error.powi(2)).sum();
-        let power: f64 = axes[range].iter().map(|a| a.rms_measured.powi(2)).sum();
+    let group = |range: std::ops::Range<usize>, noise_out: bool| {
+        let noise = |a: &AxisError| if noise_out { a.noise.powi(2) } else { 0.0 };
+        let error: f64 = axes[range.clone()]
+            .iter()
+            .map(|a| (a.rms_error.powi(2) - noise(a)).max(0.0))
+            .sum();
+        let power: f64 = axes[range]
+            .iter()
+            .map(|a| (a.rms_measured.powi(2) - noise(a)).max(0.0))
+            .sum();
         (error / power.max(1e-24)).sqrt()
     };
     Holdout {
         seconds,
-        linear_relative: group(0..3),
-        angular_relative: group(3..6),
+        linear_relative: group(0..3, true),
+        angular_relative: group(3..6, true),
+        linear_relative_raw: group(0..3, false),
+        angular_relative_raw: group(3..6, false),
         axes,
     }
 }
