@@ -16,6 +16,8 @@
 //! - [`controller`]: [`controller::ChassisController`], whose `tick` runs the control law:
 //!   velocity [`pid`], [`feedforward`] (drag, restoring forces), [`station_keeping`], then
 //!   allocation and the thruster curve.
+//! - [`excitation`]: the bounded `/cmd_vel` sequences (steps and chirps per axis) of an
+//!   identification run, a pure function of time.
 //! - [`supervisor`]: [`supervisor::Supervisor`], the gate around the controller that the node
 //!   and the simulator share: vehicle state ([`VehicleState`]), cmd_vel and odometry watchdogs,
 //!   the thruster board's disable reasons, hold requests. Time comes in as an argument.
@@ -28,6 +30,7 @@ pub mod allocation;
 pub mod analysis;
 pub mod bench;
 pub mod controller;
+pub mod excitation;
 pub mod feedforward;
 pub mod geometry;
 pub mod margins;
