@@ -12,7 +12,8 @@ the schema text embedded in the file), and checks that:
 - both decoders agree on every message;
 - the values make sense: odometry finite with unit quaternions, frame ids odom / base_link,
   8 motor topics whose Float32 thrusts lie within the params file's bounds (and reach them in
-  `saturation`), wrenches in base_link, log times ordered;
+  `saturation`), wrenches in base_link, the hold target in odom with a unit quaternion and at
+  most one per sample (one per sample, after the first, in `hold`), log times ordered;
 - the motor forces are the report's CSV thrusts of the same run (to float32 precision) and
   /cmd_vel is its command.
 
@@ -46,6 +47,7 @@ EXPECTED = {
     "/cmd_vel": "geometry_msgs/msg/Twist",
     "/control_chassis/wrench_desired": "geometry_msgs/msg/WrenchStamped",
     "/control_chassis/wrench_achieved": "geometry_msgs/msg/WrenchStamped",
+    "/control_chassis/hold_target": "geometry_msgs/msg/PoseStamped",
     **{f"/sim/motor_forces/m_{i}": "std_msgs/msg/Float32" for i in range(MOTORS)},
 }
 
@@ -195,6 +197,15 @@ def check_file(path: Path, report: Path, scenario: str, lower, upper) -> list[st
                 forces[motor].append((message.log_time, value))
             elif channel.topic == "/cmd_vel":
                 commands.append((message.log_time, decoded))
+            elif channel.topic == "/control_chassis/hold_target":
+                check(decoded.header.frame_id == "odom", "hold_target frame_id")
+                p = decoded.pose.position
+                q = decoded.pose.orientation
+                check(all(math.isfinite(x) for x in [p.x, p.y, p.z]), "hold_target not finite")
+                check(abs(math.sqrt(q.x**2 + q.y**2 + q.z**2 + q.w**2) - 1.0) < 1e-9,
+                      "hold_target unit quaternion")
+                stamp = decoded.header.stamp.sec * 1_000_000_000 + decoded.header.stamp.nanosec
+                check(stamp == message.log_time, f"hold_target stamp {stamp} vs log {message.log_time}")
             else:
                 check(decoded.header.frame_id == "base_link", f"{channel.topic} frame_id")
                 w = decoded.wrench
@@ -208,8 +219,12 @@ def check_file(path: Path, report: Path, scenario: str, lower, upper) -> list[st
         samples = counts["/cmd_vel"]
         check(samples > 0, "no /cmd_vel messages")
         for topic, count in counts.items():
-            if topic != "/odometry/filtered":
+            if topic not in ("/odometry/filtered", "/control_chassis/hold_target"):
                 check(count == samples, f"{topic}: {count} messages vs {samples} on /cmd_vel")
+        held = counts["/control_chassis/hold_target"]
+        check(held <= samples, f"{held} hold targets for {samples} samples")
+        if scenario == "hold":
+            check(held >= samples - 5, f"hold: only {held} hold targets for {samples} samples")
         check(counts["/odometry/filtered"] >= 0.9 * samples,
               f"only {counts['/odometry/filtered']} odometry messages for {samples} samples")
         check(odometry_stamps == sorted(set(odometry_stamps)), "each odometry sample once, in order")
@@ -233,7 +248,7 @@ def check_file(path: Path, report: Path, scenario: str, lower, upper) -> list[st
               f"/cmd_vel vs the CSV at t = {row['t']}")
     notes.append(
         f"{summary.statistics.message_count} messages decoded by both decoders "
-        f"({samples} samples, {counts['/odometry/filtered']} odometry), "
+        f"({samples} samples, {counts['/odometry/filtered']} odometry, {held} hold targets), "
         f"{reached} motor forces at a bound; equal to the report's CSV"
     )
     return notes

@@ -184,6 +184,14 @@ impl Outputs {
     pub fn throttle(&self) -> &[f64] {
         &self.throttle[..self.allocation.thrust().len()]
     }
+
+    /// The hold target (world pose), when one is in force: the controller drives and at least
+    /// one axis holds its pose. On the axes that track a command its part follows the vehicle.
+    /// `None` with thrust off (the target is taken afresh when control resumes) or every axis
+    /// commanded.
+    pub fn hold_target_in_force(&self) -> Option<Pose> {
+        (self.active && self.locked.iter().any(|&held| held)).then_some(self.hold_target)
+    }
 }
 
 /// Why a controller could not be built or reconfigured.

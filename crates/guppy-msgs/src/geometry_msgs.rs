@@ -88,6 +88,15 @@ pub struct WrenchStamped {
     pub wrench: Wrench,
 }
 
+/// `geometry_msgs/msg/PoseStamped`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PoseStamped {
+    /// Stamp and frame (`odom` for the controller's hold target).
+    pub header: Header,
+    /// The pose: position (m) and orientation (frame <- body).
+    pub pose: Pose,
+}
+
 /// A row-major 6 x 6 covariance (`float64[36]`): a fixed-size array, serialised without a
 /// length, as CDR has it.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -160,6 +169,7 @@ ros_message!(Pose, "geometry_msgs", "Pose");
 ros_message!(Twist, "geometry_msgs", "Twist");
 ros_message!(Wrench, "geometry_msgs", "Wrench");
 ros_message!(WrenchStamped, "geometry_msgs", "WrenchStamped");
+ros_message!(PoseStamped, "geometry_msgs", "PoseStamped");
 ros_message!(PoseWithCovariance, "geometry_msgs", "PoseWithCovariance");
 ros_message!(TwistWithCovariance, "geometry_msgs", "TwistWithCovariance");
 

@@ -7,7 +7,7 @@
 //! Brief overview:
 //! - [`builtin_interfaces::Time`], [`std_msgs::Header`], [`std_msgs::Float32`];
 //! - [`geometry_msgs`]: `Vector3`, `Point`, `Quaternion` (ROS order x, y, z, w), `Pose`,
-//!   `Twist`, `Wrench`, `WrenchStamped`, with-covariance variants;
+//!   `PoseStamped`, `Twist`, `Wrench`, `WrenchStamped`, with-covariance variants;
 //! - [`nav_msgs::Odometry`] (pose in the world frame `odom`, twist in the body frame
 //!   `base_link`);
 //! - [`diagnostic_msgs`]: `DiagnosticArray`, `DiagnosticStatus`, `KeyValue`;

@@ -13,3 +13,6 @@ pub const WRENCH_DESIRED_TOPIC: &str = "wrench_desired";
 pub const WRENCH_ACHIEVED_TOPIC: &str = "wrench_achieved";
 /// Prefix of the motor force topics (`/sim/motor_forces/m_0`, ...; std_msgs/Float32, N).
 pub const MOTOR_FORCE_PREFIX: &str = "/sim/motor_forces/m_";
+/// The node's hold target topic, relative to its name (geometry_msgs/PoseStamped, `odom`: the
+/// world pose station keeping holds, published only while a hold target is in force).
+pub const HOLD_TARGET_TOPIC: &str = "hold_target";

@@ -157,6 +157,7 @@ impl ClosedLoop {
             trace: Trace {
                 label: String::new(),
                 samples: Vec::new(),
+                odometry: Vec::new(),
                 lower: params.motor_lower_bounds.iter().copied().collect(),
                 upper: params.motor_upper_bounds.iter().copied().collect(),
             },
@@ -314,6 +315,7 @@ impl ClosedLoop {
                 };
                 self.odometry = Stamped::new(odometry, sample.available_ns.max(1));
                 self.odometry_sample = Some(sample);
+                self.trace.odometry.push(sample);
             }
         }
     }
@@ -337,6 +339,7 @@ impl ClosedLoop {
             rpy_deg: rpy_deg(&body.orientation),
             target_position: target.position,
             target_rpy_deg: rpy_deg(&target.orientation),
+            hold_target: decision.controller.hold_target_in_force(),
             twist: body.twist_body,
             command: self.command,
             thrust: decision.thrust().to_vec(),

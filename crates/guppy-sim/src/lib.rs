@@ -71,6 +71,7 @@ pub mod config;
 pub mod current;
 pub mod dynamics;
 mod error;
+pub mod excite;
 pub mod model;
 pub mod odometry;
 pub mod open_loop;

@@ -8,15 +8,22 @@
 //! is `cdr`: ROS 2 CDR, little endian, after the 4-byte encapsulation header `00 01 00 00`,
 //! written by the CDR encoder ros2-client uses, from the `guppy-msgs` types the node publishes.
 //!
-//! Topics, at the trace rate (50 Hz):
-//! - `/odometry/filtered` (`nav_msgs/msg/Odometry`, `odom` / `base_link`): the noisy, late
-//!   odometry the controller read, each sample once, logged when it became readable and
-//!   stamped with its measurement time;
-//! - `/cmd_vel` (`geometry_msgs/msg/Twist`): the commanded body twist;
-//! - `/sim/motor_forces/m_0` .. `m_{N-1}` (`std_msgs/msg/Float32`): the allocated thrust (N);
-//! - `/control_chassis/wrench_desired` and `/control_chassis/wrench_achieved`
-//!   (`geometry_msgs/msg/WrenchStamped`, `base_link`): the controller's wrench and that of the
-//!   allocated thrusts.
+//! Topics (the node's names, types and frames):
+//! - `/odometry/filtered` (`nav_msgs/msg/Odometry`, `odom` / `base_link`), at the sensor's own
+//!   rate (50 Hz on both built-in vehicles; not resampled to the trace): every noisy, late
+//!   sample the controller received, once, logged when it became readable
+//!   (`Odometry::available_ns`) and stamped with its measurement time; samples an outage held
+//!   back are not in it;
+//! - at the trace rate (50 Hz, [`crate::scenario::TRACE_HZ`]), logged and stamped at the
+//!   sample's time:
+//!   - `/cmd_vel` (`geometry_msgs/msg/Twist`): the commanded body twist;
+//!   - `/sim/motor_forces/m_0` .. `m_{N-1}` (`std_msgs/msg/Float32`): the allocated thrust (N);
+//!   - `/control_chassis/wrench_desired` and `/control_chassis/wrench_achieved`
+//!     (`geometry_msgs/msg/WrenchStamped`, `base_link`): the controller's wrench and that of
+//!     the allocated thrusts;
+//!   - `/control_chassis/hold_target` (`geometry_msgs/msg/PoseStamped`, `odom`): the hold
+//!     target, only in the samples where one is in force (the controller drives and an axis
+//!     holds), as the node publishes it (the node at `sim_publish_hz`).
 //!
 //! Time: log time, publish time and header stamps are simulated time in ns. The runs (each
 //! scenario, and each run of a scenario with several) follow one another on one timeline in
@@ -34,7 +41,7 @@ use crate::scenario::{ScenarioResult, Trace};
 use byteorder::LittleEndian;
 use guppy_msgs::RosMessage;
 use guppy_msgs::builtin_interfaces::Time;
-use guppy_msgs::geometry_msgs::{Twist, WrenchStamped};
+use guppy_msgs::geometry_msgs::{Pose, PoseStamped, Twist, WrenchStamped};
 use guppy_msgs::nav_msgs::Odometry;
 use guppy_msgs::std_msgs::{Float32, Header};
 use guppy_msgs::topics;
@@ -120,6 +127,10 @@ const DEFINITIONS: &[(&str, &str)] = &[
     (
         "geometry_msgs/WrenchStamped",
         "std_msgs/Header header\ngeometry_msgs/Wrench wrench",
+    ),
+    (
+        "geometry_msgs/PoseStamped",
+        "std_msgs/Header header\ngeometry_msgs/Pose pose",
     ),
     (
         "nav_msgs/Odometry",
@@ -249,6 +260,7 @@ struct Channels {
     motors: Vec<Channel>,
     desired: Channel,
     achieved: Channel,
+    hold_target: Channel,
 }
 
 /// A sample time (s, never negative) on the recording's timeline (ns).
@@ -258,6 +270,19 @@ fn seconds_to_ns(t: f64) -> u64 {
 
 fn stamp(ns: u64) -> Time {
     Time::from_nanos(i64::try_from(ns).unwrap_or(i64::MAX))
+}
+
+fn hold_target(target: &guppy_control::station_keeping::Pose, ns: u64) -> PoseStamped {
+    PoseStamped {
+        header: Header {
+            stamp: stamp(ns),
+            frame_id: "odom".to_owned(),
+        },
+        pose: Pose {
+            position: (&target.position).into(),
+            orientation: (&target.orientation).into(),
+        },
+    }
 }
 
 fn wrench(v: &Vector6<f64>, ns: u64) -> WrenchStamped {
@@ -277,49 +302,74 @@ fn record_trace<W: Write + Seek>(
     trace: &Trace,
     offset_ns: u64,
 ) -> Result<u64, RecordError> {
-    let mut last_stamp = None;
+    let mut odometry = trace.odometry.iter().peekable();
     let mut end_ns = offset_ns;
     for sample in &trace.samples {
         let t_ns = offset_ns + seconds_to_ns(sample.t);
-        // The odometry first: it became readable at or before this sample's time.
-        if let Some(odometry) = &sample.measured
-            && last_stamp != Some(odometry.stamp_ns)
-        {
-            last_stamp = Some(odometry.stamp_ns);
-            let message: Odometry = Odometry::from_state(
-                stamp(offset_ns + odometry.stamp_ns),
-                &odometry.position_world_m,
-                &odometry.orientation,
-                &odometry.twist_body,
-            );
-            let log_ns = (offset_ns + odometry.available_ns).min(t_ns);
-            recorder.write(&mut channels.odometry, log_ns, &message)?;
+        // The odometry first: what became readable at or before this sample's time.
+        while let Some(o) = odometry.next_if(|o| offset_ns + o.available_ns <= t_ns) {
+            write_odometry(recorder, channels, o, offset_ns)?;
         }
-        recorder.write(&mut channels.cmd_vel, t_ns, &Twist::from(&sample.command))?;
-        for (motor, thrust) in sample.thrust.iter().enumerate() {
-            while channels.motors.len() <= motor {
-                let topic = format!("{}{}", topics::MOTOR_FORCE_PREFIX, channels.motors.len());
-                let channel = recorder.channel::<Float32>(&topic)?;
-                channels.motors.push(channel);
-            }
-            let message = Float32 {
-                data: *thrust as f32,
-            };
-            recorder.write(&mut channels.motors[motor], t_ns, &message)?;
-        }
-        recorder.write(
-            &mut channels.desired,
-            t_ns,
-            &wrench(&sample.desired_wrench, t_ns),
-        )?;
-        recorder.write(
-            &mut channels.achieved,
-            t_ns,
-            &wrench(&sample.achieved_wrench, t_ns),
-        )?;
+        write_sample(recorder, channels, sample, t_ns)?;
         end_ns = t_ns;
     }
+    for o in odometry {
+        end_ns = end_ns.max(write_odometry(recorder, channels, o, offset_ns)?);
+    }
     Ok(end_ns)
+}
+
+/// One odometry sample, logged when it became readable; returns that time.
+fn write_odometry<W: Write + Seek>(
+    recorder: &mut Recorder<W>,
+    channels: &mut Channels,
+    odometry: &crate::Odometry,
+    offset_ns: u64,
+) -> Result<u64, RecordError> {
+    let message = Odometry::from_state(
+        stamp(offset_ns + odometry.stamp_ns),
+        &odometry.position_world_m,
+        &odometry.orientation,
+        &odometry.twist_body,
+    );
+    let log_ns = offset_ns + odometry.available_ns;
+    recorder.write(&mut channels.odometry, log_ns, &message)?;
+    Ok(log_ns)
+}
+
+/// One trace sample's messages at `t_ns`: command, motor forces, wrenches, hold target.
+fn write_sample<W: Write + Seek>(
+    recorder: &mut Recorder<W>,
+    channels: &mut Channels,
+    sample: &crate::scenario::Sample,
+    t_ns: u64,
+) -> Result<(), RecordError> {
+    recorder.write(&mut channels.cmd_vel, t_ns, &Twist::from(&sample.command))?;
+    for (motor, thrust) in sample.thrust.iter().enumerate() {
+        while channels.motors.len() <= motor {
+            let topic = format!("{}{}", topics::MOTOR_FORCE_PREFIX, channels.motors.len());
+            let channel = recorder.channel::<Float32>(&topic)?;
+            channels.motors.push(channel);
+        }
+        let message = Float32 {
+            data: *thrust as f32,
+        };
+        recorder.write(&mut channels.motors[motor], t_ns, &message)?;
+    }
+    recorder.write(
+        &mut channels.desired,
+        t_ns,
+        &wrench(&sample.desired_wrench, t_ns),
+    )?;
+    recorder.write(
+        &mut channels.achieved,
+        t_ns,
+        &wrench(&sample.achieved_wrench, t_ns),
+    )?;
+    if let Some(target) = &sample.hold_target {
+        recorder.write(&mut channels.hold_target, t_ns, &hold_target(target, t_ns))?;
+    }
+    Ok(())
 }
 
 /// Records every run of `results` (from a simulation with `seed`) into `path`.
@@ -390,6 +440,8 @@ fn record_runs<W: Write + Seek>(
             .channel::<WrenchStamped>(&format!("/{node}/{}", topics::WRENCH_DESIRED_TOPIC))?,
         achieved: recorder
             .channel::<WrenchStamped>(&format!("/{node}/{}", topics::WRENCH_ACHIEVED_TOPIC))?,
+        hold_target: recorder
+            .channel::<PoseStamped>(&format!("/{node}/{}", topics::HOLD_TARGET_TOPIC))?,
     };
     let mut runs = Vec::new();
     let mut offset_ns = 0;

@@ -773,6 +773,7 @@ mod tests {
                     rpy_deg: Vector3::new(0.0, 0.0, (t * 40.0) % 360.0 - 180.0),
                     target_position: Vector3::zeros(),
                     target_rpy_deg: Vector3::zeros(),
+                    hold_target: None,
                     twist: Vector6::repeat(0.1),
                     command: Vector6::zeros(),
                     thrust: vec![10.0 * t.cos(); 2],
@@ -789,6 +790,7 @@ mod tests {
         Trace {
             label: label.to_owned(),
             samples,
+            odometry: Vec::new(),
             lower: vec![-10.0; 2],
             upper: vec![10.0; 2],
         }

@@ -33,6 +33,9 @@ pub enum ScenarioKind {
     States,
     /// The thruster board's e-stop, then its heartbeat lost, during a hold.
     Estop,
+    /// The identification run: the vehicle's excitation sequence, then DISABLED (not in
+    /// [`Self::ALL`]: about 5.5 simulated minutes).
+    Excite,
 }
 
 impl ScenarioKind {
@@ -50,6 +53,9 @@ impl ScenarioKind {
         Self::Estop,
     ];
 
+    /// The scenarios run only when named (`--scenario NAME`), not in the default set.
+    pub const OPTIONAL: [ScenarioKind; 1] = [Self::Excite];
+
     /// Its name on the command line and in reports.
     pub fn name(self) -> &'static str {
         match self {
@@ -63,12 +69,16 @@ impl ScenarioKind {
             Self::Dropout => "dropout",
             Self::States => "states",
             Self::Estop => "estop",
+            Self::Excite => "excite",
         }
     }
 
-    /// From its name.
+    /// From its name (a default or an optional scenario).
     pub fn from_name(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|s| s.name() == name)
+        Self::ALL
+            .into_iter()
+            .chain(Self::OPTIONAL)
+            .find(|s| s.name() == name)
     }
 
     /// One line on what it does.
@@ -92,6 +102,9 @@ impl ScenarioKind {
                 "DISABLED 5 s, HOLDING 10 s, TELEOP 0.3 m/s surge 5 s, cmd_vel stops, DISABLED"
             }
             Self::Estop => "hold; board e-stop engaged 2 s at 10 s, heartbeat lost 3 s at 20 s",
+            Self::Excite => {
+                "identification run: steps +-a/2, +-a and a 0.2-1.5 Hz chirp per axis, then DISABLED"
+            }
         }
     }
 }
@@ -193,6 +206,9 @@ pub struct Sample {
     pub target_position: Vector3<f64>,
     /// The hold target attitude as roll, pitch, yaw (deg).
     pub target_rpy_deg: Vector3<f64>,
+    /// The hold target when one is in force (the controller drives and an axis holds): what
+    /// the node publishes on `/control_chassis/hold_target`.
+    pub hold_target: Option<Pose>,
     /// True body twist (m/s, rad/s).
     pub twist: Vector6<f64>,
     /// Commanded body twist (m/s, rad/s).
@@ -223,6 +239,9 @@ pub struct Trace {
     pub label: String,
     /// Samples in time order.
     pub samples: Vec<Sample>,
+    /// Every odometry sample the controller received (at the sensor's rate, not the
+    /// trace's), in arrival order; those an outage held back are not in it.
+    pub odometry: Vec<crate::Odometry>,
     /// Lower thrust bound per motor (N).
     pub lower: Vec<f64>,
     /// Upper thrust bound per motor (N).
@@ -310,6 +329,7 @@ pub fn run(
         ScenarioKind::Dropout => supervision::dropout(&setup)?,
         ScenarioKind::States => supervision::states(&setup)?,
         ScenarioKind::Estop => supervision::estop(&setup)?,
+        ScenarioKind::Excite => crate::excite::excite(&setup)?,
     };
     Ok(ScenarioResult {
         kind,

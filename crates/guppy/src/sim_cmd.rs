@@ -44,7 +44,8 @@ pub struct Args {
     /// params, config/guppy.yaml or config/bluerov2_heavy.yaml).
     #[arg(long, value_name = "FILE")]
     params: Option<PathBuf>,
-    /// Run only this scenario (hold, steps, release, square, tilt, saturation, thruster-out).
+    /// Run only this scenario (hold, steps, release, square, tilt, saturation, thruster-out,
+    /// dropout, states, estop; or excite, the identification run, which only runs when named).
     #[arg(long, value_name = "NAME")]
     scenario: Option<String>,
     /// Seed of the simulation's randomness (sensor noise, current variation).
@@ -103,7 +104,11 @@ fn setup(args: &Args) -> anyhow::Result<Setup> {
     let kinds = match &args.scenario {
         None => ScenarioKind::ALL.to_vec(),
         Some(name) => vec![ScenarioKind::from_name(name).ok_or_else(|| {
-            let names: Vec<&str> = ScenarioKind::ALL.iter().map(|k| k.name()).collect();
+            let names: Vec<&str> = ScenarioKind::ALL
+                .iter()
+                .chain(&ScenarioKind::OPTIONAL)
+                .map(|k| k.name())
+                .collect();
             InputError(format!(
                 "unknown scenario {name:?}: one of {}",
                 names.join(", ")

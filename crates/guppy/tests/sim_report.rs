@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 use byteorder::LittleEndian;
-use guppy_msgs::geometry_msgs::{Twist, WrenchStamped};
+use guppy_msgs::geometry_msgs::{PoseStamped, Twist, WrenchStamped};
 use guppy_msgs::nav_msgs::Odometry;
 use guppy_msgs::std_msgs::Float32;
 
@@ -138,7 +138,7 @@ fn report_and_recording_are_deterministic() {
     let (out, report, record) = hold("again-1", false);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(
-        stdout.contains("recording: ") && stdout.contains("messages on 12 topics, 1 runs"),
+        stdout.contains("recording: ") && stdout.contains("messages on 13 topics, 1 runs"),
         "{stdout}"
     );
     let (_, report2, record2) = hold("again-2", false);
@@ -190,6 +190,10 @@ fn recording_holds_the_node_topics_in_cdr() {
             "/control_chassis/wrench_achieved",
             "geometry_msgs/msg/WrenchStamped",
         ),
+        (
+            "/control_chassis/hold_target",
+            "geometry_msgs/msg/PoseStamped",
+        ),
     ]
     .into_iter()
     .map(|(t, s)| (t.to_owned(), s.to_owned()))
@@ -224,6 +228,19 @@ fn recording_holds_the_node_topics_in_cdr() {
                 let twist: Twist = decode(&message.data);
                 assert_eq!(twist, Twist::default(), "hold commands nothing");
             }
+            "/control_chassis/hold_target" => {
+                let target: PoseStamped = decode(&message.data);
+                assert_eq!(target.header.frame_id, "odom");
+                assert_eq!(target.header.stamp.as_nanos() as u64, message.log_time);
+                // Taken where the vehicle was at the first driving tick, then the GLOBAL hold
+                // at the origin, upright, requested at once.
+                let (p, q) = (target.pose.position, target.pose.orientation);
+                assert!(p.x.hypot(p.y).hypot(p.z) < 0.1, "{p:?}");
+                if message.log_time >= 100_000_000 {
+                    assert!(p.x.hypot(p.y).hypot(p.z) < 1e-9, "{p:?}");
+                    assert!((q.w.abs() - 1.0).abs() < 1e-9, "{q:?}");
+                }
+            }
             t if t.starts_with("/sim/motor_forces/m_") => {
                 let force: Float32 = decode(&message.data);
                 assert!((-49.4..=64.3).contains(&force.data), "{t}: {}", force.data);
@@ -240,6 +257,9 @@ fn recording_holds_the_node_topics_in_cdr() {
     assert_eq!(counts["/sim/motor_forces/m_7"], 3250);
     assert_eq!(counts["/control_chassis/wrench_achieved"], 3250);
     assert!(counts["/odometry/filtered"] >= 3200, "{counts:?}");
+    // Held from the first tick that drives (the first odometry) to the end.
+    let held = counts["/control_chassis/hold_target"];
+    assert!((3240..3250).contains(&held), "{counts:?}");
     let stats = summary.stats.expect("statistics");
     assert_eq!(stats.message_count, counts.values().sum::<u64>());
     cleanup(&report, &record);
