@@ -158,6 +158,45 @@ fn dropout_follows_odom_timeout() {
     }
 }
 
+/// The identification run (only when named): on both vehicles it stays in its envelope, ends
+/// on a zero command, comes to rest and has every thrust off once DISABLED; its steps are
+/// tracked once settled (roll and pitch fight the restoring torque, hence their wider bound).
+#[test]
+fn excite_stays_in_its_envelope_and_ends_at_rest_on_both_vehicles() {
+    for vehicle in ["guppy", "bluerov2-heavy"] {
+        let json = sim_json(vehicle, &["--scenario", "excite"]);
+        assert_eq!(json["pass"], true, "{vehicle}");
+        let judged = [
+            ("max_position_excursion_m", 0.5, 3.0),
+            ("max_tilt_deg", 5.0, 43.0),
+            ("end_command", 0.0, 0.0),
+            ("end_speed_m_s", 0.0, 0.05),
+            ("thrust_off_after_disable", 1.0, 1.0),
+        ];
+        for (name, min, max) in judged {
+            let value = metric(&json, "excite", name);
+            assert!(
+                (min..=max).contains(&value),
+                "{vehicle}: {name} = {value}, expected {min} to {max}"
+            );
+        }
+        for axis in ["surge", "sway", "heave", "roll", "pitch", "yaw"] {
+            let settled = metric(&json, "excite", &format!("{axis}_step_tracking_rms_pct"));
+            let limit = if matches!(axis, "roll" | "pitch") {
+                40.0
+            } else {
+                10.0
+            };
+            assert!(settled <= limit, "{vehicle} {axis}: {settled} %");
+            let chirp = metric(&json, "excite", &format!("{axis}_chirp_tracking_rms_pct"));
+            assert!(
+                chirp.is_finite() && chirp > 0.0,
+                "{vehicle} {axis}: {chirp}"
+            );
+        }
+    }
+}
+
 #[test]
 fn unknown_scenario_is_a_clear_error() {
     let out = Command::new(env!("CARGO_BIN_EXE_guppy"))
@@ -168,7 +207,7 @@ fn unknown_scenario_is_a_clear_error() {
     assert_eq!(out.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(
-        stderr.contains("loop-the-loop") && stderr.contains("hold"),
+        stderr.contains("loop-the-loop") && stderr.contains("hold") && stderr.contains("excite"),
         "{stderr}"
     );
 }
