@@ -232,6 +232,7 @@ def test_graph_as_ros2_node_info_sees_it(domain):
         expected_pubs.update({
             "/control_chassis/wrench_desired": "geometry_msgs/msg/WrenchStamped",
             "/control_chassis/wrench_achieved": "geometry_msgs/msg/WrenchStamped",
+            "/control_chassis/hold_target": "geometry_msgs/msg/PoseStamped",
             "/diagnostics": "diagnostic_msgs/msg/DiagnosticArray",
             "/rosout": "rcl_interfaces/msg/Log",
         })

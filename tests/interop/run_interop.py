@@ -33,7 +33,7 @@ import rospeer  # noqa: E402
 from cyclonedds.core import Policy, Qos  # noqa: E402
 from rospeer import (  # noqa: E402
     DISABLED, GLOBAL, HOLDING, DiagnosticArray, Float32, GetParametersRequest,
-    GetParametersResponse, Odometry, Parameter, ParameterValue, Pose, Point, Quaternion,
+    GetParametersResponse, Odometry, Parameter, ParameterValue, Pose, PoseStamped, Point, Quaternion,
     RosPeer, SetHoldPoseRequest, SetHoldPoseResponse, SetParametersRequest,
     SetParametersResponse, State, Twist, Vector3, WrenchStamped, diagnostics_values,
     latched_qos, odometry, wait_until,
@@ -204,12 +204,21 @@ def test_forces_arrive_for_every_motor(domain):
         node.terminate()
 
 
+def hold_targets(reader, seconds: float) -> list:
+    """The /control_chassis/hold_target messages that arrive within `seconds`."""
+    got = []
+    wait_until(lambda: got.extend(reader.take(N=100)) or False, seconds, poll=0.02)
+    return got
+
+
 def test_set_hold_pose_returns_and_moves_target(domain):
     """A SetHoldPose call (Cyclone request header) returns, and the hold target moves: the
-    node's desired wrench pushes toward it and /diagnostics reports it."""
+    node's desired wrench pushes toward it, /diagnostics reports it and
+    /control_chassis/hold_target (PoseStamped, odom) carries it."""
     peer = RosPeer(domain)
     forces = Forces(peer)
     desired = peer.subscription("/control_chassis/wrench_desired", WrenchStamped)
+    hold = peer.subscription("/control_chassis/hold_target", PoseStamped)
     diag = peer.subscription("/diagnostics", DiagnosticArray)
     feed = OdometryFeed(peer)
     feed.start()
@@ -226,6 +235,9 @@ def test_set_hold_pose_returns_and_moves_target(domain):
             return got[-1].wrench.force.x
 
         before = desired_fx()
+        held = hold_targets(hold, 1.0)
+        check(held, "no /control_chassis/hold_target while HOLDING")
+        check(all(t.header.frame_id == "odom" for t in held), f"frame {held[-1].header.frame_id!r}")
         target = SetHoldPoseRequest(type=GLOBAL, pose=Pose(position=Point(x=1.0, y=0.0, z=-1.0),
                                                            orientation=Quaternion(w=1.0)))
         started = time.monotonic()
@@ -244,6 +256,11 @@ def test_set_hold_pose_returns_and_moves_target(domain):
                 break
         check(values and values.get("hold_target_xyz", "").startswith("1.000"),
               f"diagnostics hold_target_xyz {values and values.get('hold_target_xyz')}")
+        last = hold_targets(hold, 1.0)[-1:]
+        check(last and abs(last[0].pose.position.x - 1.0) < 1e-9
+              and abs(last[0].pose.position.z + 1.0) < 1e-9
+              and abs(last[0].pose.orientation.w - 1.0) < 1e-9,
+              f"hold_target after the call: {last}")
         print(f"    (reply in {elapsed * 1000:.0f} ms; desired Fx {before:.1f} -> {after:.1f} N)")
     finally:
         feed.stop()
@@ -252,11 +269,13 @@ def test_set_hold_pose_returns_and_moves_target(domain):
 
 def test_latched_disabled_zeroes_every_force(domain):
     """A DISABLED state latched (transient-local) before the node starts is received: every
-    force is zero although the node's initial_state is HOLDING; HOLDING then drives again."""
+    force is zero although the node's initial_state is HOLDING, and no hold target is
+    published; HOLDING then drives again and publishes one."""
     peer = RosPeer(domain)
     state = peer.publisher("/state", State, qos=latched_qos())
     state.write(State(state=DISABLED))
     forces = Forces(peer)
+    hold = peer.subscription("/control_chassis/hold_target", PoseStamped)
     feed = OdometryFeed(peer)
     feed.start()
     node = Proc("latched_node", node_args(), domain)
@@ -267,9 +286,13 @@ def test_latched_disabled_zeroes_every_force(domain):
         for i, samples in enumerate(forces.samples):
             tail = [v for _, v in samples[-30:]]
             check(all(v == 0.0 for v in tail), f"motor {i} not zero while DISABLED: {tail[-5:]}")
+        hold.take(N=1000)  # any from before the state arrived
+        silent = hold_targets(hold, 1.0)
+        check(not silent, f"{len(silent)} hold targets published while DISABLED")
         state.write(State(state=HOLDING))
         check(pump(forces, 10.0, lambda: any(v is not None and abs(v) > 1.0 for v in forces.latest())),
               "HOLDING after DISABLED gave no thrust")
+        check(hold_targets(hold, 2.0), "no hold target once HOLDING")
     finally:
         feed.stop()
         node.terminate()

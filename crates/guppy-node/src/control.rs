@@ -264,6 +264,7 @@ impl<T: ThrusterOutput> ControlLoop<T> {
             cmd_fresh: d.cmd_fresh,
             fault: d.controller.fault,
             hold_target: d.controller.hold_target,
+            holding: d.controller.hold_target_in_force().is_some(),
             saturated_motors: d.controller.allocation.saturated().count(),
             dt_s: d.dt_s,
             period_ns: self.period_ns(),
@@ -284,6 +285,7 @@ impl<T: ThrusterOutput> ControlLoop<T> {
         last.wrench_desired = Vector6::zeros();
         last.wrench_achieved = Vector6::zeros();
         last.active = false;
+        last.holding = false;
         last.stopped = true;
         last.can = can.or(last.can);
         last.counters = self.counters;

@@ -11,6 +11,7 @@
 //! | pub | `/sim/motor_forces/m_0..m_{N-1}` | std_msgs/Float32 (N) | reliable, volatile, 10 |
 //! | pub | `/control_chassis/wrench_desired` | geometry_msgs/WrenchStamped (base_link) | default |
 //! | pub | `/control_chassis/wrench_achieved` | geometry_msgs/WrenchStamped (base_link) | default |
+//! | pub | `/control_chassis/hold_target` | geometry_msgs/PoseStamped (odom), only while a hold target is in force | default |
 //! | pub | `/diagnostics` | diagnostic_msgs/DiagnosticArray, 1 Hz | default |
 //! | srv | `/reset_holding_pose` | guppy_msgs/SetHoldPose | default |
 //!
@@ -32,7 +33,7 @@ use guppy_control::controller::{
 use guppy_control::station_keeping::{HoldCommand, HoldType, Pose};
 use guppy_msgs::RosService;
 use guppy_msgs::diagnostic_msgs::DiagnosticArray;
-use guppy_msgs::geometry_msgs::{Twist, WrenchStamped};
+use guppy_msgs::geometry_msgs::{PoseStamped, Twist, WrenchStamped};
 use guppy_msgs::guppy_msgs::{SetHoldPose, SetHoldPoseRequest, SetHoldPoseResponse, State};
 use guppy_msgs::nav_msgs;
 use guppy_msgs::std_msgs::Float32;
@@ -51,7 +52,9 @@ use crate::shared::{LoopOutputs, RosEnds, channels};
 use crate::state_topic::STATE_TOPIC;
 use crate::tasks::{self, HoldLink, LoopReaders, Outputs};
 
-pub use guppy_msgs::topics::{MOTOR_FORCE_PREFIX, WRENCH_ACHIEVED_TOPIC, WRENCH_DESIRED_TOPIC};
+pub use guppy_msgs::topics::{
+    HOLD_TARGET_TOPIC, MOTOR_FORCE_PREFIX, WRENCH_ACHIEVED_TOPIC, WRENCH_DESIRED_TOPIC,
+};
 
 /// The `/sim/motor_forces/m_<motor>` topic (std_msgs/Float32, default QoS), as the node
 /// publishes it and the sim-node and benchmarks subscribe to it.
@@ -357,7 +360,8 @@ fn subscribe(node: &mut ros2_client::Node, odom_topic: &str) -> Result<Inputs, N
     })
 }
 
-/// The node's publishers: motor forces, its two wrenches (under its own name), diagnostics.
+/// The node's publishers: motor forces, its two wrenches and hold target (under its own
+/// name), diagnostics.
 fn advertise(
     node: &mut ros2_client::Node,
     motors: usize,
@@ -385,6 +389,17 @@ fn advertise(
     };
     let desired = wrench(WRENCH_DESIRED_TOPIC)?;
     let achieved = wrench(WRENCH_ACHIEVED_TOPIC)?;
+    let target_name = format!("{}/{HOLD_TARGET_TOPIC}", fq_name.trim_end_matches('/'));
+    let target_topic = node
+        .create_topic(
+            &ros_name(&target_name)?,
+            type_name::<PoseStamped>(),
+            &default_qos(),
+        )
+        .map_err(ros("hold target topic"))?;
+    let hold_target = node
+        .create_publisher(&target_topic, None)
+        .map_err(ros("hold target publisher"))?;
     let diag_topic = node
         .create_topic(
             &ros_name("/diagnostics")?,
@@ -396,6 +411,7 @@ fn advertise(
         forces,
         desired,
         achieved,
+        hold_target,
         diagnostics: node
             .create_publisher(&diag_topic, None)
             .map_err(ros("/diagnostics publisher"))?,

@@ -138,6 +138,9 @@ pub struct LoopOutputs {
     pub fault: Option<Fault>,
     /// The hold target (world pose).
     pub hold_target: Pose,
+    /// A hold target is in force: the controller drives and at least one axis holds its pose
+    /// (what `/control_chassis/hold_target` is published for).
+    pub holding: bool,
     /// Motors at a bound this tick.
     pub saturated_motors: usize,
     /// Measured dt of this tick (s).
@@ -172,6 +175,7 @@ impl LoopOutputs {
             cmd_fresh: false,
             fault: None,
             hold_target: Pose::default(),
+            holding: false,
             saturated_motors: 0,
             dt_s: 0.0,
             period_ns,

@@ -1,6 +1,7 @@
 //! The node's ROS-side tasks, one function each, all run on the one ROS thread by
 //! [`crate::node::run_node`]: the three inputs (`/cmd_vel`, odometry, `/state`) into the
-//! control thread's cells, the hold-pose service, the output publisher, and the 1 Hz
+//! control thread's cells, the hold-pose service, the output publisher (with the hold
+//! target), and the 1 Hz
 //! diagnostics. They share the [`RosCounters`] through a `RefCell` (one thread, no locks).
 
 use std::cell::{Cell, RefCell};
@@ -14,7 +15,7 @@ use guppy_control::VehicleState;
 use guppy_control::controller::Odometry;
 use guppy_msgs::builtin_interfaces::Time;
 use guppy_msgs::diagnostic_msgs::DiagnosticArray;
-use guppy_msgs::geometry_msgs::{Twist, WrenchStamped};
+use guppy_msgs::geometry_msgs::{PoseStamped, Twist, WrenchStamped};
 use guppy_msgs::guppy_msgs::{SetHoldPoseRequest, SetHoldPoseResponse, State};
 use guppy_msgs::nav_msgs;
 use guppy_msgs::std_msgs::Float32;
@@ -319,6 +320,8 @@ pub(crate) struct Outputs {
     pub desired: Publisher<WrenchStamped>,
     /// `<node>/wrench_achieved`.
     pub achieved: Publisher<WrenchStamped>,
+    /// `<node>/hold_target`.
+    pub hold_target: Publisher<PoseStamped>,
     /// `/diagnostics`.
     pub diagnostics: Publisher<DiagnosticArray>,
 }
@@ -340,6 +343,28 @@ impl Outputs {
         failed += u64::from(self.desired.publish(wrench_msg(desired, stamp)).is_err());
         failed += u64::from(self.achieved.publish(wrench_msg(achieved, stamp)).is_err());
         failed
+    }
+}
+
+impl Outputs {
+    /// Publishes the hold target (world pose, `odom`) if one is in force; while none is
+    /// (thrust off, every axis commanded) nothing is sent. Returns the failed publications.
+    pub(crate) fn publish_hold_target(&self, out: &LoopOutputs) -> u64 {
+        if !out.holding {
+            return 0;
+        }
+        let target = &out.hold_target;
+        let message = PoseStamped {
+            header: guppy_msgs::std_msgs::Header {
+                stamp: Time::now(),
+                frame_id: "odom".to_owned(),
+            },
+            pose: guppy_msgs::geometry_msgs::Pose {
+                position: (&target.position).into(),
+                orientation: (&target.orientation).into(),
+            },
+        };
+        u64::from(self.hold_target.publish(message).is_err())
     }
 }
 
@@ -401,7 +426,8 @@ pub(crate) async fn publisher(
         }
         Timer::at(next).await;
         let out = *readers.outputs.borrow_mut().read();
-        let failed = outputs.publish(&out.thrust_n, &out.wrench_desired, &out.wrench_achieved);
+        let failed = outputs.publish(&out.thrust_n, &out.wrench_desired, &out.wrench_achieved)
+            + outputs.publish_hold_target(&out);
         counters.borrow_mut().publish_errors += failed;
         let mut samples = readers.window_samples.borrow_mut();
         let mut lateness = readers.lateness.borrow_mut();
