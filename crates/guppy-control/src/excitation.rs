@@ -284,16 +284,16 @@ pub const DEFAULT_REST_S: f64 = 3.0;
 pub const DEFAULT_CHIRP: (f64, f64, f64) = (20.0, 0.2, 1.5);
 
 impl ExcitationSettings {
-    /// Defaults within `limits`: every axis that can be excited; amplitude 40 % of the
-    /// amplitude limit on the linear axes, capped at 0.4 m/s, and 0.3 rad/s of yaw, 0.2 rad/s
-    /// of roll and pitch (capped at their limits), raised to 2.5 times the deadband so the
-    /// smaller steps track; each step held 4 s, or less where 80 % of the excursion limit
+    /// Defaults within `limits`: every axis that can be excited; amplitude half the amplitude
+    /// limit (40 % of the terminal speed) on the linear axes, capped at 0.4 m/s, and 0.3 rad/s
+    /// of yaw, 0.2 rad/s of roll and pitch (capped at their limits), raised to 2.5 times the
+    /// deadband so the smaller steps track; each step held 4 s, or less where 80 % of the excursion limit
     /// asks for it; 3 s rests; a 20 s chirp from 0.2 to 1.5 Hz.
     pub fn for_vehicle(limits: &ExcitationLimits) -> Self {
         let base = [0.4, 0.4, 0.4, 0.2, 0.2, 0.3];
         let amplitude: [f64; 6] = std::array::from_fn(|k| {
             let wanted = if k < 3 {
-                (0.4 * limits.amplitude[k] / 0.8).min(base[k])
+                (0.5 * limits.amplitude[k]).min(base[k])
             } else {
                 base[k]
             };
