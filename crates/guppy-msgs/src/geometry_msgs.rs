@@ -60,16 +60,6 @@ pub struct Pose {
     pub orientation: Quaternion,
 }
 
-/// `geometry_msgs/msg/PoseStamped`: a pose in `header.frame_id` (e.g. the controller's hold
-/// target in `odom`, ENU: position in m, orientation body to world).
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct PoseStamped {
-    /// Stamp and frame.
-    pub header: Header,
-    /// The pose.
-    pub pose: Pose,
-}
-
 /// `geometry_msgs/msg/Twist`: linear (m/s) and angular (rad/s) velocity. On `/cmd_vel`, body
 /// frame FLU.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -96,6 +86,15 @@ pub struct WrenchStamped {
     pub header: Header,
     /// The wrench.
     pub wrench: Wrench,
+}
+
+/// `geometry_msgs/msg/PoseStamped`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PoseStamped {
+    /// Stamp and frame (`odom` for the controller's hold target).
+    pub header: Header,
+    /// The pose: position (m) and orientation (frame <- body).
+    pub pose: Pose,
 }
 
 /// A row-major 6 x 6 covariance (`float64[36]`): a fixed-size array, serialised without a
