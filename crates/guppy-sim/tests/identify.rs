@@ -4,61 +4,50 @@
 
 use guppy_config::{DEFAULT_NODE_NAME, Vehicle, parse_params_str};
 use guppy_control::params::ChassisControllerParams;
-use guppy_sim::identify::{self, IdentifyOptions, Setup, Source};
-use guppy_sim::scenario::{ClosedLoop, ScenarioKind, ScenarioResult, Trace};
+use guppy_sim::identify::{self, IdentData, IdentifyOptions, Setup, Source};
+use guppy_sim::scenario::{self, LoopSettings, ScenarioKind};
 use guppy_sim::{SimConfig, SimVehicle, load_builtin};
-use nalgebra::Vector6;
 
 fn params(vehicle: Vehicle) -> ChassisControllerParams {
-    parse_params_str(vehicle.params_text(), DEFAULT_NODE_NAME, vehicle.params_file_name())
-        .expect("built-in params")
-        .params
+    parse_params_str(
+        vehicle.params_text(),
+        DEFAULT_NODE_NAME,
+        vehicle.params_file_name(),
+    )
+    .expect("built-in params")
+    .params
 }
 
-/// Per-axis steps (two amplitudes, both signs) on each axis in turn, then combined moves, as
-/// cmd_vel through the controller. `scale` multiplies every amplitude.
-fn excite(params: &ChassisControllerParams, config: &SimConfig, seconds: f64) -> Trace {
-    let mut cl = ClosedLoop::new(params, config).expect("loop");
-    cl.run_until(2.0, |_, _| {}).expect("settle");
-    let amplitude = [0.35, 0.3, 0.25, 0.5, 0.5, 0.6];
-    let step = |cl: &mut ClosedLoop, command: Vector6<f64>, hold: f64| {
-        cl.command = command;
-        let end = cl.time_s() + hold;
-        cl.run_until(end, |_, _| {}).expect("runs");
-    };
-    let mut round = 0;
-    while cl.time_s() < seconds {
-        for axis in 0..6 {
-            for level in [1.0, -1.0, 0.5, -0.5] {
-                let mut c = Vector6::zeros();
-                c[axis] = amplitude[axis] * level;
-                step(&mut cl, c, if axis < 3 { 3.0 } else { 2.0 });
-            }
-            step(&mut cl, Vector6::zeros(), 1.5);
-        }
-        // Combined: surge with yaw, sway with heave.
-        let mut c = Vector6::zeros();
-        c[0] = 0.3;
-        c[5] = 0.4 * if round % 2 == 0 { 1.0 } else { -1.0 };
-        step(&mut cl, c, 4.0);
-        let mut c = Vector6::zeros();
-        c[1] = -0.2;
-        c[2] = 0.2;
-        step(&mut cl, c, 3.0);
-        step(&mut cl, Vector6::zeros(), 2.0);
-        round += 1;
-    }
-    cl.into_trace("excite")
-}
-
-fn record(trace: Trace, vehicle: &str, path: &std::path::Path) {
-    let result = ScenarioResult {
-        kind: ScenarioKind::Steps,
-        vehicle: vehicle.to_owned(),
-        metrics: Vec::new(),
-        traces: vec![trace],
-    };
-    guppy_sim::record::write_recording(path, &[result], 1).expect("records");
+/// `guppy sim --scenario excite --record` on `config` with `seed`, read back.
+fn excite_recording(
+    vehicle: Vehicle,
+    params: &ChassisControllerParams,
+    config: &SimConfig,
+    seed: u64,
+    dir: &std::path::Path,
+) -> IdentData {
+    let mut config = config.clone();
+    config.seed = seed;
+    let settings = LoopSettings::defaults(params.motor_count()).expect("settings");
+    let result = scenario::run(
+        ScenarioKind::Excite,
+        vehicle.name(),
+        params,
+        &config,
+        &settings,
+    )
+    .expect("excite runs");
+    let path = dir.join(format!("{}-{seed}.mcap", vehicle.name()));
+    guppy_sim::record::write_recording(&path, &[result], seed).expect("records");
+    let recording = guppy_sim::bag::read_recording(&path).expect("reads");
+    assert!(recording.damage.is_none());
+    identify::from_recording(
+        &recording,
+        "/odometry/filtered",
+        "/sim/motor_forces/m_",
+        params.motor_count(),
+    )
+    .expect("data")
 }
 
 /// The vehicle's file with every identified figure off by a factor: the prior the fit starts
@@ -82,7 +71,10 @@ fn truth_figures(truth: &SimConfig) -> Vec<(String, f64)> {
     let mut out = Vec::new();
     for axis in 0..6 {
         let kind = if axis < 3 { "mass" } else { "inertia" };
-        out.push((format!("{kind}_{}", identify::AXES[axis]), mass[(axis, axis)]));
+        out.push((
+            format!("{kind}_{}", identify::AXES[axis]),
+            mass[(axis, axis)],
+        ));
     }
     for axis in 0..6 {
         out.push((
@@ -105,22 +97,58 @@ fn truth_figures(truth: &SimConfig) -> Vec<(String, f64)> {
     out
 }
 
+/// RMS of each body velocity over `data` (m/s, rad/s).
+fn rms_speed(data: &IdentData) -> [f64; 6] {
+    let n = data.odometry.len().max(1) as f64;
+    std::array::from_fn(|i| {
+        (data
+            .odometry
+            .iter()
+            .map(|o| o.twist[i].powi(2))
+            .sum::<f64>()
+            / n)
+            .sqrt()
+    })
+}
+
+/// Whether `fit` is close enough to `truth` for figure `name`: masses, inertias, buoyancy and
+/// the lag relative to themselves; a damping coefficient (often truly zero) relative to the
+/// axis's whole damping force at its RMS speed in the run, `speed`.
+fn close(
+    name: &str,
+    fit: f64,
+    truth: f64,
+    tolerance: f64,
+    truth_config: &SimConfig,
+    speed: &[f64; 6],
+) -> bool {
+    let axis = identify::AXES
+        .iter()
+        .position(|a| name.ends_with(&format!("_{a}")));
+    match (name.split('_').next(), axis) {
+        (Some("linear") | Some("quadratic"), Some(i)) => {
+            let v = speed[i];
+            let vehicle = &truth_config.vehicle;
+            let force = vehicle.linear_damping[(i, i)] * v + vehicle.quadratic_damping[i] * v * v;
+            let per = if name.starts_with("linear") { v } else { v * v };
+            (fit - truth).abs() * per <= tolerance * force
+        }
+        _ => (fit - truth).abs() <= tolerance * truth.abs(),
+    }
+}
+
 fn run(vehicle: Vehicle, sim_vehicle: SimVehicle) {
     let params = params(vehicle);
     let truth = load_builtin(sim_vehicle).expect("builtin").config;
-    let trace = excite(&params, &truth, 200.0);
-    let dir = std::env::temp_dir().join(format!("guppy-identify-{}", std::process::id()));
+    let dir = std::env::temp_dir().join(format!(
+        "guppy-identify-{}-{}",
+        vehicle.name(),
+        std::process::id()
+    ));
     std::fs::create_dir_all(&dir).expect("dir");
-    let path = dir.join(format!("{}.mcap", vehicle.name()));
-    record(trace, vehicle.name(), &path);
-    let recording = guppy_sim::bag::read_recording(&path).expect("reads");
-    let data = identify::from_recording(
-        &recording,
-        "/odometry/filtered",
-        "/sim/motor_forces/m_",
-        params.motor_count(),
-    )
-    .expect("data");
+    let data = excite_recording(vehicle, &params, &truth, 1, &dir);
+    let other_run = excite_recording(vehicle, &params, &truth, 2, &dir);
+    let _ = std::fs::remove_dir_all(&dir);
     let setup = Setup {
         motor_coefficients: params.motor_coefficients.clone(),
         mass_kg: params.robot_mass,
@@ -129,24 +157,67 @@ fn run(vehicle: Vehicle, sim_vehicle: SimVehicle) {
     let identified =
         identify::identify(&data, &setup, &IdentifyOptions::default()).expect("identifies");
     println!("{}", identify::report_markdown(&identified, vehicle.name()));
+    let speed = rms_speed(&data);
+    let mut failures = Vec::new();
     for (name, value) in truth_figures(&truth) {
         let f = identified
             .figures
             .iter()
             .find(|f| f.name == name)
             .expect("figure");
-        let kept = matches!(f.source, Source::Prior(_));
+        let angular =
+            ["_p", "_q", "_r"].iter().any(|a| name.ends_with(a)) || name == "center_of_buoyancy_z";
+        let tolerance = if angular { 0.2 } else { 0.1 };
+        let ok =
+            f.source == Source::Fitted && close(&name, f.value, value, tolerance, &truth, &speed);
         println!(
-            "{name}: true {value:.4} fit {:.4} +- {:.4} ({:+.1} %){}",
+            "{name}: true {value:.4} fit {:.4} +- {:.4} ({:+.1} %) {}",
             f.value,
             f.sigma,
             100.0 * (f.value - value) / value.abs().max(1e-9),
-            if kept { " PRIOR" } else { "" }
+            if ok { "ok" } else { "OUT" }
+        );
+        if !ok {
+            failures.push(name);
+        }
+    }
+    let h = &identified.holdout;
+    let other = identify::predict(
+        &identified.config,
+        &other_run,
+        &setup,
+        identified.thrust_delay_s,
+    )
+    .expect("predicts");
+    println!(
+        "held out: linear {:.1} % angular {:.1} %; other run: linear {:.1} % angular {:.1} %",
+        100.0 * h.linear_relative,
+        100.0 * h.angular_relative,
+        100.0 * other.linear_relative,
+        100.0 * other.angular_relative
+    );
+    assert!(
+        failures.is_empty(),
+        "{}: figures off: {failures:?}",
+        vehicle.name()
+    );
+    for (what, value) in [
+        ("held-out linear", h.linear_relative),
+        ("held-out angular", h.angular_relative),
+        ("other run linear", other.linear_relative),
+        ("other run angular", other.angular_relative),
+    ] {
+        assert!(
+            value <= 0.1,
+            "{}: {what} prediction error {value}",
+            vehicle.name()
         );
     }
-    let _ = std::fs::remove_dir_all(&dir);
+    // The model file reads back as the same simulator configuration.
+    let text = identify::model_yaml(&identified.config, &["test".to_owned()]);
+    let loaded = guppy_sim::parse_sim_str(&text, "identified.yaml").expect("reads back");
+    assert_eq!(loaded.config, identified.config);
 }
-
 #[test]
 fn identify_guppy() {
     run(Vehicle::Guppy, SimVehicle::Guppy);

@@ -35,7 +35,8 @@ pub struct Args {
     /// Odometry topic (nav_msgs/Odometry).
     #[arg(long, default_value = guppy_msgs::topics::DEFAULT_ODOM_TOPIC)]
     odom_topic: String,
-    /// Fraction of the record, at its end, held out for the prediction test.
+    /// Fraction of the record held out for the prediction test (every n-th of 20 blocks,
+    /// n = 1 / FRACTION).
     #[arg(long, value_name = "FRACTION", default_value_t = 0.25)]
     holdout: f64,
 }

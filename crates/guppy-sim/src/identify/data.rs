@@ -67,8 +67,16 @@ pub fn from_recording(
     raw.dedup_by_key(|r| r.0);
     let t0 = raw.first().map(|r| r.0).unwrap_or(0);
     let mut data = IdentData::default();
-    note(&mut data.notes, dropped, "odometry messages with a non-finite or zero pose/twist");
-    note(&mut data.notes, before - raw.len(), "odometry messages repeating a stamp");
+    note(
+        &mut data.notes,
+        dropped,
+        "odometry messages with a non-finite or zero pose/twist",
+    );
+    note(
+        &mut data.notes,
+        before - raw.len(),
+        "odometry messages repeating a stamp",
+    );
     data.odometry = raw
         .iter()
         .map(|(ns, q, nu)| OdometrySample {
@@ -113,7 +121,11 @@ fn motor_series(
             dropped += 1;
         }
     }
-    note(notes, dropped, &format!("{topic} messages non-finite or over 1e6 N"));
+    note(
+        notes,
+        dropped,
+        &format!("{topic} messages non-finite or over 1e6 N"),
+    );
     points.sort_by_key(|p| p.0);
     Ok(HeldSeries {
         t_s: points

@@ -101,10 +101,7 @@ pub fn design(
         }
     }
     let known = filter_wrenches(known_raw, filter);
-    Design {
-        phi,
-        known,
-    }
+    Design { phi, known }
 }
 
 /// Each of the six components of `wrenches` through `filter`.
@@ -182,8 +179,8 @@ pub fn moments(parts: &[Part<'_>], weights: &[f64; 6]) -> Moments {
     let mut equations = 0;
     for part in parts {
         for n in part.range.clone() {
-            for axis in 0..6 {
-                let w2 = weights[axis].powi(2);
+            for (axis, weight) in weights.iter().enumerate() {
+                let w2 = weight.powi(2);
                 let row = &part.design.phi[n][axis];
                 let y = part.wrench[n][axis] + part.design.known[n][axis];
                 c += w2 * y * y;
@@ -239,7 +236,10 @@ fn solve_fixed(m: &Moments, fixed: &[Option<f64>; P]) -> Option<Quick> {
     let held = DVector::from_fn(P, |j, _| theta[j]);
     let rhs_all = &m.b - &m.a * &held;
     // Scaled to unit diagonal so that the conditioning test means something across units.
-    let scale: Vec<f64> = free.iter().map(|&j| m.a[(j, j)].sqrt().max(1e-300)).collect();
+    let scale: Vec<f64> = free
+        .iter()
+        .map(|&j| m.a[(j, j)].sqrt().max(1e-300))
+        .collect();
     let scaled = DMatrix::from_fn(k, k, |i, j| m.a[(free[i], free[j])] / (scale[i] * scale[j]));
     let smallest = scaled
         .clone()
@@ -248,7 +248,7 @@ fn solve_fixed(m: &Moments, fixed: &[Option<f64>; P]) -> Option<Quick> {
         .iter()
         .copied()
         .fold(f64::INFINITY, f64::min);
-    if k > 0 && !(smallest > 1e-10) {
+    if k > 0 && smallest.partial_cmp(&1e-10) != Some(std::cmp::Ordering::Greater) {
         return None;
     }
     let inverse_scaled = scaled.cholesky()?.inverse();
@@ -301,7 +301,7 @@ fn residual_stats(parts: &[Part<'_>], theta: &[f64; P]) -> Stats {
     let mut count = 0;
     let mut sums = [0.0; 6];
     let mut inflation = 0.0;
-    for axis in 0..6 {
+    for (axis, sum) in sums.iter_mut().enumerate() {
         let mut residuals = Vec::new();
         for part in parts {
             for n in part.range.clone() {
@@ -312,7 +312,7 @@ fn residual_stats(parts: &[Part<'_>], theta: &[f64; P]) -> Stats {
             }
         }
         let sq: f64 = residuals.iter().map(|r| r * r).sum();
-        sums[axis] = sq;
+        *sum = sq;
         count += residuals.len();
         inflation += correlation_inflation(&residuals);
     }

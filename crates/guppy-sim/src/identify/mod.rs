@@ -9,8 +9,8 @@
 //! time constant the recorded thrusts go through that lag (after the board's mean
 //! sample-and-hold delay) and the weighted least-squares problem is solved; the time constant
 //! with the smallest residual wins. An axis the recording does not excite keeps the prior
-//! figure. The fit uses the first part of the record; the rest is predicted with the
-//! simulator's own equations and compared.
+//! figure. Every fourth of twenty blocks of the record is held out of the fit and predicted
+//! with the simulator's own equations from its first measured state.
 
 mod data;
 mod fit;
@@ -87,8 +87,9 @@ pub enum IdentifyError {
 /// Settings of an identification.
 #[derive(Clone, Debug, PartialEq)]
 pub struct IdentifyOptions {
-    /// Fraction of the record (by time, at its end) held out for the prediction test, in
-    /// [0.05, 0.5].
+    /// Fraction of the record held out for the prediction test, in [0.05, 0.5]: the record
+    /// is cut into 20 blocks of equal time and every n-th (n = 1 / fraction, rounded) is held
+    /// out, so that an excitation played axis by axis is in both parts.
     pub holdout_fraction: f64,
     /// Cutoff of the zero-phase low-pass on both sides of the equations (Hz).
     pub cutoff_hz: f64,
@@ -197,7 +198,13 @@ pub fn identify(
     let search = search_lag(&prepared, data, setup, options)?;
     let mut notes = data.notes.clone();
     let (config, figures) = build_model(setup, &search, &mut notes)?;
-    let holdout = predict::holdout(&config, data, setup, search.delay_s, &prepared.holdout_ranges)?;
+    let holdout = predict::holdout(
+        &config,
+        data,
+        setup,
+        search.delay_s,
+        &prepared.holdout_ranges,
+    )?;
     Ok(Identified {
         config,
         figures,
@@ -212,10 +219,34 @@ pub fn identify(
 
 fn check_options(options: &IdentifyOptions) -> Result<(), IdentifyError> {
     let checks: [(&'static str, f64, f64, f64, &'static str); 4] = [
-        ("holdout_fraction", options.holdout_fraction, 0.05, 0.5, "must be in [0.05, 0.5]"),
-        ("cutoff_hz", options.cutoff_hz, 0.2, 10.0, "must be in [0.2, 10] Hz"),
-        ("max_time_constant_s", options.max_time_constant_s, 0.0, 2.0, "must be in [0, 2] s"),
-        ("max_relative_sigma", options.max_relative_sigma, 0.001, 1.0, "must be in [0.001, 1]"),
+        (
+            "holdout_fraction",
+            options.holdout_fraction,
+            0.05,
+            0.5,
+            "must be in [0.05, 0.5]",
+        ),
+        (
+            "cutoff_hz",
+            options.cutoff_hz,
+            0.2,
+            10.0,
+            "must be in [0.2, 10] Hz",
+        ),
+        (
+            "max_time_constant_s",
+            options.max_time_constant_s,
+            0.0,
+            2.0,
+            "must be in [0, 2] s",
+        ),
+        (
+            "max_relative_sigma",
+            options.max_relative_sigma,
+            0.001,
+            1.0,
+            "must be in [0.001, 1]",
+        ),
     ];
     for (name, value, low, high, rule) in checks {
         if !(low..=high).contains(&value) {
@@ -234,12 +265,22 @@ struct Prepared {
     designs: Vec<fit::Design>,
     /// Per design: its odometry range in the data.
     ranges: Vec<std::ops::Range<usize>>,
-    /// Per design: the samples (indices into the design) in the fit.
-    fit: Vec<std::ops::Range<usize>>,
+    /// Per design: the sample ranges (indices into the design) in the fit.
+    fit: Vec<Vec<std::ops::Range<usize>>>,
     holdout_ranges: Vec<std::ops::Range<usize>>,
     filter: Biquad,
     fit_seconds: f64,
     fit_samples: usize,
+}
+
+/// The record is cut into this many blocks of equal time; every n-th is held out (n =
+/// 1 / holdout fraction), so that each part of an excitation played axis by axis is in both.
+const BLOCKS: usize = 20;
+
+/// Which block of `t` (s) is held out, for `blocks` of `block_s` from `t0`, every `every`-th.
+fn held_out(t: f64, t0: f64, block_s: f64, every: usize) -> bool {
+    let block = ((t - t0) / block_s).floor().max(0.0) as usize;
+    block % every == every - 1
 }
 
 fn prepare(
@@ -255,8 +296,9 @@ fn prepare(
             have: odometry.len().to_string(),
         });
     }
-    let span = odometry[odometry.len() - 1].t_s - odometry[0].t_s;
-    let split = odometry[0].t_s + span * (1.0 - options.holdout_fraction);
+    let t0 = odometry[0].t_s;
+    let block_s = (odometry[odometry.len() - 1].t_s - t0) / BLOCKS as f64;
+    let every = (1.0 / options.holdout_fraction).round().max(2.0) as usize;
     let rate = median_rate(odometry);
     let filter = Biquad::low_pass(options.cutoff_hz, rate);
     let mut prepared = Prepared {
@@ -268,38 +310,77 @@ fn prepare(
         fit_seconds: 0.0,
         fit_samples: 0,
     };
+    // The filter reaches about a second either way: that much is cut at the ends of a piece
+    // and kept apart from the held-out blocks.
     let edge = (EDGE_S * rate).ceil() as usize;
     for range in segments(odometry, MAX_GAP_S) {
-        let cut = range.start + odometry[range.clone()].partition_point(|o| o.t_s < split);
-        if cut - range.start > 2 * edge + 10 {
-            let samples = &odometry[range.start..cut];
-            let known = known_wrench(samples, setup);
-            let design = fit::design(
-                &samples.iter().map(|o| o.t_s).collect::<Vec<_>>(),
-                &samples.iter().map(|o| o.twist).collect::<Vec<_>>(),
-                &samples.iter().map(|o| o.orientation).collect::<Vec<_>>(),
-                &known,
-                &filter,
-            );
-            prepared.fit.push(edge..samples.len() - edge);
-            prepared.fit_samples += samples.len() - 2 * edge;
-            prepared.fit_seconds += samples[samples.len() - edge - 1].t_s - samples[edge].t_s;
-            prepared.designs.push(design);
-            prepared.ranges.push(range.start..cut);
+        if range.len() < 2 * edge + 10 {
+            continue;
         }
-        if range.end - cut > 25 {
-            prepared.holdout_ranges.push(cut..range.end);
+        let samples = &odometry[range.clone()];
+        let out: Vec<bool> = samples
+            .iter()
+            .map(|o| held_out(o.t_s, t0, block_s, every))
+            .collect();
+        let fit = fit_ranges(&out, edge);
+        for r in runs(&out, true) {
+            prepared
+                .holdout_ranges
+                .push(range.start + r.start..range.start + r.end);
         }
+        if fit.is_empty() {
+            continue;
+        }
+        for r in &fit {
+            prepared.fit_samples += r.len();
+            prepared.fit_seconds += samples[r.end - 1].t_s - samples[r.start].t_s;
+        }
+        let known = known_wrench(samples, setup);
+        prepared.designs.push(fit::design(
+            &samples.iter().map(|o| o.t_s).collect::<Vec<_>>(),
+            &samples.iter().map(|o| o.twist).collect::<Vec<_>>(),
+            &samples.iter().map(|o| o.orientation).collect::<Vec<_>>(),
+            &known,
+            &filter,
+        ));
+        prepared.fit.push(fit);
+        prepared.ranges.push(range);
     }
     if prepared.fit_samples < 250 {
         return Err(IdentifyError::TooLittleData {
             what: "odometry samples in the fit part (gaps over 0.1 s split it, 1 s is cut at \
-                   each end of a piece)",
+                   each end of a piece and next to each held-out block)",
             needed: "250".to_owned(),
             have: prepared.fit_samples.to_string(),
         });
     }
     Ok(prepared)
+}
+
+/// Maximal runs of samples whose flag is `value`.
+fn runs(flags: &[bool], value: bool) -> Vec<std::ops::Range<usize>> {
+    let mut out = Vec::new();
+    let mut start = None;
+    for (i, &f) in flags.iter().chain(std::iter::once(&!value)).enumerate() {
+        match (f == value, start) {
+            (true, None) => start = Some(i),
+            (false, Some(s)) => {
+                out.push(s..i);
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    out
+}
+
+/// The fit's runs: the samples not held out, `edge` cut off each end of each run.
+fn fit_ranges(out: &[bool], edge: usize) -> Vec<std::ops::Range<usize>> {
+    runs(out, false)
+        .into_iter()
+        .filter(|r| r.len() > 2 * edge + 10)
+        .map(|r| r.start + edge..r.end - edge)
+        .collect()
 }
 
 fn median_rate(odometry: &[OdometrySample]) -> f64 {
@@ -378,17 +459,17 @@ fn base_problem() -> Problem {
 }
 
 fn parts<'a>(prepared: &'a Prepared, wrenches: &'a [Vec<[f64; 6]>]) -> Vec<Part<'a>> {
-    prepared
-        .designs
-        .iter()
-        .zip(wrenches)
-        .zip(&prepared.fit)
-        .map(|((design, wrench), range)| Part {
-            design,
-            wrench,
-            range: range.clone(),
-        })
-        .collect()
+    let mut out = Vec::new();
+    for ((design, wrench), ranges) in prepared.designs.iter().zip(wrenches).zip(&prepared.fit) {
+        for range in ranges {
+            out.push(Part {
+                design,
+                wrench,
+                range: range.clone(),
+            });
+        }
+    }
+    out
 }
 
 fn solve_at(
@@ -494,7 +575,7 @@ fn refine(curve: &[(f64, f64)], best: usize) -> (f64, f64) {
     let (x2, y2) = curve[best + 1];
     let h = x1 - x0;
     let second = (y0 - 2.0 * y1 + y2) / (h * h);
-    if !(second > 0.0) || (x2 - x1 - h).abs() > 1e-9 {
+    if second.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) || (x2 - x1 - h).abs() > 1e-9 {
         return (x1, 0.0);
     }
     let offset = (y0 - y2) / (2.0 * (y0 - 2.0 * y1 + y2)) * h;
@@ -525,8 +606,7 @@ fn weighted_problem(
         let mut changed = false;
         for axis in 0..6 {
             let (m, s) = (weighted.theta[axis], weighted.sigma[axis]);
-            if problem.fixed[axis].is_none() && !(m > 0.0 && s / m <= options.max_relative_sigma)
-            {
+            if problem.fixed[axis].is_none() && !(m > 0.0 && s / m <= options.max_relative_sigma) {
                 for j in [axis, LINEAR + axis, QUADRATIC + axis] {
                     problem.fixed[j] = Some(prior[j]);
                 }
@@ -604,11 +684,12 @@ fn build_model(
     if vehicle.added_mass != Matrix6::from_diagonal(&vehicle.added_mass.diagonal())
         || vehicle.linear_damping != Matrix6::from_diagonal(&vehicle.linear_damping.diagonal())
     {
-        notes.push("the prior's off-diagonal added mass and damping are dropped (diagonal fit)".into());
+        notes.push(
+            "the prior's off-diagonal added mass and damping are dropped (diagonal fit)".into(),
+        );
     }
     vehicle.added_mass = Matrix6::from_diagonal(&added);
-    vehicle.linear_damping =
-        Matrix6::from_diagonal(&Vector6::from_fn(|i, _| theta[LINEAR + i]));
+    vehicle.linear_damping = Matrix6::from_diagonal(&Vector6::from_fn(|i, _| theta[LINEAR + i]));
     vehicle.quadratic_damping = Vector6::from_fn(|i, _| theta[QUADRATIC + i]);
     let weight = m * vehicle.gravity_m_s2;
     let buoyancy = weight + theta[NET_BUOYANCY];
@@ -637,21 +718,33 @@ fn figures(setup: &Setup, search: &LagSearch, prior: &[f64; P], buoyancy: f64) -
         },
     };
     let mut out = Vec::new();
-    for axis in 0..6 {
+    for (axis, name) in AXES.iter().enumerate() {
         let (kind, unit) = if axis < 3 {
             ("mass", "kg")
         } else {
             ("inertia", "kg m^2")
         };
-        out.push(figure(format!("{kind}_{}", AXES[axis]), unit, axis));
+        out.push(figure(format!("{kind}_{name}"), unit, axis));
     }
-    for axis in 0..6 {
+    for (axis, name) in AXES.iter().enumerate() {
         let unit = if axis < 3 { "N s/m" } else { "N m s/rad" };
-        out.push(figure(format!("linear_damping_{}", AXES[axis]), unit, LINEAR + axis));
+        out.push(figure(
+            format!("linear_damping_{name}"),
+            unit,
+            LINEAR + axis,
+        ));
     }
-    for axis in 0..6 {
-        let unit = if axis < 3 { "N s^2/m^2" } else { "N m s^2/rad^2" };
-        out.push(figure(format!("quadratic_damping_{}", AXES[axis]), unit, QUADRATIC + axis));
+    for (axis, name) in AXES.iter().enumerate() {
+        let unit = if axis < 3 {
+            "N s^2/m^2"
+        } else {
+            "N m s^2/rad^2"
+        };
+        out.push(figure(
+            format!("quadratic_damping_{name}"),
+            unit,
+            QUADRATIC + axis,
+        ));
     }
     out.push(figure("net_buoyancy".to_owned(), "N", NET_BUOYANCY));
     let mut height = figure("center_of_buoyancy_z".to_owned(), "m", BUOYANCY_MOMENT);

@@ -50,7 +50,10 @@ pub fn model_yaml(config: &SimConfig, comment: &[String]) -> String {
     p("center_of_buoyancy", vector3(&v.center_of_buoyancy_m));
     p("added_mass", matrix6(&v.added_mass));
     p("linear_damping", matrix6(&v.linear_damping));
-    p("quadratic_damping", list(v.quadratic_damping.iter().copied()));
+    p(
+        "quadratic_damping",
+        list(v.quadratic_damping.iter().copied()),
+    );
     let poses = v.motor_poses.iter().flat_map(|m| {
         [
             m.position_m.x,
@@ -61,12 +64,24 @@ pub fn model_yaml(config: &SimConfig, comment: &[String]) -> String {
         ]
     });
     p("motor_positions", list(poses));
-    p("thrusters.supply_voltage_v", format!("{:?}", t.supply_voltage_v));
-    p("thrusters.time_constant_s", format!("{:?}", t.time_constant_s));
+    p(
+        "thrusters.supply_voltage_v",
+        format!("{:?}", t.supply_voltage_v),
+    );
+    p(
+        "thrusters.time_constant_s",
+        format!("{:?}", t.time_constant_s),
+    );
     p("thrusters.pwm_rate_hz", format!("{:?}", t.pwm_rate_hz));
-    p("thrusters.frame_timeout_s", format!("{:?}", t.frame_timeout_s));
+    p(
+        "thrusters.frame_timeout_s",
+        format!("{:?}", t.frame_timeout_s),
+    );
     p("current.velocity_m_s", vector3(&c.velocity_world_m_s));
-    p("current.variation_sigma_m_s", vector3(&c.variation_sigma_m_s));
+    p(
+        "current.variation_sigma_m_s",
+        vector3(&c.variation_sigma_m_s),
+    );
     p(
         "current.variation_time_constant_s",
         format!("{:?}", c.variation_time_constant_s),
@@ -82,7 +97,10 @@ pub fn model_yaml(config: &SimConfig, comment: &[String]) -> String {
         "odometry.position_drift_time_constant_s",
         format!("{:?}", o.position_drift_time_constant_s),
     );
-    p("odometry.attitude_noise_rad", vector3(&o.attitude_noise_rad));
+    p(
+        "odometry.attitude_noise_rad",
+        vector3(&o.attitude_noise_rad),
+    );
     p(
         "odometry.linear_velocity_noise_m_s",
         vector3(&o.linear_velocity_noise_m_s),
@@ -133,7 +151,10 @@ pub fn report_markdown(identified: &Identified, title: &str) -> String {
         );
     }
     let h = &identified.holdout;
-    let _ = writeln!(s, "\n## Held-out prediction (free run of the identified model)\n");
+    let _ = writeln!(
+        s,
+        "\n## Held-out prediction (free run of the identified model)\n"
+    );
     let _ = writeln!(
         s,
         "| axis | RMS error | RMS measured | noise | error / measured | noise out |"

@@ -5,8 +5,8 @@
 use nalgebra::{Vector3, Vector6};
 
 use super::{IdentData, IdentifyError, Setup};
-use crate::dynamics::{Dynamics, RigidBodyState};
 use crate::SimConfig;
+use crate::dynamics::{Dynamics, RigidBodyState};
 
 /// Prediction error on one axis.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -131,10 +131,9 @@ fn simulate(
         dynamics
             .rk4_step(&mut state, w, &Vector3::zeros(), STEP_S)
             .map_err(|e| match e {
-                crate::SimError::NonFiniteState { what, .. } => crate::SimError::NonFiniteState {
-                    time_s: t,
-                    what,
-                },
+                crate::SimError::NonFiniteState { what, .. } => {
+                    crate::SimError::NonFiniteState { time_s: t, what }
+                }
                 other => other,
             })?;
     }
@@ -151,7 +150,11 @@ fn summarise(predicted: &[Vector6<f64>], measured: &[Vector6<f64>], seconds: f64
     let n = measured.len() as f64;
     let axes: Vec<AxisError> = (0..6)
         .map(|i| {
-            let error: f64 = predicted.iter().zip(measured).map(|(p, m)| (p[i] - m[i]).powi(2)).sum();
+            let error: f64 = predicted
+                .iter()
+                .zip(measured)
+                .map(|(p, m)| (p[i] - m[i]).powi(2))
+                .sum();
             let power: f64 = measured.iter().map(|m| m[i] * m[i]).sum();
             let second: f64 = measured
                 .windows(3)

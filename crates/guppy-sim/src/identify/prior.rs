@@ -6,24 +6,27 @@ use guppy_control::params::ChassisControllerParams;
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 
 use super::IdentifyError;
+use crate::SimConfig;
 use crate::current::CurrentSettings;
 use crate::model::VehicleModel;
 use crate::odometry::OdometrySettings;
 use crate::simulator::DEFAULT_PHYSICS_RATE_HZ;
 use crate::thrusters::ThrusterSettings;
-use crate::SimConfig;
 
 /// A prior from the controller's `params`: their mass, volume, water density, gravity,
 /// centre of buoyancy (centre of gravity at the origin), motor poses and supply voltage; the
 /// inertia of a uniform cube of the displaced volume (m a^2 / 6 with a = V^(1/3)); no added
 /// mass or damping; the simulator's default thrusters, odometry and still water.
 pub fn prior_from_params(params: &ChassisControllerParams) -> Result<SimConfig, IdentifyError> {
-    let poses = params.motor_poses.clone().ok_or(IdentifyError::InvalidOption {
-        name: "params",
-        value: "motor_coefficients".to_owned(),
-        rule: "the model file needs motor_positions: give them in the params, or a prior \
+    let poses = params
+        .motor_poses
+        .clone()
+        .ok_or(IdentifyError::InvalidOption {
+            name: "params",
+            value: "motor_coefficients".to_owned(),
+            rule: "the model file needs motor_positions: give them in the params, or a prior \
                model (--prior)",
-    })?;
+        })?;
     let side = params.robot_volume.max(1e-6).cbrt();
     let moment = params.robot_mass * side * side / 6.0;
     let vehicle = VehicleModel {

@@ -30,7 +30,8 @@ impl Biquad {
         let (mut x1, mut x2, mut y1, mut y2) = (first, first, first, first);
         for value in x.iter_mut() {
             let x0 = *value;
-            let y0 = self.b[0] * x0 + self.b[1] * x1 + self.b[2] * x2 - self.a[0] * y1 - self.a[1] * y2;
+            let y0 =
+                self.b[0] * x0 + self.b[1] * x1 + self.b[2] * x2 - self.a[0] * y1 - self.a[1] * y2;
             (x2, x1, y2, y1) = (x1, x0, y1, y0);
             *value = y0;
         }
@@ -113,7 +114,10 @@ mod tests {
         assert_eq!(y[0], 0.0);
         assert_eq!(y[1], 0.0);
         assert!((y[2] - 0.0).abs() < 1e-12);
-        assert!((y[3] - 10.0 * (1.0 - (-1.0f64).exp())).abs() < 1e-9, "{y:?}");
+        assert!(
+            (y[3] - 10.0 * (1.0 - (-1.0f64).exp())).abs() < 1e-9,
+            "{y:?}"
+        );
         assert!((y[4] - 10.0).abs() < 1e-9);
     }
 
