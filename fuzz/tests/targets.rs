@@ -212,3 +212,87 @@ fn cdr_messages() {
         !odometries.is_empty()
     });
 }
+
+/// A small recording in the layout `guppy sim --record` and rosbag2 write: odometry, motor
+/// forces, a twist, a wrench, a pose, and a topic of another type.
+fn mcap_seed(compression: Option<mcap::Compression>, chunked: bool) -> Vec<u8> {
+    use guppy_msgs::geometry_msgs::{PoseStamped, WrenchStamped};
+    use guppy_msgs::std_msgs::Float32;
+    let mut buffer = std::io::Cursor::new(Vec::new());
+    let options = mcap::WriteOptions::new()
+        .profile("ros2")
+        .compression(compression)
+        .use_chunks(chunked)
+        .chunk_size(Some(4096))
+        .compression_threads(0);
+    let mut writer = options.create(&mut buffer).expect("writer");
+    let mut channel = |topic: &str, schema: &str| {
+        let schema = writer.add_schema(schema, "ros2msg", b"").expect("schema");
+        writer
+            .add_channel(schema, topic, "cdr", &std::collections::BTreeMap::new())
+            .expect("channel")
+    };
+    let ids = [
+        channel("/odometry/filtered", "nav_msgs/msg/Odometry"),
+        channel("/sim/motor_forces/m_0", "std_msgs/msg/Float32"),
+        channel("/cmd_vel", "geometry_msgs/msg/Twist"),
+        channel("/w", "geometry_msgs/msg/WrenchStamped"),
+        channel("/p", "geometry_msgs/msg/PoseStamped"),
+        channel("/rosout", "rcl_interfaces/msg/Log"),
+    ];
+    let mut odometry = Odometry::default();
+    odometry.pose.pose.orientation.w = 1.0;
+    for i in 0..20u32 {
+        let payloads = [
+            guppy_sim::record::cdr(&odometry).expect("cdr"),
+            guppy_sim::record::cdr(&Float32 { data: i as f32 }).expect("cdr"),
+            guppy_sim::record::cdr(&Twist::default()).expect("cdr"),
+            guppy_sim::record::cdr(&WrenchStamped::default()).expect("cdr"),
+            guppy_sim::record::cdr(&PoseStamped::default()).expect("cdr"),
+            vec![0, 1, 0, 0, 7],
+        ];
+        for (id, data) in ids.iter().zip(payloads) {
+            let header = mcap::records::MessageHeader {
+                channel_id: *id,
+                sequence: i,
+                log_time: u64::from(i) * 20_000_000,
+                publish_time: 0,
+            };
+            writer
+                .write_to_known_channel(&header, &data)
+                .expect("write");
+        }
+    }
+    writer.finish().expect("finish");
+    drop(writer);
+    buffer.into_inner()
+}
+
+/// MCAP bytes -> the recording reader -> the identification's time series: no panic, and a
+/// file that reads gives finite series.
+#[test]
+fn bag_reader() {
+    let seeds = vec![
+        mcap_seed(None, false),
+        mcap_seed(None, true),
+        mcap_seed(Some(mcap::Compression::Zstd), true),
+        mcap_seed(Some(mcap::Compression::Lz4), true),
+    ];
+    fuzz("bag_reader", &seeds, |bytes| {
+        let Ok(recording) = guppy_sim::bag::parse_recording(bytes, "fuzz.mcap") else {
+            return false;
+        };
+        let _ = recording.skipped_lines();
+        if let Ok(data) = guppy_sim::identify::from_recording(
+            &recording,
+            "/odometry/filtered",
+            "/sim/motor_forces/m_",
+            1,
+        ) {
+            for o in &data.odometry {
+                assert!(o.t_s.is_finite() && o.twist.iter().all(|v| v.is_finite()));
+            }
+        }
+        recording.decoded > 0
+    });
+}

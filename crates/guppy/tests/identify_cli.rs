@@ -1,0 +1,148 @@
+//! `guppy identify` end to end: `guppy sim --scenario excite --record`, identify from the
+//! params alone (no prior), the report files, the model file run by `guppy sim --model`; and
+//! the errors for files it cannot use.
+
+use std::path::{Path, PathBuf};
+
+mod common;
+use common::{guppy, text};
+
+fn repo_file(path: &str) -> String {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(path)
+        .display()
+        .to_string()
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir =
+        std::env::temp_dir().join(format!("guppy-identify-cli-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    dir
+}
+
+fn path(dir: &Path, name: &str) -> String {
+    dir.join(name).display().to_string()
+}
+
+#[test]
+fn identify_writes_a_model_sim_runs_and_a_report() {
+    let dir = temp_dir("ok");
+    let recording = path(&dir, "excite.mcap");
+    let out = guppy(
+        &[
+            "sim",
+            "--vehicle",
+            "guppy",
+            "--scenario",
+            "excite",
+            "--record",
+            &recording,
+            "--report",
+            &path(&dir, "sim"),
+        ],
+        "",
+    );
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let model = path(&dir, "model.yaml");
+    let report = path(&dir, "report");
+    let params = repo_file("config/guppy.yaml");
+    let out = guppy(
+        &[
+            "identify", &recording, "--params", &params, "--out", &model, "--report", &report,
+        ],
+        "",
+    );
+    let stdout = text(&out.stdout);
+    assert!(out.status.success(), "{}\n{stdout}", text(&out.stderr));
+    assert!(stdout.contains("| mass_u |"), "{stdout}");
+    assert!(stdout.contains("model written to"), "{stdout}");
+    let json: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(Path::new(&report).join("identify.json")).expect("json"),
+    )
+    .expect("parses");
+    let figures = json["figures"].as_array().expect("figures");
+    assert_eq!(figures.len(), 21);
+    let mass_u = figures
+        .iter()
+        .find(|f| f["name"] == "mass_u")
+        .expect("mass_u");
+    // Guppy's file: 35 kg + 18.81 kg added mass.
+    let value = mass_u["value"].as_f64().expect("number");
+    assert!((value - 53.81).abs() < 0.1 * 53.81, "{value}");
+    assert!(Path::new(&report).join("identify.md").exists());
+    let out = guppy(
+        &[
+            "sim",
+            "--model",
+            &model,
+            "--params",
+            &params,
+            "--scenario",
+            "steps",
+            "--report",
+            &path(&dir, "sim2"),
+        ],
+        "",
+    );
+    assert!(
+        out.status.code() == Some(0) || out.status.code() == Some(1),
+        "{}",
+        text(&out.stderr)
+    );
+    assert!(
+        text(&out.stdout).contains("surge_rise_time_s"),
+        "{}",
+        text(&out.stdout)
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn unusable_recordings_are_input_errors() {
+    let dir = temp_dir("bad");
+    let params = repo_file("config/guppy.yaml");
+    let model = path(&dir, "model.yaml");
+    let not_mcap = path(&dir, "not.mcap");
+    std::fs::write(&not_mcap, "hello").expect("write");
+    let missing = path(&dir, "missing.mcap");
+    // A recording without odometry: the sim's, read with another odometry topic.
+    let recording = path(&dir, "steps.mcap");
+    let out = guppy(
+        &[
+            "sim",
+            "--vehicle",
+            "guppy",
+            "--scenario",
+            "hold",
+            "--record",
+            &recording,
+            "--report",
+            &path(&dir, "sim"),
+        ],
+        "",
+    );
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let cases: [(&[&str], &str); 4] = [
+        (&[&not_mcap], "not a readable MCAP file"),
+        (&[&missing], "cannot read"),
+        (
+            &[&recording, "--odom-topic", "/nothing"],
+            "no nav_msgs/Odometry messages on /nothing",
+        ),
+        (&[&recording, "--holdout", "0.9"], "holdout_fraction = 0.9"),
+    ];
+    for (args, expected) in cases {
+        let mut all = vec!["identify"];
+        all.extend_from_slice(args);
+        all.extend_from_slice(&["--params", &params, "--out", &model]);
+        let out = guppy(&all, "");
+        let stderr = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(expected), "{args:?}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{stderr}");
+    }
+    assert!(!Path::new(&model).exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
