@@ -9,8 +9,12 @@
 //! encoding, a payload that does not decode, a message on a channel never declared) is counted
 //! and named per topic in [`Recording::skipped`], never an error.
 //!
-//! The file is read once, front to back, through the MCAP crate's streaming reader; nothing a
-//! file declares is allocated before it is checked: a record (or a chunk's compressed data)
+//! The file is read once, front to back, through the MCAP crate's streaming reader, which
+//! hands over each chunk whole; the chunk is unpacked here (zstd or lz4 with the declared size
+//! as a hard cap, the CRC checked when there is one) and its records walked with every length
+//! checked against what is left (the crate's own chunk walk trusts an uncompressed chunk's
+//! inner lengths, and a crafted one made it panic). Nothing a file declares is allocated
+//! before it is checked: a record (or a chunk's compressed data)
 //! over [`MAX_RECORD_BYTES`] is an error, a message payload over [`MAX_MESSAGE_BYTES`] is
 //! skipped, at most [`MAX_MESSAGES`] messages are kept and at most [`MAX_CHANNELS`] channels
 //! declared. A file that ends early or goes bad after some messages (a recording cut by a power
@@ -276,7 +280,7 @@ struct State<'a> {
 fn read_recording_from(mut input: impl Read, source_name: &str) -> Result<Recording, ReadError> {
     let options = LinearReaderOptions::default()
         .with_record_length_limit(MAX_RECORD_BYTES)
-        .with_validate_chunk_crcs(true);
+        .with_emit_chunks(true);
     let mut reader = LinearReader::new_with_options(options);
     let mut state = State {
         source_name,
@@ -345,6 +349,19 @@ impl State<'_> {
                 }
                 self.message(header.channel_id, header.log_time, &data);
             }
+            Record::Chunk { header, data } => {
+                let bytes = unpack_chunk(&header, &data).map_err(|message| BagError::Mcap {
+                    source_name: self.source_name.to_owned(),
+                    message,
+                })?;
+                for record in (ChunkRecords { rest: &bytes }) {
+                    let record = record.map_err(|message| BagError::Mcap {
+                        source_name: self.source_name.to_owned(),
+                        message,
+                    })?;
+                    self.take(record)?;
+                }
+            }
             Record::Metadata(metadata) if self.recording.metadata.len() < MAX_CHANNELS => {
                 self.recording
                     .metadata
@@ -401,6 +418,76 @@ impl State<'_> {
                 reason,
             ),
         }
+    }
+}
+
+/// A chunk's records, uncompressed: at most the declared size, which is at most
+/// [`MAX_RECORD_BYTES`]; checked against the declared CRC when it is not 0.
+fn unpack_chunk(header: &mcap::records::ChunkHeader, data: &[u8]) -> Result<Vec<u8>, String> {
+    let size = usize::try_from(header.uncompressed_size)
+        .ok()
+        .filter(|&n| n <= MAX_RECORD_BYTES)
+        .ok_or_else(|| {
+            format!(
+                "a chunk declares {} bytes uncompressed, over {MAX_RECORD_BYTES}",
+                header.uncompressed_size
+            )
+        })?;
+    let bytes = match header.compression.as_str() {
+        "" => data.to_vec(),
+        "zstd" => zstd::bulk::decompress(data, size).map_err(|e| format!("zstd chunk: {e}"))?,
+        "lz4" => {
+            let mut out = Vec::new();
+            lz4::Decoder::new(data)
+                .and_then(|d| d.take(size as u64 + 1).read_to_end(&mut out))
+                .map_err(|e| format!("lz4 chunk: {e}"))?;
+            out
+        }
+        other => return Err(format!("chunk compression {other:?} (zstd, lz4 or none)")),
+    };
+    if bytes.len() != size {
+        return Err(format!(
+            "a chunk holds {} bytes uncompressed, its header says {size}",
+            bytes.len()
+        ));
+    }
+    if header.uncompressed_crc != 0 && crc32fast::hash(&bytes) != header.uncompressed_crc {
+        return Err("a chunk's CRC does not match its records".to_owned());
+    }
+    Ok(bytes)
+}
+
+/// The records of an unpacked chunk: opcode (1 byte), length (8 bytes, little endian), body;
+/// a length beyond what is left is an error.
+struct ChunkRecords<'a> {
+    rest: &'a [u8],
+}
+
+impl<'a> Iterator for ChunkRecords<'a> {
+    type Item = Result<Record<'a>, String>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        if self.rest.is_empty() {
+            return None;
+        }
+        let Some((head, body)) = self.rest.split_first_chunk::<9>() else {
+            self.rest = &[];
+            return Some(Err("a chunk ends inside a record header".to_owned()));
+        };
+        let opcode = head[0];
+        let mut length = [0; 8];
+        length.copy_from_slice(&head[1..]);
+        let length = u64::from_le_bytes(length);
+        let Some(n) = usize::try_from(length).ok().filter(|&n| n <= body.len()) else {
+            self.rest = &[];
+            return Some(Err(format!(
+                "a record in a chunk declares {length} bytes, {} are left",
+                body.len()
+            )));
+        };
+        let (data, rest) = body.split_at(n);
+        self.rest = rest;
+        Some(mcap::parse_record(opcode, data).map_err(|e| e.to_string()))
     }
 }
 

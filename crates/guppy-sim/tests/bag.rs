@@ -214,3 +214,42 @@ fn a_huge_declared_record_is_refused_without_allocating_it() {
     let error = parse_recording(&bytes, "huge.mcap").expect_err("refused");
     assert!(matches!(error, BagError::Mcap { .. }), "{error}");
 }
+
+#[test]
+fn a_chunk_whose_record_overruns_it_is_damage_not_a_panic() {
+    // An uncompressed chunk holding a record that declares more bytes than the chunk has (the
+    // fuzzer's find: the mcap crate's own chunk walk overflowed on it).
+    let good = file(None, true, 5);
+    let recording = parse_recording(&good, "good.mcap").expect("reads");
+    assert_eq!(recording.odometry("/odometry/filtered").len(), 5);
+    // The first chunk record: opcode 0x06 after the header record.
+    let start = good
+        .windows(1)
+        .enumerate()
+        .skip(8)
+        .find(|(i, w)| w[0] == 0x06 && good[i + 9 + 24 + 4..].starts_with(&[0, 0, 0, 0]))
+        .map(|(i, _)| i)
+        .expect("a chunk");
+    // The chunk's body: 8 + 8 + 8 + 4 + 4 (empty compression) + 8, then its records; make the
+    // first inner record's length huge.
+    let inner = start + 9 + 40;
+    let mut bad = good.clone();
+    bad[inner + 1..inner + 9].copy_from_slice(&(1u64 << 40).to_le_bytes());
+    // Its CRC would give it away first: 0 means none.
+    bad[start + 9 + 24..start + 9 + 28].copy_from_slice(&[0; 4]);
+    match parse_recording(&bad, "bad.mcap") {
+        Err(BagError::Mcap { message, .. }) => assert!(message.contains("declares"), "{message}"),
+        Ok(recording) => assert!(recording.damage.is_some()),
+        Err(other) => panic!("{other}"),
+    }
+    // A chunk declaring more than the cap uncompressed.
+    let mut bad = good.clone();
+    bad[start + 9 + 16..start + 9 + 24].copy_from_slice(&(1u64 << 40).to_le_bytes());
+    match parse_recording(&bad, "bad.mcap") {
+        Err(BagError::Mcap { message, .. }) => {
+            assert!(message.contains("uncompressed"), "{message}")
+        }
+        Ok(recording) => assert!(recording.damage.is_some()),
+        Err(other) => panic!("{other}"),
+    }
+}

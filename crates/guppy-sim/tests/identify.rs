@@ -227,3 +227,99 @@ fn identify_guppy() {
 fn identify_bluerov2_heavy() {
     run(Vehicle::Bluerov2Heavy, SimVehicle::Bluerov2Heavy);
 }
+
+/// Open loop, no controller: every motor's throttle stepped at random (the vehicle moves and
+/// turns freely), odometry from the simulator's noisy sensor, the thrust "allocated" being the
+/// T200 curve's steady thrust of each throttle sent. Identified from the params-only prior.
+fn open_loop_data(config: &SimConfig, seconds: f64, seed: u64) -> IdentData {
+    use guppy_control::rng::SplitMix64;
+    use guppy_control::thruster::{T200Curve, pwm_from_throttle};
+    use guppy_sim::Simulator;
+    let mut sim = Simulator::new(config).expect("sim");
+    let curve = T200Curve::at_voltage(config.thrusters.supply_voltage_v).expect("curve");
+    let motors = config.vehicle.motor_count();
+    let mut rng = SplitMix64::new(seed);
+    let mut throttles = vec![0.0; motors];
+    let mut data = IdentData {
+        motors: vec![identify::signal::HeldSeries::default(); motors],
+        ..IdentData::default()
+    };
+    let mut last_stamp = None;
+    let mut next_change = 0.0;
+    while sim.time_s() < seconds {
+        let t = sim.time_s();
+        if t >= next_change {
+            for (motor, throttle) in throttles.iter_mut().enumerate() {
+                *throttle = 0.35 * (2.0 * rng.next_f64() - 1.0);
+                data.motors[motor].t_s.push(t);
+                data.motors[motor]
+                    .value
+                    .push(curve.thrust_from_pwm(pwm_from_throttle(*throttle)));
+            }
+            next_change = t + 0.3 + 1.5 * rng.next_f64();
+        }
+        // The controller's 100 Hz of frames.
+        if (t * 1000.0).round() as u64 % 10 == 0 {
+            sim.send_throttles(&throttles).expect("frames");
+        }
+        sim.step().expect("steps");
+        if let Some(o) = sim.latest_odometry()
+            && last_stamp != Some(o.stamp_ns)
+        {
+            last_stamp = Some(o.stamp_ns);
+            data.odometry.push(identify::OdometrySample {
+                t_s: o.stamp_ns as f64 * 1e-9,
+                orientation: o.orientation,
+                twist: o.twist_body,
+            });
+        }
+    }
+    data
+}
+
+#[test]
+fn identify_open_loop_guppy_from_the_params_alone() {
+    let vehicle = Vehicle::Guppy;
+    let params = params(vehicle);
+    let truth = load_builtin(SimVehicle::Guppy).expect("builtin").config;
+    let data = open_loop_data(&truth, 240.0, 5);
+    let setup = Setup {
+        motor_coefficients: params.motor_coefficients.clone(),
+        mass_kg: params.robot_mass,
+        prior: identify::prior_from_params(&params).expect("prior"),
+    };
+    let identified =
+        identify::identify(&data, &setup, &IdentifyOptions::default()).expect("identifies");
+    println!("{}", identify::report_markdown(&identified, "open loop"));
+    let speed = rms_speed(&data);
+    let mut failures = Vec::new();
+    for (name, value) in truth_figures(&truth) {
+        let f = identified
+            .figures
+            .iter()
+            .find(|f| f.name == name)
+            .expect("figure");
+        let angular =
+            ["_p", "_q", "_r"].iter().any(|a| name.ends_with(a)) || name == "center_of_buoyancy_z";
+        let tolerance = if angular { 0.2 } else { 0.1 };
+        let ok =
+            f.source == Source::Fitted && close(&name, f.value, value, tolerance, &truth, &speed);
+        println!(
+            "{name}: true {value:.4} fit {:.4} +- {:.4} {}",
+            f.value,
+            f.sigma,
+            if ok { "ok" } else { "OUT" }
+        );
+        if !ok {
+            failures.push(name);
+        }
+    }
+    println!(
+        "held out: linear {:.1} % angular {:.1} %",
+        100.0 * identified.holdout.linear_relative,
+        100.0 * identified.holdout.angular_relative
+    );
+    assert!(failures.is_empty(), "open loop: figures off: {failures:?}");
+    assert!(identified.holdout.linear_relative <= 0.1);
+    assert!(identified.holdout.angular_relative <= 0.1);
+}
