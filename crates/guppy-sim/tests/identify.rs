@@ -250,13 +250,13 @@ fn open_loop_data(config: &SimConfig, seconds: f64, seed: u64) -> IdentData {
         let t = sim.time_s();
         if t >= next_change {
             for (motor, throttle) in throttles.iter_mut().enumerate() {
-                *throttle = 0.35 * (2.0 * rng.next_f64() - 1.0);
+                *throttle = rng.uniform(-0.35, 0.35);
                 data.motors[motor].t_s.push(t);
                 data.motors[motor]
                     .value
                     .push(curve.thrust_from_pwm(pwm_from_throttle(*throttle)));
             }
-            next_change = t + 0.3 + 1.5 * rng.next_f64();
+            next_change = t + rng.uniform(0.3, 1.8);
         }
         // The controller's 100 Hz of frames.
         if (t * 1000.0).round() as u64 % 10 == 0 {
