@@ -259,7 +259,7 @@ fn open_loop_data(config: &SimConfig, seconds: f64, seed: u64) -> IdentData {
             next_change = t + rng.uniform(0.3, 1.8);
         }
         // The controller's 100 Hz of frames.
-        if (t * 1000.0).round() as u64 % 10 == 0 {
+        if ((t * 1000.0).round() as u64).is_multiple_of(10) {
             sim.send_throttles(&throttles).expect("frames");
         }
         sim.step().expect("steps");

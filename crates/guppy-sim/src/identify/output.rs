@@ -29,31 +29,23 @@ fn matrix6(m: &Matrix6<f64>) -> String {
 /// `config` as a simulated-vehicle file (node `guppy_sim`), every parameter written;
 /// `comment` lines go at the top after `# `.
 pub fn model_yaml(config: &SimConfig, comment: &[String]) -> String {
-    let v = &config.vehicle;
-    let t = &config.thrusters;
-    let c = &config.current;
-    let o = &config.odometry;
     let mut s = String::new();
     for line in comment {
         let _ = writeln!(s, "# {line}");
     }
     let _ = writeln!(s, "{SIM_NODE_NAME}:\n  ros__parameters:");
-    let mut p = |name: &str, value: String| {
+    for (name, value) in vehicle_parameters(config)
+        .into_iter()
+        .chain(settings_parameters(config))
+    {
         let _ = writeln!(s, "    {name}: {value}");
-    };
-    p("robot_mass", format!("{:?}", v.mass_kg));
-    p("robot_volume", format!("{:?}", v.volume_m3));
-    p("water_density", format!("{:?}", v.water_density_kg_m3));
-    p("gravity", format!("{:?}", v.gravity_m_s2));
-    p("inertia", matrix3(&v.inertia_cg_kg_m2));
-    p("center_of_gravity", vector3(&v.center_of_gravity_m));
-    p("center_of_buoyancy", vector3(&v.center_of_buoyancy_m));
-    p("added_mass", matrix6(&v.added_mass));
-    p("linear_damping", matrix6(&v.linear_damping));
-    p(
-        "quadratic_damping",
-        list(v.quadratic_damping.iter().copied()),
-    );
+    }
+    s
+}
+
+/// The vehicle's parameters, as [`crate::config`] names them.
+fn vehicle_parameters(config: &SimConfig) -> Vec<(&'static str, String)> {
+    let v = &config.vehicle;
     let poses = v.motor_poses.iter().flat_map(|m| {
         [
             m.position_m.x,
@@ -63,55 +55,70 @@ pub fn model_yaml(config: &SimConfig, comment: &[String]) -> String {
             m.theta_deg,
         ]
     });
-    p("motor_positions", list(poses));
-    p(
-        "thrusters.supply_voltage_v",
-        format!("{:?}", t.supply_voltage_v),
-    );
-    p(
-        "thrusters.time_constant_s",
-        format!("{:?}", t.time_constant_s),
-    );
-    p("thrusters.pwm_rate_hz", format!("{:?}", t.pwm_rate_hz));
-    p(
-        "thrusters.frame_timeout_s",
-        format!("{:?}", t.frame_timeout_s),
-    );
-    p("current.velocity_m_s", vector3(&c.velocity_world_m_s));
-    p(
-        "current.variation_sigma_m_s",
-        vector3(&c.variation_sigma_m_s),
-    );
-    p(
-        "current.variation_time_constant_s",
-        format!("{:?}", c.variation_time_constant_s),
-    );
-    p("odometry.rate_hz", format!("{:?}", o.rate_hz));
-    p("odometry.latency_s", format!("{:?}", o.latency_s));
-    p("odometry.position_noise_m", vector3(&o.position_noise_m));
-    p(
-        "odometry.position_drift_sigma_m",
-        format!("{:?}", o.position_drift_sigma_m),
-    );
-    p(
-        "odometry.position_drift_time_constant_s",
-        format!("{:?}", o.position_drift_time_constant_s),
-    );
-    p(
-        "odometry.attitude_noise_rad",
-        vector3(&o.attitude_noise_rad),
-    );
-    p(
-        "odometry.linear_velocity_noise_m_s",
-        vector3(&o.linear_velocity_noise_m_s),
-    );
-    p(
-        "odometry.angular_velocity_noise_rad_s",
-        vector3(&o.angular_velocity_noise_rad_s),
-    );
-    p("physics_rate_hz", config.physics_rate_hz.to_string());
-    p("seed", config.seed.to_string());
-    s
+    vec![
+        ("robot_mass", format!("{:?}", v.mass_kg)),
+        ("robot_volume", format!("{:?}", v.volume_m3)),
+        ("water_density", format!("{:?}", v.water_density_kg_m3)),
+        ("gravity", format!("{:?}", v.gravity_m_s2)),
+        ("inertia", matrix3(&v.inertia_cg_kg_m2)),
+        ("center_of_gravity", vector3(&v.center_of_gravity_m)),
+        ("center_of_buoyancy", vector3(&v.center_of_buoyancy_m)),
+        ("added_mass", matrix6(&v.added_mass)),
+        ("linear_damping", matrix6(&v.linear_damping)),
+        (
+            "quadratic_damping",
+            list(v.quadratic_damping.iter().copied()),
+        ),
+        ("motor_positions", list(poses)),
+    ]
+}
+
+/// The thrusters', current's, sensor's and run's parameters.
+fn settings_parameters(config: &SimConfig) -> Vec<(&'static str, String)> {
+    let t = &config.thrusters;
+    let c = &config.current;
+    let o = &config.odometry;
+    let real = |x: f64| format!("{x:?}");
+    vec![
+        ("thrusters.supply_voltage_v", real(t.supply_voltage_v)),
+        ("thrusters.time_constant_s", real(t.time_constant_s)),
+        ("thrusters.pwm_rate_hz", real(t.pwm_rate_hz)),
+        ("thrusters.frame_timeout_s", real(t.frame_timeout_s)),
+        ("current.velocity_m_s", vector3(&c.velocity_world_m_s)),
+        (
+            "current.variation_sigma_m_s",
+            vector3(&c.variation_sigma_m_s),
+        ),
+        (
+            "current.variation_time_constant_s",
+            real(c.variation_time_constant_s),
+        ),
+        ("odometry.rate_hz", real(o.rate_hz)),
+        ("odometry.latency_s", real(o.latency_s)),
+        ("odometry.position_noise_m", vector3(&o.position_noise_m)),
+        (
+            "odometry.position_drift_sigma_m",
+            real(o.position_drift_sigma_m),
+        ),
+        (
+            "odometry.position_drift_time_constant_s",
+            real(o.position_drift_time_constant_s),
+        ),
+        (
+            "odometry.attitude_noise_rad",
+            vector3(&o.attitude_noise_rad),
+        ),
+        (
+            "odometry.linear_velocity_noise_m_s",
+            vector3(&o.linear_velocity_noise_m_s),
+        ),
+        (
+            "odometry.angular_velocity_noise_rad_s",
+            vector3(&o.angular_velocity_noise_rad_s),
+        ),
+        ("physics_rate_hz", config.physics_rate_hz.to_string()),
+        ("seed", config.seed.to_string()),
+    ]
 }
 
 /// `value` with 4 significant digits.
