@@ -65,8 +65,12 @@ impl RosService for SetHoldPose {
     const NAME: &'static str = "SetHoldPose";
     type Request = SetHoldPoseRequest;
     type Response = SetHoldPoseResponse;
+    const REQUEST_TYPE_HASH: &'static str =
+        "RIHS01_bd6872705abf3266b31139873960e1a3ed2edeaecb3a64871b6640104a90e907";
+    const RESPONSE_TYPE_HASH: &'static str =
+        "RIHS01_dbfb0b51a8b9ede69be739e4ffbde11f49970398601c65c927ad2feba795291e";
 }
 
-ros_message!(State, "guppy_msgs", "State");
+ros_message!(State, "guppy_msgs", "State", "RIHS01_280f08b17c25f02aeffcfcebfd935df59d20a53b4c0b8a85c1ced256826ce08e");
 ros_service_part!(SetHoldPoseRequest);
 ros_service_part!(SetHoldPoseResponse);

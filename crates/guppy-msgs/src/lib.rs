@@ -12,7 +12,8 @@
 //!   `base_link`);
 //! - [`diagnostic_msgs`]: `DiagnosticArray`, `DiagnosticStatus`, `KeyValue`;
 //! - [`guppy_msgs`]: `State` and the `SetHoldPose` service;
-//! - [`topics`]: the node's name and topic names.
+//! - [`topics`]: the node's name and topic names;
+//! - [`type_hashes`]: the RIHS01 type hash of every type the node's DDS endpoints use.
 //!
 //! On the wire a type `pkg/msg/Name` is the DDS type `pkg::msg::dds_::Name_`
 //! ([`RosMessage::dds_type_name`]); a service's request and response are
@@ -28,6 +29,7 @@ pub mod guppy_msgs;
 pub mod nav_msgs;
 pub mod std_msgs;
 pub mod topics;
+pub mod type_hashes;
 
 /// A ROS 2 message type: its package and name (`geometry_msgs`, `Twist`).
 pub trait RosMessage {
@@ -35,6 +37,9 @@ pub trait RosMessage {
     const PACKAGE: &'static str;
     /// Type name within the package, e.g. `Twist`.
     const NAME: &'static str;
+    /// The RIHS01 type hash (REP 2011) of `pkg/msg/Name`, the same in Jazzy and Kilted
+    /// (`tests/interop/type_hashes.py` checks it against rosidl and the ROS 2 wheels).
+    const TYPE_HASH: &'static str;
 
     /// `pkg/msg/Name`, as `ros2 topic info` prints it.
     fn ros_type_name() -> String {
@@ -57,6 +62,21 @@ pub trait RosService {
     type Request;
     /// The response message.
     type Response;
+    /// The RIHS01 type hash (REP 2011) of `pkg/srv/Name_Request`, which the request
+    /// endpoints announce (checked as [`RosMessage::TYPE_HASH`]).
+    const REQUEST_TYPE_HASH: &'static str;
+    /// The RIHS01 type hash of `pkg/srv/Name_Response`, which the reply endpoints announce.
+    const RESPONSE_TYPE_HASH: &'static str;
+
+    /// `pkg/srv/Name_Request`, the request's name in its type description.
+    fn ros_request_type_name() -> String {
+        format!("{}/srv/{}_Request", Self::PACKAGE, Self::NAME)
+    }
+
+    /// `pkg/srv/Name_Response`.
+    fn ros_response_type_name() -> String {
+        format!("{}/srv/{}_Response", Self::PACKAGE, Self::NAME)
+    }
 
     /// `pkg::srv::dds_::Name_Request_`.
     fn dds_request_type_name() -> String {
@@ -69,12 +89,14 @@ pub trait RosService {
     }
 }
 
-/// Tags a message type with its ROS name (and `ros2_client::Message` with the feature on).
+/// Tags a message type with its ROS name and type hash (and `ros2_client::Message` with the
+/// feature on).
 macro_rules! ros_message {
-    ($type:ty, $package:literal, $name:literal) => {
+    ($type:ty, $package:literal, $name:literal, $hash:literal) => {
         impl $crate::RosMessage for $type {
             const PACKAGE: &'static str = $package;
             const NAME: &'static str = $name;
+            const TYPE_HASH: &'static str = $hash;
         }
         #[cfg(feature = "ros2-client")]
         impl ros2_client::Message for $type {}

@@ -118,7 +118,9 @@ impl RosEnv {
         )
     }
 
-    /// A ros2-client context (one DDS participant) for this environment.
+    /// A ros2-client context (one DDS participant) for this environment. Every endpoint of
+    /// it announces its type's RIHS01 hash ([`guppy_msgs::type_hashes`]) as ROS 2 from Iron
+    /// on does; built for Humble (`humble` feature) it announces none, as Humble.
     pub fn context(&self) -> Result<Context, NodeError> {
         let mut builder = ros2_client::dds::rustdds::DomainParticipantBuilder::new(self.domain_id)
             .max_fragmented_sample_size(self.max_sample_bytes);
@@ -126,7 +128,11 @@ impl RosEnv {
             builder = builder.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]);
         }
         let participant = builder.build().map_err(ros("DDS participant"))?;
-        Context::from_domain_participant(participant).map_err(ros("ROS 2 context"))
+        Context::from_domain_participant_with_type_hashes(
+            participant,
+            guppy_msgs::type_hashes::type_hash,
+        )
+        .map_err(ros("ROS 2 context"))
     }
 }
 

@@ -39,6 +39,12 @@ pub const DEFAULT_SUBSCRIPTION_QOS: QosProfile = QosProfile::subscription_defaul
 /// [`QosProfile::publisher_default`]).
 pub const DEFAULT_PUBLISHER_QOS: QosProfile = QosProfile::publisher_default();
 
+/// Looks up the RIHS01 type hash (REP 2011, `RIHS01_` and 64 hex digits) of a
+/// ROS 2 type, named as in its type description: `pkg/msg/Name`, or
+/// `pkg/srv/Name_Request` and `pkg/srv/Name_Response` for a service's two
+/// messages. See [`Context::from_domain_participant_with_type_hashes`].
+pub type TypeHashLookup = fn(&str) -> Option<&'static str>;
+
 #[cfg(feature = "security")]
 struct SecurityConfig {
   /// Path to a directory of configuration files.
@@ -137,12 +143,34 @@ impl Context {
 
   /// Create a new Context from an existing [`DomainParticipant`].
   pub fn from_domain_participant(domain_participant: DomainParticipant) -> CreateResult<Context> {
+    Self::new_inner(domain_participant, None)
+  }
+
+  /// As [`Self::from_domain_participant`], and every DataReader and DataWriter
+  /// of this Context (its Nodes' topics, services and parameter services,
+  /// rosout, parameter events, ROS discovery) announces the type hash of its
+  /// type in its USER_DATA QoS, as ROS 2's rmw layers do from Iron on
+  /// (`typehash=RIHS01_...;`; rclpy's `get_publishers_info_by_topic` shows it
+  /// as `topic_type_hash`). An endpoint whose type `type_hashes` does not know
+  /// is announced without one. ROS 2 before Iron has no type hashes: when
+  /// compiled for one (no `iron` feature), `type_hashes` is not used.
+  pub fn from_domain_participant_with_type_hashes(
+    domain_participant: DomainParticipant,
+    type_hashes: TypeHashLookup,
+  ) -> CreateResult<Context> {
+    Self::new_inner(domain_participant, Some(type_hashes))
+  }
+
+  fn new_inner(
+    domain_participant: DomainParticipant,
+    type_hashes: Option<TypeHashLookup>,
+  ) -> CreateResult<Context> {
     // Check the runtime ROS_DISTRO against the distribution we were compiled
     // for. Guarded so it logs only once per process even with many Contexts.
     static ROS_DISTRO_CHECK: std::sync::Once = std::sync::Once::new();
     ROS_DISTRO_CHECK.call_once(crate::distributions::verify_ros_distro_env);
 
-    let i = ContextInner::from_domain_participant(domain_participant)?;
+    let i = ContextInner::from_domain_participant(domain_participant, type_hashes)?;
     Ok(Context {
       inner: Arc::new(Mutex::new(i)),
     })
@@ -246,7 +274,7 @@ impl Context {
   where
     M: Serialize,
   {
-    let dds_qos = qos.map(QosPolicies::from);
+    let dds_qos = self.endpoint_qos(topic, qos);
     let datawriter = self
       .get_ros_default_publisher()
       .create_datawriter_no_key(topic, dds_qos)?;
@@ -262,7 +290,7 @@ impl Context {
   where
     M: 'static,
   {
-    let dds_qos = qos.map(QosPolicies::from);
+    let dds_qos = self.endpoint_qos(topic, qos);
     let datareader = self
       .get_ros_default_subscriber()
       .create_simple_datareader_no_key(topic, dds_qos)?;
@@ -277,7 +305,7 @@ impl Context {
   where
     SA: SerializerAdapter<M>,
   {
-    let dds_qos = qos.map(QosPolicies::from);
+    let dds_qos = self.endpoint_qos(topic, qos);
     Ok(
       self
         .get_ros_default_publisher()
@@ -294,12 +322,19 @@ impl Context {
     M: 'static,
     DA: 'static + DeserializerAdapter<M>,
   {
-    let dds_qos = qos.map(QosPolicies::from);
+    let dds_qos = self.endpoint_qos(topic, qos);
     Ok(
       self
         .get_ros_default_subscriber()
         .create_simple_datareader_no_key(topic, dds_qos)?,
     )
+  }
+
+  /// The DDS QoS of a new DataReader or DataWriter of `topic`: `qos`, with the
+  /// type hash of the topic's type if this Context announces type hashes.
+  fn endpoint_qos(&self, topic: &Topic, qos: Option<QosProfile>) -> Option<QosPolicies> {
+    let type_hashes = self.inner.lock().unwrap().type_hashes;
+    endpoint_qos(type_hashes, topic, qos)
   }
 
   pub(crate) fn update_node(&mut self, node_info: NodeEntitiesInfo) {
@@ -341,12 +376,15 @@ struct ContextInner {
 
   ros_parameter_events_topic: Topic,
   ros_rosout_topic: Topic,
+
+  type_hashes: Option<TypeHashLookup>,
 }
 
 impl ContextInner {
   // "new"
   pub fn from_domain_participant(
     domain_participant: DomainParticipant,
+    type_hashes: Option<TypeHashLookup>,
   ) -> CreateResult<ContextInner> {
     let ros_default_publisher =
       domain_participant.create_publisher(&QosPolicies::from(DEFAULT_PUBLISHER_QOS))?;
@@ -375,8 +413,10 @@ impl ContextInner {
       TopicKind::NoKey,
     )?;
 
-    let node_writer =
-      Publisher::new(ros_default_publisher.create_datawriter_no_key(&ros_discovery_topic, None)?);
+    let node_writer = Publisher::new(ros_default_publisher.create_datawriter_no_key(
+      &ros_discovery_topic,
+      endpoint_qos(type_hashes, &ros_discovery_topic, None),
+    )?);
 
     Ok(ContextInner {
       local_nodes: HashMap::new(),
@@ -388,6 +428,7 @@ impl ContextInner {
       ros_default_subscriber,
       ros_parameter_events_topic,
       ros_rosout_topic,
+      type_hashes,
     })
   }
 
@@ -434,8 +475,56 @@ impl Drop for ContextInner {
   }
 }
 
+/// `qos` as DDS QoS, with USER_DATA `typehash=<hash>;` when `type_hashes` knows
+/// the hash of `topic`'s type (and the distribution has type hashes).
+fn endpoint_qos(
+  type_hashes: Option<TypeHashLookup>,
+  topic: &Topic,
+  qos: Option<QosProfile>,
+) -> Option<QosPolicies> {
+  let dds_qos = qos.map(QosPolicies::from);
+  let hash = if cfg!(feature = "iron") {
+    ros_type_name(topic.get_type().name()).and_then(|name| type_hashes?(&name))
+  } else {
+    None
+  };
+  match hash {
+    // `qos_none` leaves every other policy to the Topic's and the
+    // Publisher's/Subscriber's QoS, as `None` does.
+    Some(hash) => Some(
+      dds_qos
+        .unwrap_or_else(QosPolicies::qos_none)
+        .with_user_data(format!("typehash={hash};").into_bytes()),
+    ),
+    None => dds_qos,
+  }
+}
+
+/// The ROS 2 name `pkg/kind/Name` of the DDS type `pkg::kind::dds_::Name_`.
+fn ros_type_name(dds_type_name: &str) -> Option<String> {
+  let parts: Vec<&str> = dds_type_name.split("::").collect();
+  match parts[..] {
+    [package, kind, "dds_", name] => Some(format!("{package}/{kind}/{}", name.strip_suffix('_')?)),
+    _ => None,
+  }
+}
+
 // -------------------------------------------------------------------------------------
 // -------------------------------------------------------------------------------------
+
+#[test]
+fn ros_type_names_of_dds_type_names() {
+  assert_eq!(
+    ros_type_name("geometry_msgs::msg::dds_::Twist_").as_deref(),
+    Some("geometry_msgs/msg/Twist")
+  );
+  assert_eq!(
+    ros_type_name("rcl_interfaces::srv::dds_::GetParameters_Request_").as_deref(),
+    Some("rcl_interfaces/srv/GetParameters_Request")
+  );
+  assert_eq!(ros_type_name("NotARosType"), None);
+  assert_eq!(ros_type_name("pkg::msg::dds_::NoUnderscore"), None);
+}
 
 #[test]
 fn test_node_create() {

@@ -287,6 +287,7 @@ impl SubscriptionBuiltinTopicData {
       resource_limits: None, // nor Resource Limits, see Figure 8.30 in RTPS spec 2.5
       lifespan: self.lifespan,
       data_representation: self.data_representation.clone(),
+      user_data: None, // kept in DiscoveredReaderData / DiscoveredWriterData
 
       #[cfg(feature = "security")]
       property: None, // TODO: no property QoS?
@@ -418,11 +419,7 @@ impl PlCdrDeserialize for DiscoveredReaderData {
 
     let qos = QosPolicies::from_parameter_list(ctx, &pl_map)?;
 
-    let user_data = pl_map
-      .get(&ParameterId::PID_USER_DATA)
-      .and_then(|v| v.first())
-      .map(|p| p.value.clone())
-      .unwrap_or_default();
+    let user_data = user_data_from_pl_map(ctx, &pl_map);
 
     Ok(DiscoveredReaderData {
       reader_proxy: ReaderProxy::new(
@@ -498,7 +495,7 @@ impl ParameterListable for DiscoveredReaderData {
           security_info,
         },
       content_filter,
-      user_data: _,
+      user_data,
     } = self;
 
     let mut pl = ParameterList::new();
@@ -572,6 +569,7 @@ impl ParameterListable for DiscoveredReaderData {
       content_filter,
       ContentFilterProperty
     );
+    emit_user_data(&mut pl, user_data, ctx)?;
 
     #[cfg(feature = "security")]
     emit_option!(
@@ -736,6 +734,7 @@ impl PublicationBuiltinTopicData {
       resource_limits: None, // nor Resource Limits, see Figure 8.30 in RTPS spec 2.5
       lifespan: self.lifespan,
       data_representation: self.data_representation.clone(),
+      user_data: None, // kept in DiscoveredReaderData / DiscoveredWriterData
       #[cfg(feature = "security")]
       property: None, // TODO: no property Qos?
     }
@@ -810,7 +809,7 @@ impl DiscoveredWriterData {
       last_updated: Instant::now(),
       writer_proxy,
       publication_topic_data,
-      user_data: Vec::new(),
+      user_data: writer.qos().user_data.map(|u| u.value).unwrap_or_default(),
     }
   }
 }
@@ -877,11 +876,7 @@ impl PlCdrDeserialize for DiscoveredWriterData {
 
     let qos = QosPolicies::from_parameter_list(ctx, &pl_map)?;
 
-    let user_data = pl_map
-      .get(&ParameterId::PID_USER_DATA)
-      .and_then(|v| v.first())
-      .map(|p| p.value.clone())
-      .unwrap_or_default();
+    let user_data = user_data_from_pl_map(ctx, &pl_map);
 
     Ok(DiscoveredWriterData {
       last_updated: Instant::now(),
@@ -956,7 +951,7 @@ impl ParameterListable for DiscoveredWriterData {
           #[cfg(feature = "security")]
           security_info,
         },
-      user_data: _,
+      user_data,
     } = self;
 
     let mut pl = ParameterList::new();
@@ -1025,6 +1020,7 @@ impl ParameterListable for DiscoveredWriterData {
         StringWithNul
       );
     }
+    emit_user_data(&mut pl, user_data, ctx)?;
 
     #[cfg(feature = "security")]
     emit_option!(
@@ -1034,6 +1030,63 @@ impl ParameterListable for DiscoveredWriterData {
     );
 
     Ok(pl)
+  }
+}
+
+// USER_DATA (DDS v1.4 Section 2.2.3.1) is a CDR sequence<octet> in the discovery
+// data: a 4-byte length, then the bytes (then padding to 4 bytes, which the
+// Parameter adds).
+
+/// The largest USER_DATA that fits one Parameter (whose length is 16 bits).
+const MAX_USER_DATA_BYTES: usize = u16::MAX as usize - 4 - 3;
+
+fn emit_user_data(
+  pl: &mut ParameterList,
+  user_data: &[u8],
+  ctx: speedy::Endianness,
+) -> Result<(), PlCdrSerializeError> {
+  if user_data.is_empty() {
+    return Ok(());
+  }
+  if user_data.len() > MAX_USER_DATA_BYTES {
+    return Err(PlCdrSerializeError::NotSupported(format!(
+      "USER_DATA of {} bytes (at most {MAX_USER_DATA_BYTES} fit a parameter)",
+      user_data.len()
+    )));
+  }
+  let value = user_data.to_vec().write_to_vec_with_ctx(ctx)?;
+  pl.push(Parameter::new(ParameterId::PID_USER_DATA, value));
+  Ok(())
+}
+
+/// The bytes of a USER_DATA parameter; empty if there is none. USER_DATA does
+/// not affect matching, so a malformed one (length beyond the parameter) is
+/// logged and read as empty rather than rejecting the endpoint.
+fn user_data_from_pl_map(
+  ctx: speedy::Endianness,
+  pl_map: &std::collections::BTreeMap<ParameterId, Vec<&Parameter>>,
+) -> Vec<u8> {
+  let Some(param) = pl_map
+    .get(&ParameterId::PID_USER_DATA)
+    .and_then(|v| v.first())
+  else {
+    return Vec::new();
+  };
+  let value = &param.value;
+  let declared = value.get(..4).map(|len| {
+    let len = [len[0], len[1], len[2], len[3]];
+    let len = match ctx {
+      speedy::Endianness::LittleEndian => u32::from_le_bytes(len),
+      speedy::Endianness::BigEndian => u32::from_be_bytes(len),
+    };
+    len as usize
+  });
+  match declared {
+    Some(len) if len <= value.len() - 4 => value[4..4 + len].to_vec(),
+    _ => {
+      warn!("Ignoring malformed USER_DATA in discovery data: {value:x?}");
+      Vec::new()
+    }
   }
 }
 
@@ -1097,6 +1150,7 @@ impl HasQoSPolicy for TopicBuiltinTopicData {
       resource_limits: self.resource_limits,
       lifespan: self.lifespan,
       data_representation: None, // Topic-level DATA_REPRESENTATION not tracked
+      user_data: None,           // not a Topic policy
       #[cfg(feature = "security")]
       property: None, // TODO: no property Qos?
     }
