@@ -1,6 +1,9 @@
 #!/usr/bin/env bash
-# The real-ROS 2 part of the interop step: rclpy_interop.py and type_hashes.py (the guppy_msgs
-# package in ros/guppy_msgs against the Rust types and rosidl) under ROS 2 Kilted and Jazzy, each
+# The real-ROS 2 part of the interop step: type_hashes.py (the guppy_msgs package in
+# ros/guppy_msgs against the Rust types and rosidl; it writes rosidl's and the wheels' type
+# hashes to target/type-hashes/<distro>.json), the guppy-msgs test comparing the embedded type
+# hashes with that file, and rclpy_interop.py (every endpoint of the node announces its type's
+# hash from that file, among the rest) under ROS 2 Kilted and Jazzy, each
 # from its own virtualenv of the PyPI ROS 2 wheels (Python 3.11), with
 # RMW_IMPLEMENTATION=rmw_fastrtps_cpp. Called by tests/interop/run.sh inside its network
 # namespace (loopback only) as `tests/interop/rclpy.sh run GUPPY`; `tests/interop/rclpy.sh
@@ -48,6 +51,14 @@ case "${1:-}" in
         guppy=${2:?usage: rclpy.sh run GUPPY}
         status=0
         for distro in kilted jazzy; do
+            hashes=$PWD/target/type-hashes/$distro.json
+            rm -f "$hashes"
+            echo "-- guppy_msgs: definitions and type hashes, ROS 2 $distro"
+            RMW_IMPLEMENTATION=rmw_fastrtps_cpp "$VENVS/$distro/bin/python" \
+                tests/interop/type_hashes.py --expected "$hashes" || status=1
+            echo "-- guppy-msgs' embedded type hashes against rosidl's and the wheels', ROS 2 $distro"
+            GUPPY_EXPECTED_TYPE_HASHES=$hashes cargo test --offline --profile ci --locked \
+                -p guppy-msgs --test type_hashes -- --ignored || status=1
             echo "-- rclpy interop, ROS 2 $distro"
             (
                 # Kilted: the guppy_msgs package tests/ros/colcon.sh built, sourced.
@@ -58,11 +69,9 @@ case "${1:-}" in
                     set -u
                 fi
                 GUPPY_ROS_DISTRO=$distro RMW_IMPLEMENTATION=rmw_fastrtps_cpp \
-                    "$VENVS/$distro/bin/python" tests/interop/rclpy_interop.py --guppy "$guppy"
+                    "$VENVS/$distro/bin/python" tests/interop/rclpy_interop.py --guppy "$guppy" \
+                    --type-hashes "$hashes"
             ) || status=1
-            echo "-- guppy_msgs: definitions and type hashes, ROS 2 $distro"
-            RMW_IMPLEMENTATION=rmw_fastrtps_cpp "$VENVS/$distro/bin/python" \
-                tests/interop/type_hashes.py --guppy "$guppy" || status=1
         done
         exit $status
         ;;

@@ -16,6 +16,7 @@ asserted. Prints one line per test and `N passed, M failed` last.
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import os
 import signal
@@ -51,6 +52,7 @@ ODOM_TIMEOUT = 0.25  # config/guppy_sim.yaml
 NODE = "/control_chassis"
 GUPPY = None
 LOG_DIR = None
+TYPE_HASHES = {}  # "pkg/msg/Name" -> RIHS01 hash, from rosidl and the wheels (--type-hashes)
 DISTRO = os.environ.get("GUPPY_ROS_DISTRO", "ros")
 
 
@@ -270,6 +272,63 @@ def test_graph_as_ros2_node_info_sees_it(domain):
         check(any(i.node_name == "control_chassis" for i in infos),
               f"m_0 publisher's node name {[i.node_name for i in infos]}")
         print(f"    ({len(pubs)} publishers, {len(subs)} subscriptions, {len(srvs)} services)")
+    finally:
+        node.terminate()
+        peer.close()
+
+
+def ros_type_name(dds_type_name):
+    """`pkg/msg/Name` of the DDS type `pkg::msg::dds_::Name_` (as rmw_fastrtps reports it)."""
+    package, kind, _, name = dds_type_name.split("::")
+    return f"{package}/{kind}/{name[:-1]}"
+
+
+def test_every_endpoint_announces_its_type_hash(domain):
+    """Every DDS endpoint rclpy attributes to the node (topics in and out, /rosout,
+    /parameter_events, ros_discovery_info, /reset_holding_pose's and the parameter services'
+    request and reply topics) carries, as `topic_type_hash`, the RIHS01 hash rosidl and the
+    wheels' type descriptions give its type (type_hashes.py --expected), not the node's own
+    table."""
+    check(TYPE_HASHES, "no expected hashes (--type-hashes FILE from type_hashes.py --expected)")
+    peer = Peer(domain)
+    node = GuppyNode("type_hashes", domain)
+    try:
+        n = peer.node
+        wanted = {"rt/cmd_vel", "rt/odometry/filtered", "rt/state", "rt/diagnostics", "rt/rosout",
+                  "rt/parameter_events", "rt/control_chassis/wrench_desired",
+                  "rt/control_chassis/wrench_achieved", "rq/reset_holding_poseRequest",
+                  "rr/reset_holding_poseReply"}
+        wanted.update(f"rt/sim/motor_forces/m_{i}" for i in range(MOTORS))
+        for service in ("get_parameters", "set_parameters", "list_parameters", "describe_parameters",
+                        "get_parameter_types", "set_parameters_atomically"):
+            wanted.update({f"rq{NODE}/{service}Request", f"rr{NODE}/{service}Reply"})
+
+        def endpoints():
+            found = {}
+            for name, _ in n.get_topic_names_and_types(no_demangle=True):
+                infos = n.get_publishers_info_by_topic(name, no_mangle=True) + \
+                    n.get_subscriptions_info_by_topic(name, no_mangle=True)
+                for info in infos:
+                    if info.node_name == "control_chassis":
+                        found.setdefault(name, []).append(info)
+            return found
+
+        complete = wait_until(lambda: wanted <= set(endpoints()) and len(endpoints()["rt/state"]) == 2,
+                              30.0, poll=0.2)
+        found = endpoints()
+        check(complete, f"endpoints not seen: {sorted(wanted - set(found))}, "
+                        f"/state readers {len(found.get('rt/state', []))}")
+        count = 0
+        for name, infos in sorted(found.items()):
+            for info in infos:
+                type_name = ros_type_name(info.topic_type)
+                expected = TYPE_HASHES.get(type_name)
+                check(expected, f"{name}: no rosidl/wheel hash for {type_name}")
+                check(str(info.topic_type_hash) == expected,
+                      f"{name} ({info.endpoint_type.name} {type_name}) announces "
+                      f"{info.topic_type_hash}, rosidl/wheels give {expected}")
+                count += 1
+        print(f"    ({count} endpoints on {len(found)} topics, each with its type's hash)")
     finally:
         node.terminate()
         peer.close()
@@ -532,6 +591,7 @@ def test_state_and_hold_pose_with_generated_types(domain):
 
 TESTS = [
     test_graph_as_ros2_node_info_sees_it,
+    test_every_endpoint_announces_its_type_hash,
     test_topics_in_and_out,
     test_parameter_client,
     test_odometry_loss_zeroes_every_force,
@@ -547,7 +607,10 @@ def main():
     parser.add_argument("-k", default="", help="run only tests whose name contains this")
     parser.add_argument("--domain", type=int, default=60, help="first ROS_DOMAIN_ID to use")
     parser.add_argument("--logs", default=str(REPO / "target" / "interop-logs"))
+    parser.add_argument("--type-hashes", help="expected type hashes (type_hashes.py --expected)")
     args = parser.parse_args()
+    if args.type_hashes:
+        TYPE_HASHES.update(json.loads(Path(args.type_hashes).read_text()))
     GUPPY = str(Path(args.guppy).resolve())
     LOG_DIR = Path(args.logs)
     LOG_DIR.mkdir(parents=True, exist_ok=True)

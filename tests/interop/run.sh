@@ -34,6 +34,7 @@ fi
 echo "-- building guppy and the parameter-service test (ci profile)"
 cargo build --profile ci -p guppy --locked
 cargo test --profile ci -p guppy-node --test dds_params --locked --no-run
+cargo test --profile ci -p guppy-msgs --test type_hashes --locked --no-run
 # The ROS 2 packages in ros/ (guppy_msgs, guppy_control) built with colcon against the Kilted
 # wheels; cargo's step reuses the build above.
 tests/ros/colcon.sh build

@@ -10,8 +10,10 @@ rosidl_parser and rosidl_generator_type_description come with rclpy's wheels):
    name in crates/guppy-msgs/src/guppy_msgs.rs (which fix the CDR layout the node sends).
 2. rosidl_generator_type_description computes their RIHS01 type hashes (REP 2011) with
    geometry_msgs from the venv; they are printed (docs/ros2.md lists them).
-With `--guppy BIN` (inside the interop namespace) also 3.: the hash rclpy reads from the
-node's /state and /reset_holding_pose endpoints is printed next to rosidl's.
+With `--expected FILE` also 3.: FILE gets every hash these and the venv's ROS 2 wheels give
+(share/<pkg>/msg|srv/*.json), as JSON {"pkg/msg/Name": "RIHS01_..."}: what the guppy-msgs
+test `tests/type_hashes.rs` compares the embedded hashes with, and what rclpy_interop.py
+expects the node's endpoints to announce.
 Prints `N passed, M failed` last.
 """
 
@@ -21,10 +23,8 @@ import argparse
 import json
 import os
 import re
-import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 from rosidl_adapter.msg import convert_msg_to_idl
@@ -101,39 +101,21 @@ def rihs01(idl_tuples, work: Path) -> dict[str, str]:
     return hashes
 
 
-def announced(guppy: str) -> dict[str, str]:
-    """The type hashes rclpy reads from the node's /state and /reset_holding_pose endpoints."""
-    import rclpy
-    from rclpy.node import Node
-    domain = 79
-    rclpy.init(domain_id=domain)
-    probe = Node("guppy_type_hash_probe")
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-               RMW_IMPLEMENTATION="rmw_fastrtps_cpp")
-    node = subprocess.Popen([guppy, "node", "--params", "config/guppy.yaml", "--params",
-                             "config/guppy_sim.yaml", "--no-can"], cwd=REPO, env=env,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    seen = {}
-    try:
-        deadline = time.monotonic() + 30
-        while time.monotonic() < deadline and len(seen) < 2:
-            for topic, type_name in (("/state", "guppy_msgs/msg/State"),
-                                     ("rq/reset_holding_poseRequest", "guppy_msgs/srv/SetHoldPose")):
-                for info in probe.get_subscriptions_info_by_topic(topic, no_mangle=topic.startswith("rq/")):
-                    if info.node_name == "control_chassis" or topic.startswith("rq/"):
-                        seen[type_name] = str(info.topic_type_hash)
-            time.sleep(0.2)
-    finally:
-        node.terminate()
-        node.wait(15)
-        probe.destroy_node()
-        rclpy.shutdown()
-    return seen
+def wheel_hashes() -> dict[str, str]:
+    """Every type hash in the type descriptions the venv's ROS 2 wheels install."""
+    hashes = {}
+    for path in sorted((Path(sys.prefix) / "share").glob("*/*/*.json")):
+        if path.parent.name not in ("msg", "srv", "action"):
+            continue
+        for entry in json.loads(path.read_text()).get("type_hashes", []):
+            if hashes.setdefault(entry["type_name"], entry["hash_string"]) != entry["hash_string"]:
+                raise AssertionError(f"{entry['type_name']}: two hashes in the wheels ({path})")
+    return hashes
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--guppy", help="also read the hashes the running node announces")
+    parser.add_argument("--expected", help="write rosidl's and the wheels' hashes to this JSON file")
     args = parser.parse_args()
     passed = failed = 0
     source = RUST.read_text()
@@ -157,9 +139,15 @@ def main():
         else:
             failed += 1
             print(f"FAIL rosidl type hash {name}: {hashes.get(name)}")
-    if args.guppy:
-        for name, value in announced(str(Path(args.guppy).resolve())).items():
-            print(f"     the node announces for {name}: {value} (rosidl: {hashes.get(name)})")
+    if args.expected:
+        wheels = wheel_hashes()
+        expected = {**wheels, **hashes}
+        out = Path(args.expected)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(json.dumps(expected, indent=1, sort_keys=True) + "\n")
+        passed += 1
+        print(f"PASS wrote {len(expected)} type hashes to {out} ({len(hashes)} guppy_msgs from rosidl, "
+              f"{len(wheels)} from the wheels' type descriptions)")
     print(f"{passed} passed, {failed} failed")
     sys.exit(1 if failed or not passed else 0)
 

@@ -39,7 +39,12 @@ impl Time {
     }
 }
 
-ros_message!(Time, "builtin_interfaces", "Time", "RIHS01_b106235e25a4c5ed35098aa0a61a3ee9c9b18d197f398b0e4206cea9acf9c197");
+ros_message!(
+    Time,
+    "builtin_interfaces",
+    "Time",
+    "RIHS01_b106235e25a4c5ed35098aa0a61a3ee9c9b18d197f398b0e4206cea9acf9c197"
+);
 
 #[cfg(test)]
 mod tests {

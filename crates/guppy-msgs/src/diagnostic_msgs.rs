@@ -50,6 +50,21 @@ pub struct DiagnosticArray {
     pub status: Vec<DiagnosticStatus>,
 }
 
-ros_message!(KeyValue, "diagnostic_msgs", "KeyValue", "RIHS01_d68081eaa540288c5440753baecef0c4e16e81a5f78ad68902ded5100413bb42");
-ros_message!(DiagnosticStatus, "diagnostic_msgs", "DiagnosticStatus", "RIHS01_b0e3e692ea2d54a8af2f4ef1930e81556a2db55216b771f8a7d2724ed47bf0e4");
-ros_message!(DiagnosticArray, "diagnostic_msgs", "DiagnosticArray", "RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e");
+ros_message!(
+    KeyValue,
+    "diagnostic_msgs",
+    "KeyValue",
+    "RIHS01_d68081eaa540288c5440753baecef0c4e16e81a5f78ad68902ded5100413bb42"
+);
+ros_message!(
+    DiagnosticStatus,
+    "diagnostic_msgs",
+    "DiagnosticStatus",
+    "RIHS01_b0e3e692ea2d54a8af2f4ef1930e81556a2db55216b771f8a7d2724ed47bf0e4"
+);
+ros_message!(
+    DiagnosticArray,
+    "diagnostic_msgs",
+    "DiagnosticArray",
+    "RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e"
+);

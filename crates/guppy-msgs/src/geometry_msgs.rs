@@ -153,15 +153,60 @@ pub struct TwistWithCovariance {
     pub covariance: Covariance,
 }
 
-ros_message!(Vector3, "geometry_msgs", "Vector3", "RIHS01_cc12fe83e4c02719f1ce8070bfd14aecd40f75a96696a67a2a1f37f7dbb0765d");
-ros_message!(Point, "geometry_msgs", "Point", "RIHS01_6963084842a9b04494d6b2941d11444708d892da2f4b09843b9c43f42a7f6881");
-ros_message!(Quaternion, "geometry_msgs", "Quaternion", "RIHS01_8a765f66778c8ff7c8ab94afcc590a2ed5325a1d9a076ffff38fbce36f458684");
-ros_message!(Pose, "geometry_msgs", "Pose", "RIHS01_d501954e9476cea2996984e812054b68026ae0bfae789d9a10b23daf35cc90fa");
-ros_message!(Twist, "geometry_msgs", "Twist", "RIHS01_9c45bf16fe0983d80e3cfe750d6835843d265a9a6c46bd2e609fcddde6fb8d2a");
-ros_message!(Wrench, "geometry_msgs", "Wrench", "RIHS01_018e8519d57c16adbe97c9fe1460ef21fec7e31bc541de3d653a35895677ce52");
-ros_message!(WrenchStamped, "geometry_msgs", "WrenchStamped", "RIHS01_8dc3deaf06b2ab281f9f9a742a8961c328ca7cec16e3fd6586d3a5c83fa78f77");
-ros_message!(PoseWithCovariance, "geometry_msgs", "PoseWithCovariance", "RIHS01_9a7c0fd234b7f45c6098745ecccd773ca1085670e64107135397aee31c02e1bb");
-ros_message!(TwistWithCovariance, "geometry_msgs", "TwistWithCovariance", "RIHS01_49f574f033f095d8b6cd1beaca5ca7925e296e84af1716d16c89d38b059c8c18");
+ros_message!(
+    Vector3,
+    "geometry_msgs",
+    "Vector3",
+    "RIHS01_cc12fe83e4c02719f1ce8070bfd14aecd40f75a96696a67a2a1f37f7dbb0765d"
+);
+ros_message!(
+    Point,
+    "geometry_msgs",
+    "Point",
+    "RIHS01_6963084842a9b04494d6b2941d11444708d892da2f4b09843b9c43f42a7f6881"
+);
+ros_message!(
+    Quaternion,
+    "geometry_msgs",
+    "Quaternion",
+    "RIHS01_8a765f66778c8ff7c8ab94afcc590a2ed5325a1d9a076ffff38fbce36f458684"
+);
+ros_message!(
+    Pose,
+    "geometry_msgs",
+    "Pose",
+    "RIHS01_d501954e9476cea2996984e812054b68026ae0bfae789d9a10b23daf35cc90fa"
+);
+ros_message!(
+    Twist,
+    "geometry_msgs",
+    "Twist",
+    "RIHS01_9c45bf16fe0983d80e3cfe750d6835843d265a9a6c46bd2e609fcddde6fb8d2a"
+);
+ros_message!(
+    Wrench,
+    "geometry_msgs",
+    "Wrench",
+    "RIHS01_018e8519d57c16adbe97c9fe1460ef21fec7e31bc541de3d653a35895677ce52"
+);
+ros_message!(
+    WrenchStamped,
+    "geometry_msgs",
+    "WrenchStamped",
+    "RIHS01_8dc3deaf06b2ab281f9f9a742a8961c328ca7cec16e3fd6586d3a5c83fa78f77"
+);
+ros_message!(
+    PoseWithCovariance,
+    "geometry_msgs",
+    "PoseWithCovariance",
+    "RIHS01_9a7c0fd234b7f45c6098745ecccd773ca1085670e64107135397aee31c02e1bb"
+);
+ros_message!(
+    TwistWithCovariance,
+    "geometry_msgs",
+    "TwistWithCovariance",
+    "RIHS01_49f574f033f095d8b6cd1beaca5ca7925e296e84af1716d16c89d38b059c8c18"
+);
 
 #[cfg(test)]
 mod tests {

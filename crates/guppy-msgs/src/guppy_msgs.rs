@@ -71,6 +71,11 @@ impl RosService for SetHoldPose {
         "RIHS01_dbfb0b51a8b9ede69be739e4ffbde11f49970398601c65c927ad2feba795291e";
 }
 
-ros_message!(State, "guppy_msgs", "State", "RIHS01_280f08b17c25f02aeffcfcebfd935df59d20a53b4c0b8a85c1ced256826ce08e");
+ros_message!(
+    State,
+    "guppy_msgs",
+    "State",
+    "RIHS01_280f08b17c25f02aeffcfcebfd935df59d20a53b4c0b8a85c1ced256826ce08e"
+);
 ros_service_part!(SetHoldPoseRequest);
 ros_service_part!(SetHoldPoseResponse);

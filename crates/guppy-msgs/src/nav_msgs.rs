@@ -23,7 +23,12 @@ pub struct Odometry {
     pub twist: TwistWithCovariance,
 }
 
-ros_message!(Odometry, "nav_msgs", "Odometry", "RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0");
+ros_message!(
+    Odometry,
+    "nav_msgs",
+    "Odometry",
+    "RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0"
+);
 
 impl Odometry {
     /// An odometry message in `odom` (pose: position in m, world ENU; orientation body to

@@ -21,5 +21,15 @@ pub struct Float32 {
     pub data: f32,
 }
 
-ros_message!(Header, "std_msgs", "Header", "RIHS01_f49fb3ae2cf070f793645ff749683ac6b06203e41c891e17701b1cb597ce6a01");
-ros_message!(Float32, "std_msgs", "Float32", "RIHS01_7170d3d8f841f7be3172ce5f4f59f3a4d7f63b0447e8b33327601ad64d83d6e2");
+ros_message!(
+    Header,
+    "std_msgs",
+    "Header",
+    "RIHS01_f49fb3ae2cf070f793645ff749683ac6b06203e41c891e17701b1cb597ce6a01"
+);
+ros_message!(
+    Float32,
+    "std_msgs",
+    "Float32",
+    "RIHS01_7170d3d8f841f7be3172ce5f4f59f3a4d7f63b0447e8b33327601ad64d83d6e2"
+);
