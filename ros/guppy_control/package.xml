@@ -4,7 +4,7 @@
   <name>guppy_control</name>
   <version>0.1.0</version>
   <description>guppy-control's control_chassis node (8 T200 thrusters over SocketCAN) and its simulator node, built from the Rust workspace with cargo.</description>
-  <maintainer email="guppy@example.com">guppy-control</maintainer>
+  <maintainer email="guppy-control@users.noreply.github.com">Guppycontrol maintainers</maintainer>
   <license>Apache-2.0</license>
 
   <buildtool_depend>ament_cmake</buildtool_depend>

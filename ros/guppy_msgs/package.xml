@@ -4,7 +4,7 @@
   <name>guppy_msgs</name>
   <version>0.1.0</version>
   <description>The vehicle state and hold-pose service of guppy-control's control_chassis node.</description>
-  <maintainer email="guppy@example.com">guppy-control</maintainer>
+  <maintainer email="guppy-control@users.noreply.github.com">Guppycontrol maintainers</maintainer>
   <license>Apache-2.0</license>
 
   <buildtool_depend>ament_cmake</buildtool_depend>
