@@ -1,10 +1,14 @@
 //! Runtime parameter changes over real DDS: a ros2-client parameter client (the Enhanced
-//! service mapping, as `ros2 param` with Fast DDS uses) against the node run in-process.
+//! service mapping, as `ros2 param` with Fast DDS uses) against the node run in-process. And
+//! the type hashes the node's endpoints announce (USER_DATA), as a plain RustDDS participant
+//! reads them from the discovery data.
 //!
 //! Needs a network namespace with only loopback, like the interop tests: run by
 //! `tests/interop/run.sh` (from `scripts/test`) as
 //! `cargo test --profile ci -p guppy-node --test dds_params -- --ignored`.
 
+use std::collections::BTreeMap;
+use std::net::{IpAddr, Ipv4Addr};
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -33,9 +37,9 @@ fn repo(path: &str) -> PathBuf {
         .join(path)
 }
 
-fn env() -> RosEnv {
+fn env(domain_id: u16) -> RosEnv {
     RosEnv {
-        domain_id: 77,
+        domain_id,
         localhost_only: true,
         service_mapping: ServiceMapping::Enhanced,
         rmw_implementation: None,
@@ -48,9 +52,9 @@ fn env() -> RosEnv {
 fn ros2_param_set_is_validated_and_rejected_with_a_reason() {
     let started = std::time::Instant::now();
     let stop = Arc::new(AtomicBool::new(false));
-    let node_thread = spawn_node(stop.clone());
+    let node_thread = spawn_node(stop.clone(), 77);
 
-    let context = env().context().expect("context");
+    let context = env(77).context().expect("context");
     let mut node = context
         .new_node(
             NodeName::new("/", "param_test_client").expect("name"),
@@ -88,7 +92,7 @@ fn ros2_param_set_is_validated_and_rejected_with_a_reason() {
 }
 
 /// The node under test, with the shipped guppy parameters, on its own thread until `stop`.
-fn spawn_node(stop: Arc<AtomicBool>) -> JoinHandle<Result<NodeSummary, NodeError>> {
+fn spawn_node(stop: Arc<AtomicBool>, domain_id: u16) -> JoinHandle<Result<NodeSummary, NodeError>> {
     let config = load_config(
         &[repo("config/guppy.yaml"), repo("config/guppy_sim.yaml")],
         "control_chassis",
@@ -107,9 +111,90 @@ fn spawn_node(stop: Arc<AtomicBool>) -> JoinHandle<Result<NodeSummary, NodeError
                 run_for: Some(Duration::from_secs(60)),
                 stop: Some(stop),
             },
-            env(),
+            env(domain_id),
         )
     })
+}
+
+#[test]
+#[ignore = "needs DDS on loopback in its own network namespace: run by tests/interop/run.sh"]
+fn every_endpoint_announces_its_type_hash_in_user_data() {
+    use ros2_client::dds::rustdds::{
+        DomainParticipantBuilder, DomainParticipantStatusEvent, StatusEvented,
+    };
+    // A plain participant (no endpoints of its own) listening before the node starts.
+    let participant = DomainParticipantBuilder::new(78)
+        .with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)])
+        .build()
+        .expect("participant");
+    let listener = participant.status_listener();
+    let stop = Arc::new(AtomicBool::new(false));
+    let node_thread = spawn_node(stop.clone(), 78);
+    // topic -> (DDS type, USER_DATA) of every user endpoint discovered (not DDS's built-in
+    // DCPS* ones, which have no ROS type)
+    let mut seen: BTreeMap<String, Vec<(String, Vec<u8>)>> = BTreeMap::new();
+    let wanted = [
+        "rt/cmd_vel",
+        "rt/state",
+        "rt/rosout",
+        "rt/parameter_events",
+        "rt/diagnostics",
+    ];
+    let deadline = std::time::Instant::now() + Duration::from_secs(30);
+    while std::time::Instant::now() < deadline
+        && !(wanted.iter().all(|t| seen.contains_key(*t))
+            && seen.keys().filter(|t| t.starts_with("rq/")).count() >= 7
+            && seen.keys().filter(|t| t.starts_with("rr/")).count() >= 7)
+    {
+        match listener.try_recv_status() {
+            Some(
+                DomainParticipantStatusEvent::ReaderDetected { reader: endpoint }
+                | DomainParticipantStatusEvent::WriterDetected { writer: endpoint },
+            ) if !endpoint.topic_name.starts_with("DCPS") => seen
+                .entry(endpoint.topic_name)
+                .or_default()
+                .push((endpoint.type_name, endpoint.user_data)),
+            Some(_) => {}
+            None => std::thread::sleep(Duration::from_millis(10)),
+        }
+    }
+    stop.store(true, Ordering::Release);
+    node_thread.join().expect("node thread").expect("node ran");
+    let mut wrong = Vec::new();
+    for (topic, endpoints) in &seen {
+        for (dds_type, user_data) in endpoints {
+            let expected = ros_type_name(dds_type)
+                .and_then(|name| guppy_msgs::type_hashes::type_hash(&name))
+                .map(|hash| format!("typehash={hash};").into_bytes());
+            if expected.as_deref() != Some(user_data.as_slice()) {
+                wrong.push(format!(
+                    "{topic} ({dds_type}): {:?}",
+                    String::from_utf8_lossy(user_data)
+                ));
+            }
+        }
+    }
+    eprintln!(
+        "{} endpoints on {} topics",
+        seen.values().map(Vec::len).sum::<usize>(),
+        seen.len()
+    );
+    assert!(
+        wanted.iter().all(|t| seen.contains_key(*t)),
+        "seen: {seen:?}"
+    );
+    assert!(wrong.is_empty(), "{}", wrong.join("\n"));
+}
+
+/// `pkg/msg/Name` of the DDS type `pkg::msg::dds_::Name_`.
+fn ros_type_name(dds_type: &str) -> Option<String> {
+    let parts: Vec<&str> = dds_type.split("::").collect();
+    match parts[..] {
+        [package, kind, "dds_", name] => {
+            Some(format!("{package}/{kind}/{}", name.strip_suffix('_')?))
+        }
+        _ => None,
+    }
 }
 
 /// A client of the node's parameter service `service` (of rcl_interfaces type `type_name`).
