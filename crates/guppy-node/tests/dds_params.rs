@@ -163,9 +163,14 @@ fn every_endpoint_announces_its_type_hash_in_user_data() {
     let mut wrong = Vec::new();
     for (topic, endpoints) in &seen {
         for (dds_type, user_data) in endpoints {
-            let expected = ros_type_name(dds_type)
-                .and_then(|name| guppy_msgs::type_hashes::type_hash(&name))
-                .map(|hash| format!("typehash={hash};").into_bytes());
+            // Built for Humble (no `jazzy` feature) the node announces no type hash, as Humble.
+            let expected = if cfg!(feature = "jazzy") {
+                ros_type_name(dds_type)
+                    .and_then(|name| guppy_msgs::type_hashes::type_hash(&name))
+                    .map(|hash| format!("typehash={hash};").into_bytes())
+            } else {
+                Some(Vec::new())
+            };
             if expected.as_deref() != Some(user_data.as_slice()) {
                 wrong.push(format!(
                     "{topic} ({dds_type}): {:?}",
