@@ -1084,7 +1084,11 @@ fn user_data_from_pl_map(
   match declared {
     Some(len) if len <= value.len() - 4 => value[4..4 + len].to_vec(),
     _ => {
-      warn!("Ignoring malformed USER_DATA in discovery data: {value:x?}");
+      // Only the size: the bytes come from the network, up to 64 KiB of them.
+      warn!(
+        "Ignoring malformed USER_DATA ({} bytes) in discovery data",
+        value.len()
+      );
       Vec::new()
     }
   }
