@@ -428,6 +428,48 @@ def test_sim_node_surge_moves_about_one_metre(domain):
         sim.terminate()
 
 
+def test_excite_plays_the_sequence_and_zeros_on_sigint(domain):
+    """`guppy excite` (surge only, 1 s steps, no chirp) waits for the peer's /cmd_vel reader,
+    publishes the bounded sequence at 20 Hz (surge only, within its amplitude, both step levels
+    both ways), and on SIGINT publishes zero commands and exits 0."""
+    peer = RosPeer(domain)
+    cmd = peer.subscription("/cmd_vel", Twist)
+    excite = Proc("excite", ["excite", "--params", "config/guppy.yaml", "--axes", "surge",
+                             "--step-s", "1", "--rest-s", "0.5", "--chirp-s", "0"], domain)
+    got = []
+
+    def read():
+        got.extend((time.monotonic(), m) for m in cmd.take(N=100))
+        return False
+
+    try:
+        # Guppy's default surge amplitude (config/guppy.yaml): 0.4 sqrt(2 F / (rho Cd A)) with
+        # F = 160.677 N, Cd A = 0.4 m^2: 0.3585 m/s; the +a step starts 3.5 s in.
+        amplitude = 0.4 * math.sqrt(2 * 160.677 / 400.0)
+        reached = wait_until(lambda: read() or any(m.linear.x > 0.9 * amplitude for _, m in got),
+                             30.0, poll=0.02)
+        check(reached, f"no +{amplitude:.3f} m/s surge in 30 s ({len(got)} commands)")
+        excite.proc.send_signal(signal.SIGINT)
+        signalled = time.monotonic()
+        code = excite.proc.wait(10.0)
+        wait_until(read, 1.0, poll=0.02)
+        check(code == 0, f"exit status {code}")
+        surge = [m.linear.x for _, m in got]
+        others = [v for _, m in got for v in (m.linear.y, m.linear.z, m.angular.x, m.angular.y,
+                                              m.angular.z)]
+        check(all(v == 0.0 for v in others), "a command on an axis other than surge")
+        check(max(abs(v) for v in surge) <= amplitude + 1e-9, f"beyond the amplitude: {max(surge)}")
+        for level in (0.5, -0.5, 1.0):
+            check(any(abs(v - level * amplitude) < 1e-3 for v in surge), f"no step at {level} a")
+        after = [m.linear.x for t, m in got if t > signalled + 0.05]
+        check(len(after) >= 5 and all(v == 0.0 for v in after),
+              f"after SIGINT: {len(after)} commands, {after[-5:]}")
+        check(surge[-1] == 0.0, "the last command is not zero")
+        print(f"    ({len(got)} commands, {len(after)} zeros after SIGINT)")
+    finally:
+        excite.terminate()
+
+
 def test_sigterm_zeroes_every_output_and_exits(domain):
     """SIGTERM: the last message on every motor topic is zero, the node exits 0 and leaves the
     graph (the peer's readers lose their matched writers)."""
@@ -496,6 +538,7 @@ TESTS = [
     test_unmatched_state_publisher_is_reported,
     test_stopping_odometry_zeroes_every_force,
     test_sim_node_surge_moves_about_one_metre,
+    test_excite_plays_the_sequence_and_zeros_on_sigint,
     test_sigterm_zeroes_every_output_and_exits,
     test_parameters_with_the_cyclone_mapping,
 ]

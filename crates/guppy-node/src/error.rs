@@ -47,6 +47,17 @@ pub enum NodeError {
     /// A thread could not be started or ended abnormally.
     #[error("{0}")]
     Thread(String),
+    /// Nobody subscribed the topic in time (`guppy excite` without a running node).
+    #[error(
+        "no subscriber on {topic} within {waited_s} s: is the control_chassis node running on \
+         this ROS_DOMAIN_ID?"
+    )]
+    NoSubscriber {
+        /// The topic.
+        topic: String,
+        /// How long it waited (s).
+        waited_s: f64,
+    },
 }
 
 impl NodeError {

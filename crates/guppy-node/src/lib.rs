@@ -19,6 +19,7 @@
 //! - [`state_topic`]: `/state` from latching and volatile publishers alike, and the report
 //!   of publishers that match neither subscription.
 //! - [`bench`]: the control-loop jitter benchmark and the DDS latency probe.
+//! - [`excite`]: `guppy excite`, an identification run's bounded `/cmd_vel` sequence.
 //! - [`clock`]: `CLOCK_MONOTONIC`, absolute sleeps, `--realtime`.
 //!
 //! Frames and units as everywhere in guppy-control: world `odom` ENU, body `base_link` FLU,
@@ -30,6 +31,7 @@ pub mod config;
 pub mod control;
 pub mod diagnostics;
 mod error;
+pub mod excite;
 pub mod log_limit;
 pub mod node;
 pub mod param_bridge;

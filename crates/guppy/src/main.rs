@@ -7,6 +7,7 @@ mod alloc_cmd;
 mod bench;
 mod bench_cmd;
 mod check;
+mod excite_cmd;
 mod flags;
 mod node_cmd;
 mod output;
@@ -82,6 +83,10 @@ enum Command {
     /// The simulated vehicle as a ROS 2 node (motor forces in, odometry out), playing
     /// Gazebo's part.
     SimNode(sim_node_cmd::SimNodeArgs),
+    /// The identification run over ROS 2: a bounded /cmd_vel sequence (steps and chirps per
+    /// axis) for the node to follow while the pool run is recorded; Enter, SIGINT or SIGTERM
+    /// stops it with zero commands.
+    Excite(excite_cmd::ExciteArgs),
 }
 
 /// An error caused by what the user gave us (exit status 2).
@@ -214,5 +219,6 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Sim(args) => sim_cmd::run(args),
         Command::Node(args) => node_cmd::run_node_cmd(args),
         Command::SimNode(args) => sim_node_cmd::run_sim_node_cmd(args),
+        Command::Excite(args) => excite_cmd::run_excite_cmd(args),
     }
 }
