@@ -182,3 +182,62 @@ fn replay_writes_every_term_and_stops_at_a_bad_line() {
         text(&out.stderr)
     );
 }
+
+#[test]
+fn excite_dry_run_prints_the_sequence_from_the_params_file() {
+    let params = guppy_params();
+    let out = guppy(
+        &[
+            "excite",
+            "--params",
+            &params,
+            "--axes",
+            "surge,yaw",
+            "--dry-run",
+        ],
+        "",
+    );
+    let stderr = text(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    // Surge: half of 80 % of sqrt(2 x 160.677 / (1000 x 1.0 x 0.4)) = 0.359 m/s; yaw 0.3 rad/s.
+    // Per axis 3 s rest, 4 x (4 s step + 3 s rest), a 20 s chirp and a 3 s rest: 54 s.
+    for expected in [
+        "excitation: 108.0 s",
+        "surge    4.0 s  step +0.179",
+        "surge    4.0 s  step -0.359",
+        "surge   20.0 s  chirp 0.359, 0.2 to 1.5 Hz",
+        "yaw      4.0 s  step +0.300",
+    ] {
+        assert!(stderr.contains(expected), "{expected:?} in\n{stderr}");
+    }
+    assert!(!stderr.contains("sway"), "{stderr}");
+}
+
+#[test]
+fn excite_refuses_what_the_vehicle_must_not_do() {
+    let params = guppy_params();
+    for (args, needle) in [
+        (
+            vec!["--amplitude", "surge=5"],
+            "surge amplitude 5 m/s: more than the limit",
+        ),
+        (vec!["--amplitude", "fast"], "\"fast\" is not a number"),
+        (vec!["--amplitude", "spin=0.1"], "unknown axis \"spin\""),
+        (vec!["--axes", "spin"], "unknown axis \"spin\""),
+        (vec!["--amplitude", "yaw=0.1"], "pose_lock_deadband"),
+        (
+            vec!["--axes", "surge", "--step-s", "20"],
+            "surge would travel up to",
+        ),
+        (vec!["--duration", "100"], "more than the limit of 100 s"),
+        (vec!["--duration", "nan"], "duration_s"),
+        (vec!["--chirp-s=-1"], "chirp_s -1"),
+    ] {
+        let mut all = vec!["excite", "--params", &params, "--dry-run"];
+        all.extend(args.iter().copied());
+        let out = guppy(&all, "");
+        let stderr = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(needle), "{args:?}: {needle:?} in {stderr}");
+    }
+}
