@@ -83,13 +83,34 @@ pub fn parse_throttle_line(
         .map(Some)
 }
 
+/// A bad input line, or a failure to read one: the run stops with zeros. The caller's input is
+/// at fault either way (`guppy t200` exits with status 2).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum BadInput {
+    /// A line that is not one throttle per motor.
+    #[error("stdin line {line}: {error}")]
+    Line {
+        /// The line's number, 1-based.
+        line: usize,
+        /// What is wrong with it.
+        error: ThrottleLineError,
+    },
+    /// The line reader's own error (an overlong line, invalid UTF-8, a read failure), as it
+    /// words it (naming the line).
+    #[error("stdin {message}")]
+    Reader {
+        /// The reader's message.
+        message: String,
+    },
+}
+
 /// What the line reader hands the loop.
 #[derive(Debug)]
 pub enum DriveInput {
     /// A line's throttles.
     Throttles(Vec<f64>),
-    /// A bad line (or a read error): the message names the line.
-    Bad(String),
+    /// A bad line (or a read error).
+    Bad(BadInput),
     /// The input ended.
     End,
 }
@@ -107,9 +128,14 @@ pub fn read_lines<E: fmt::Display>(
             Ok((number, line)) => match parse_throttle_line(&line, motors) {
                 Ok(Some(values)) => DriveInput::Throttles(values),
                 Ok(None) => continue,
-                Err(e) => DriveInput::Bad(format!("stdin line {number}: {e}")),
+                Err(error) => DriveInput::Bad(BadInput::Line {
+                    line: number,
+                    error,
+                }),
             },
-            Err(e) => DriveInput::Bad(format!("stdin {e}")),
+            Err(e) => DriveInput::Bad(BadInput::Reader {
+                message: e.to_string(),
+            }),
         };
         let stop = matches!(message, DriveInput::Bad(_));
         if tx.send(message).is_err() || stop {
@@ -117,6 +143,23 @@ pub fn read_lines<E: fmt::Display>(
         }
     }
     let _ = tx.send(DriveInput::End);
+}
+
+/// Starts a thread (`t200-stdin`) that reads the lines `open` makes (on that thread: a stdin
+/// lock cannot move between threads) with [`read_lines`]; the loop receives them.
+pub fn spawn_reader<I, E>(
+    open: impl FnOnce() -> I + Send + 'static,
+    motors: usize,
+) -> std::io::Result<mpsc::Receiver<DriveInput>>
+where
+    I: IntoIterator<Item = Result<(usize, String), E>>,
+    E: fmt::Display,
+{
+    let (tx, rx) = mpsc::channel();
+    std::thread::Builder::new()
+        .name("t200-stdin".into())
+        .spawn(move || read_lines(open(), motors, &tx))?;
+    Ok(rx)
 }
 
 /// Why a drive run stopped.
@@ -159,6 +202,32 @@ pub enum DriveEvent {
     },
 }
 
+impl DriveEvent {
+    /// Whether the event deserves a warning (output disabled, send failures) rather than a
+    /// note (output enabled).
+    #[must_use]
+    pub fn is_warning(&self) -> bool {
+        match self {
+            DriveEvent::Reasons(reasons) => reasons.is_disabled(),
+            DriveEvent::SendErrors { .. } => true,
+        }
+    }
+}
+
+impl fmt::Display for DriveEvent {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            DriveEvent::Reasons(reasons) if reasons.is_disabled() => {
+                write!(f, "output {reasons}; sending zeros")
+            }
+            DriveEvent::Reasons(_) => f.write_str("output enabled"),
+            DriveEvent::SendErrors { kind, count } => {
+                write!(f, "{count} frame(s) failed to send so far: {kind}")
+            }
+        }
+    }
+}
+
 /// Where a drive run's inputs come from and when it stops.
 pub struct DriveInputs<'a> {
     /// Lines from the reader.
@@ -173,12 +242,12 @@ pub struct DriveInputs<'a> {
 
 /// The send loop. Wakes twice per 1 / tx_hz (at least every 5 ms, so board frames are read
 /// promptly and a late round can be caught up) and lets the interface decide whether a round
-/// is due. Returns why it stopped, or the bad input's message.
+/// is due. Returns why it stopped, or the bad input.
 pub fn drive<B: CanBus>(
     iface: &mut T200Interface<B>,
     inputs: &DriveInputs<'_>,
     mut on_event: impl FnMut(DriveEvent),
-) -> Result<StopReason, String> {
+) -> Result<StopReason, BadInput> {
     let period = Duration::from_secs_f64(0.5 / iface.config().tx_hz).min(Duration::from_millis(5));
     let started = Instant::now();
     let deadline = inputs.duration.map(|d| started + d);
@@ -195,7 +264,7 @@ pub fn drive<B: CanBus>(
         while input_open {
             match inputs.rx.try_recv() {
                 Ok(DriveInput::Throttles(values)) => latest = values,
-                Ok(DriveInput::Bad(message)) => return Err(message),
+                Ok(DriveInput::Bad(bad)) => return Err(bad),
                 Ok(DriveInput::End) | Err(mpsc::TryRecvError::Disconnected) => {
                     input_open = false;
                     if deadline.is_none() {
@@ -462,10 +531,10 @@ mod tests {
             duration: Some(Duration::from_secs(1)),
             opened: Instant::now(),
         };
-        let mut events = 0;
-        let outcome = drive(&mut iface, &inputs, |_| events += 1);
+        let mut events = Vec::new();
+        let outcome = drive(&mut iface, &inputs, |event| events.push(event.to_string()));
         assert_eq!(outcome, Ok(StopReason::Duration));
-        assert_eq!(events, 1, "the initial reasons only");
+        assert_eq!(events, ["output enabled"], "the initial reasons only");
         let sent = bus.take_sent();
         let last_round = &sent[sent.len() - 8..];
         assert_eq!(decode_throttle(&last_round[0]).unwrap(), 0.5);
@@ -482,8 +551,9 @@ mod tests {
         drop(tx);
         assert!(matches!(rx.recv(), Ok(DriveInput::Throttles(_))));
         match rx.recv() {
-            Ok(DriveInput::Bad(message)) => {
-                assert_eq!(message, "stdin line 2: `x` is not a number");
+            Ok(DriveInput::Bad(bad)) => {
+                assert_eq!(bad.to_string(), "stdin line 2: `x` is not a number");
+                assert!(matches!(bad, BadInput::Line { line: 2, .. }), "{bad:?}");
             }
             other => panic!("{other:?}"),
         }

@@ -223,6 +223,20 @@ pub fn parse_exact(
     Ok(values)
 }
 
+/// One wrench line: six numbers `Fx Fy Fz Tx Ty Tz` (N, N m, body FLU) separated by commas
+/// and/or whitespace (`guppy alloc`'s stdin, `guppy bench alloc --input`).
+pub fn parse_wrench(text: &str, line: usize) -> Result<nalgebra::Vector6<f64>, LineError> {
+    parse_exact(text, line, 6, "Fx Fy Fz Tx Ty Tz")
+        .map(|v| nalgebra::Vector6::from_column_slice(&v))
+}
+
+/// Every wrench line of `reader` ([`parse_wrench`]), in order; the first bad line's error.
+pub fn read_wrenches(reader: impl BufRead) -> Result<Vec<nalgebra::Vector6<f64>>, LineError> {
+    Lines::new(reader)
+        .map(|item| item.and_then(|(line, text)| parse_wrench(&text, line)))
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -313,6 +327,18 @@ mod tests {
         let message = parse_numbers(&huge, 3).expect_err("huge").to_string();
         assert!(message.len() < 200, "{message}");
         assert!(message.contains("100000 characters"), "{message}");
+    }
+
+    #[test]
+    fn wrench_files_read_every_line_or_name_the_bad_one() {
+        let wrenches = read_wrenches(&b"# Fx Fy Fz Tx Ty Tz\n1 2 3 4 5 6\n\n0,0,-1,0,0,0.5\n"[..])
+            .expect("two wrenches");
+        assert_eq!(wrenches.len(), 2);
+        assert_eq!(wrenches[1][2], -1.0);
+        assert_eq!(wrenches[1][5], 0.5);
+        let error = read_wrenches(&b"1 2 3 4 5 6\n1 2 3\n"[..]).expect_err("short line");
+        assert_eq!(error.line(), 2);
+        assert!(error.to_string().contains("expected 6 numbers"), "{error}");
     }
 
     #[test]

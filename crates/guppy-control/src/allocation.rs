@@ -342,6 +342,30 @@ impl Allocator {
         )
     }
 
+    /// The allocator of `params` as the controller runs it: the motors of
+    /// `params.disabled_motors` held at 0 N (both bounds zero), the others taking over their
+    /// share (`guppy alloc` and `guppy bench` answer what the vehicle would do).
+    pub fn from_params_as_run(params: &ChassisControllerParams) -> Result<Self, AllocationError> {
+        let mut allocator = Self::from_params(params)?;
+        if params.disabled_motors.is_empty() {
+            return Ok(allocator);
+        }
+        let held = |bounds: &[f64]| -> Vec<f64> {
+            let kept = |(i, &b): (usize, &f64)| {
+                if params.disabled_motors.contains(&i) {
+                    0.0
+                } else {
+                    b
+                }
+            };
+            bounds.iter().enumerate().map(kept).collect()
+        };
+        let lower = held(params.motor_lower_bounds.as_slice());
+        let upper = held(params.motor_upper_bounds.as_slice());
+        allocator.set_bounds(&lower, &upper)?;
+        Ok(allocator)
+    }
+
     /// Number of motors N.
     pub fn motor_count(&self) -> usize {
         self.motor_count

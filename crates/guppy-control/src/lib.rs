@@ -11,7 +11,8 @@
 //! - [`analysis`]: what a parameter set allows (largest wrench per axis, conditioning of H,
 //!   regularisation bias, bounds beyond the T200 curve), as `guppy check` prints it.
 //! - [`rng`]: the project's one random number generator (SplitMix64, Box-Muller);
-//!   [`bench`]: the allocation benchmark's workloads.
+//!   [`bench`]: the allocation benchmark's workloads and the allocator and tick timing (the
+//!   one place that reads a clock; the controller does not use it).
 //! - [`thruster`]: the T200 thrust curve, Newtons <-> throttle.
 //! - [`controller`]: [`controller::ChassisController`], whose `tick` runs the control law:
 //!   velocity [`pid`], [`feedforward`] (drag, restoring forces), [`station_keeping`], then

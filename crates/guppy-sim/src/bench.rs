@@ -86,3 +86,40 @@ pub fn write_bench_row(out: &mut impl Write, name: &str, result: &SimBench) -> i
         result.us_per_step(),
     )
 }
+
+/// Why the benchmark table could not be made.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum BenchError {
+    /// A vehicle's simulation failed.
+    #[error("vehicle {vehicle}")]
+    Sim {
+        /// The vehicle's name (or model file).
+        vehicle: String,
+        /// Why.
+        #[source]
+        error: SimError,
+    },
+    /// The table could not be written.
+    #[error("writing the table")]
+    Write(#[from] io::Error),
+}
+
+/// The benchmark table: the header, then one row per named vehicle as it is measured
+/// ([`bench_simulator`] for `seconds` simulated seconds each).
+pub fn write_bench_table(
+    out: &mut impl Write,
+    vehicles: &[(String, SimConfig)],
+    seconds: f64,
+) -> Result<(), BenchError> {
+    write_bench_header(out)?;
+    for (name, config) in vehicles {
+        let result = bench_simulator(config, seconds).map_err(|error| BenchError::Sim {
+            vehicle: name.clone(),
+            error,
+        })?;
+        write_bench_row(out, name, &result)?;
+        out.flush()?;
+    }
+    Ok(())
+}

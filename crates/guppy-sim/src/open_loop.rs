@@ -53,6 +53,21 @@ pub struct OpenLoopSample {
     pub state: RigidBodyState,
 }
 
+/// An open-loop run of `config`'s vehicle at its physics rate: the force CSV read from `input`
+/// ([`read_force_csv`]), simulated ([`simulate_open_loop`]); the samples for
+/// [`write_open_loop_csv`].
+pub fn run_open_loop(
+    config: &crate::SimConfig,
+    input: impl BufRead,
+) -> Result<Vec<OpenLoopSample>, SimError> {
+    let schedule = read_force_csv(input, config.vehicle.motor_count())?;
+    simulate_open_loop(
+        &config.vehicle,
+        &schedule,
+        1.0 / f64::from(config.physics_rate_hz),
+    )
+}
+
 /// Parses an input CSV for a vehicle with `motor_count` motors. Errors carry the 1-based line
 /// number and the reason ([`SimError::OpenLoopInput`]).
 pub fn parse_force_csv(text: &str, motor_count: usize) -> Result<ForceSchedule, SimError> {

@@ -9,6 +9,8 @@
 //! buoyancy's height [+-2 cm] and a constant current of random horizontal direction
 //! [0-0.2 m/s]. Scale factors are drawn log-uniformly (x0.5 as likely as x2), the rest uniformly.
 
+mod summary;
+
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -18,6 +20,8 @@ use nalgebra::Vector3;
 use crate::rng::SplitMix64;
 use crate::scenario::{self, LoopSettings, Metric, ScenarioKind, ScenarioResult, Threshold};
 use crate::{SimConfig, SimError};
+
+pub use summary::{REPORTED_MODELS, print_summary, rerun_worst, summary_json, write_worst};
 
 /// A closed range `[low, high]`.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -1,8 +1,7 @@
 //! `guppy alloc`: allocate wrenches read from stdin, in order, as a control loop would.
 
-use guppy_config::lines::{LineError, Lines, parse_exact};
+use guppy_config::lines::{LineError, Lines, parse_wrench};
 use guppy_control::allocation::{Allocation, AllocationStatus, Allocator};
-use nalgebra::Vector6;
 use serde::Serialize;
 use std::io::{BufRead, Write};
 
@@ -60,12 +59,6 @@ fn write_line(out: &mut impl Write, result: &Allocation, format: Format) -> std:
             out.write_all(b"\n")
         }
     }
-}
-
-/// One wrench line (see [`guppy_config::lines`]): six numbers `Fx Fy Fz Tx Ty Tz` (N, N m,
-/// body FLU) separated by commas and/or whitespace.
-pub fn parse_wrench(text: &str, line: usize) -> Result<Vector6<f64>, LineError> {
-    parse_exact(text, line, 6, "Fx Fy Fz Tx Ty Tz").map(|v| Vector6::from_column_slice(&v))
 }
 
 /// A line error as the binary reports it: a read failure is exit 1, anything else the

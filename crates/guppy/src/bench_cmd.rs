@@ -11,8 +11,9 @@ use guppy_control::controller::ChassisController;
 use guppy_control::params::ChassisControllerParams;
 
 use crate::vehicles::{self, Vehicle};
-use crate::{InputError, allocator_for, bench};
+use crate::{InputError, allocator_for};
 use guppy_control::bench::workload::{self, Workload};
+use guppy_control::bench::{ticks, timing};
 
 /// `--workload NAME`.
 fn parse_workload(name: &str) -> Result<Workload, String> {
@@ -122,24 +123,11 @@ pub fn run(what: BenchCommand) -> anyhow::Result<()> {
             passes,
             json,
         } => {
-            let mut rows = Vec::new();
-            for (name, allocator) in bench_vehicles(params, vehicle, true)? {
-                if let Some(path) = &input {
-                    let wrenches = read_wrench_file(path)?;
-                    rows.push(bench::BenchRow {
-                        vehicle: name,
-                        workload: path.display().to_string(),
-                        timing: bench::time_allocator(&allocator, &wrenches, passes),
-                    });
-                } else {
-                    let workloads = workload.map_or(Workload::ALL.to_vec(), |w| vec![w]);
-                    rows.extend(bench::workload_rows(&name, &allocator, &workloads, passes));
-                }
-            }
+            let rows = alloc_rows(params, vehicle, input, workload, passes)?;
             if json {
                 json_lines(&rows)
             } else {
-                bench::print_table(&mut std::io::stdout().lock(), &rows)
+                timing::print_table(&mut std::io::stdout().lock(), &rows)
                     .map_err(crate::output::write_error)
             }
         }
@@ -155,6 +143,30 @@ pub fn run(what: BenchCommand) -> anyhow::Result<()> {
             workload,
         } => write_workload(params, vehicle, workload),
     }
+}
+
+/// `guppy bench alloc`'s rows: each vehicle on the file's wrenches or the built-in workloads.
+fn alloc_rows(
+    params: Option<PathBuf>,
+    vehicle: Option<Vehicle>,
+    input: Option<PathBuf>,
+    workload: Option<Workload>,
+    passes: usize,
+) -> anyhow::Result<Vec<timing::BenchRow>> {
+    let mut rows = Vec::new();
+    for (name, allocator) in bench_vehicles(params, vehicle, true)? {
+        if let Some(path) = &input {
+            rows.push(timing::BenchRow {
+                vehicle: name,
+                workload: path.display().to_string(),
+                timing: timing::time_allocator(&allocator, &read_wrench_file(path)?, passes),
+            });
+        } else {
+            let workloads = workload.map_or(Workload::ALL.to_vec(), |w| vec![w]);
+            rows.extend(timing::workload_rows(&name, &allocator, &workloads, passes));
+        }
+    }
+    Ok(rows)
 }
 
 fn json_lines<T: serde::Serialize>(rows: &[T]) -> anyhow::Result<()> {
@@ -176,36 +188,17 @@ fn tick(
     if !(seconds > 0.0 && seconds <= 3600.0) {
         return Err(InputError(format!("--seconds {seconds} must be in (0, 3600]")).into());
     }
-    let inputs = bench::tick_inputs(seconds);
+    let inputs = ticks::tick_inputs(seconds);
     let mut rows = Vec::new();
     for (name, params) in bench_params(params, vehicle)? {
         let mut controller = ChassisController::new(&params).with_context(|| name.clone())?;
-        rows.push(bench::time_ticks(&name, &mut controller, &inputs));
+        rows.push(ticks::time_ticks(&name, &mut controller, &inputs));
     }
     if json {
         return json_lines(&rows);
     }
-    let mut out = std::io::stdout().lock();
-    writeln!(
-        out,
-        "{:<16} {:>8} {:>10} {:>10} {:>10} {:>10} {:>7}",
-        "vehicle", "ticks", "mean ns", "median ns", "p99 ns", "max ns", "sat %"
-    )?;
-    for r in &rows {
-        writeln!(
-            out,
-            "{:<16} {:>8} {:>10.1} {:>10.1} {:>10.1} {:>10.1} {:>7.1}",
-            r.vehicle,
-            r.ticks,
-            r.mean_ns,
-            r.median_ns,
-            r.p99_ns,
-            r.max_ns,
-            r.saturated_fraction * 100.0
-        )?;
-    }
-    out.flush()?;
-    Ok(())
+    ticks::print_tick_table(&mut std::io::stdout().lock(), &rows)
+        .map_err(crate::output::write_error)
 }
 
 /// `guppy bench workload`: the workload's wrenches as CSV lines on stdout.
@@ -218,31 +211,16 @@ fn write_workload(
         .into_iter()
         .next()
         .context("no vehicle")?;
+    let wrenches = workload::generate(workload, &allocator);
     let mut out = std::io::BufWriter::new(std::io::stdout().lock());
-    writeln!(
-        out,
-        "# {} workload: Fx,Fy,Fz,Tx,Ty,Tz (N, N m, body FLU)",
-        workload.name()
-    )?;
-    for w in workload::generate(workload, &allocator) {
-        writeln!(
-            out,
-            "{:.17e},{:.17e},{:.17e},{:.17e},{:.17e},{:.17e}",
-            w[0], w[1], w[2], w[3], w[4], w[5]
-        )?;
-    }
-    out.flush()?;
-    Ok(())
+    workload::write_csv(&mut out, workload, &wrenches).map_err(crate::output::write_error)
 }
 
 fn read_wrench_file(path: &std::path::Path) -> anyhow::Result<Vec<nalgebra::Vector6<f64>>> {
     let file = std::fs::File::open(path)
         .map_err(|e| InputError(format!("cannot read {}: {e}", path.display())))?;
-    let mut wrenches = Vec::new();
-    for item in guppy_config::lines::Lines::new(std::io::BufReader::new(file)) {
-        let wrench = item.and_then(|(line, text)| crate::alloc_cmd::parse_wrench(&text, line));
-        wrenches.push(wrench.with_context(|| path.display().to_string())?);
-    }
+    let wrenches = guppy_config::lines::read_wrenches(std::io::BufReader::new(file))
+        .with_context(|| path.display().to_string())?;
     if wrenches.is_empty() {
         return Err(InputError(format!("{} holds no wrenches", path.display())).into());
     }

@@ -4,7 +4,6 @@
 //! 1 for any other failure.
 
 mod alloc_cmd;
-mod bench;
 mod bench_cmd;
 mod check;
 mod flags;
@@ -12,6 +11,7 @@ mod node_cmd;
 mod output;
 mod replay_cmd;
 mod robust_cmd;
+mod scenarios_cmd;
 mod sim_cmd;
 mod sim_node_cmd;
 mod t200_cmd;
@@ -161,30 +161,11 @@ fn is_broken_pipe(error: &anyhow::Error) -> bool {
     })
 }
 
-/// The allocator of `params` as the controller runs it: disabled motors held at 0 N (both
-/// bounds zero), the others taking over their share.
+/// The allocator of `params` as the controller runs it (disabled motors held at 0 N).
 pub(crate) fn allocator_for(
     params: &guppy_control::params::ChassisControllerParams,
 ) -> anyhow::Result<Allocator> {
-    let mut allocator = Allocator::from_params(params).context("allocation problem")?;
-    if !params.disabled_motors.is_empty() {
-        let held = |bounds: &[f64]| -> Vec<f64> {
-            let kept = |(i, &b): (usize, &f64)| {
-                if params.disabled_motors.contains(&i) {
-                    0.0
-                } else {
-                    b
-                }
-            };
-            bounds.iter().enumerate().map(kept).collect()
-        };
-        let lower = held(params.motor_lower_bounds.as_slice());
-        let upper = held(params.motor_upper_bounds.as_slice());
-        allocator
-            .set_bounds(&lower, &upper)
-            .context("allocation problem")?;
-    }
-    Ok(allocator)
+    Allocator::from_params_as_run(params).context("allocation problem")
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {

@@ -6,18 +6,14 @@ use std::io::Write;
 use std::path::Path;
 
 use anyhow::Context;
-use guppy_sim::robust::{ModelOutcome, RobustReport, RobustRun, Spread};
-use serde_json::{Value, json};
+use guppy_sim::robust::{self, RobustRun, Spread};
 
-use crate::sim_cmd::Setup;
-
-/// Models whose runs are written to the report.
-const REPORTED_MODELS: usize = 3;
+use crate::scenarios_cmd::Setup;
 
 /// Runs the set, prints the summary (or JSON), writes the worst models' reports.
 pub fn run(setup: &Setup, models: u64, report: &Path, as_json: bool) -> anyhow::Result<()> {
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let robust = RobustRun {
+    let run = RobustRun {
         params: &setup.params,
         nominal: &setup.sim_config,
         settings: &setup.settings,
@@ -33,15 +29,17 @@ pub fn run(setup: &Setup, models: u64, report: &Path, as_json: bool) -> anyhow::
             setup.vehicle_name
         );
     }
-    let result = robust.run(models).context("robustness run")?;
-    let json = summary_json(&result, &setup.vehicle_name);
-    write_worst(&robust, &result, report)?;
+    let result = run.run(models).context("robustness run")?;
+    let worst = robust::rerun_worst(&run, &result).context("re-running the worst models")?;
+    robust::write_worst(report, &worst, &result, run.seed)
+        .with_context(|| format!("writing the report to {}", report.display()))?;
     let mut out = std::io::stdout().lock();
     if as_json {
+        let json = robust::summary_json(&result, &setup.vehicle_name);
         serde_json::to_writer_pretty(&mut out, &json)?;
         writeln!(out)?;
     } else {
-        print_summary(&mut out, &result)?;
+        robust::print_summary(&mut out, &result)?;
         writeln!(out, "worst models' reports: {}", report.display())?;
     }
     if result.pass_fraction() < 1.0 {
@@ -51,110 +49,5 @@ pub fn run(setup: &Setup, models: u64, report: &Path, as_json: bool) -> anyhow::
             result.models.len()
         );
     }
-    Ok(())
-}
-
-fn perturbation_json(model: &ModelOutcome) -> Value {
-    let p = &model.perturbation;
-    json!({
-        "index": model.index,
-        "failed_metrics": model.failures(),
-        "mass_scale": p.mass_scale,
-        "added_mass_scale": p.added_mass_scale,
-        "inertia_scale": p.inertia_scale,
-        "damping_scale": p.damping_scale,
-        "thruster_lag_s": p.thruster_lag_s,
-        "odometry_latency_s": p.odometry_latency_s,
-        "cob_height_offset_m": p.cob_height_offset_m,
-        "current_world_m_s": [p.current_world_m_s.x, p.current_world_m_s.y],
-    })
-}
-
-fn summary_json(result: &RobustReport, vehicle: &str) -> Value {
-    let metrics: Vec<Value> = result
-        .metrics
-        .iter()
-        .map(|m| {
-            json!({
-                "scenario": m.scenario.name(),
-                "metric": m.metric,
-                "threshold": m.threshold.to_string(),
-                "worst": m.worst,
-                "pass_fraction": m.pass_fraction,
-            })
-        })
-        .collect();
-    let worst: Vec<Value> = result
-        .worst_models(REPORTED_MODELS)
-        .into_iter()
-        .map(perturbation_json)
-        .collect();
-    json!({
-        "vehicle": vehicle,
-        "models": result.models.len(),
-        "pass_fraction": result.pass_fraction(),
-        "metrics": metrics,
-        "worst_models": worst,
-    })
-}
-
-fn print_summary(out: &mut impl Write, result: &RobustReport) -> std::io::Result<()> {
-    writeln!(
-        out,
-        "{:<13} {:<36} {:>16} {:>10} {:>7}",
-        "scenario", "metric", "threshold", "worst", "pass %"
-    )?;
-    for m in &result.metrics {
-        writeln!(
-            out,
-            "{:<13} {:<36} {:>16} {:>10.4} {:>7.1}",
-            m.scenario.name(),
-            m.metric,
-            m.threshold.to_string(),
-            m.worst,
-            m.pass_fraction * 100.0
-        )?;
-    }
-    for model in result.worst_models(REPORTED_MODELS) {
-        let p = &model.perturbation;
-        writeln!(
-            out,
-            "model {:>3}: {} failed; mass x{:.2}, added mass x{:.2}, inertia x{:.2}, \
-             damping x{:.2}, lag {:.3} s, latency {:.3} s, CoB {:+.3} m, current {:.2} m/s",
-            model.index,
-            model.failures(),
-            p.mass_scale,
-            p.added_mass_scale,
-            p.inertia_scale,
-            p.damping_scale,
-            p.thruster_lag_s,
-            p.odometry_latency_s,
-            p.cob_height_offset_m,
-            p.current_world_m_s.norm()
-        )?;
-    }
-    writeln!(
-        out,
-        "{:.1} % of {} models pass every scenario",
-        result.pass_fraction() * 100.0,
-        result.models.len()
-    )
-}
-
-/// Re-runs the worst models with their traces and writes each as the usual report.
-fn write_worst(robust: &RobustRun, result: &RobustReport, report: &Path) -> anyhow::Result<()> {
-    for model in result.worst_models(REPORTED_MODELS) {
-        let outcome = robust.run_model(model.index)?;
-        let dir = report.join(format!("model-{}", model.index));
-        let json = guppy_sim::report::metrics_json(&outcome.results);
-        guppy_sim::report::write_report(&dir, &outcome.results, &json, robust.seed)
-            .with_context(|| format!("writing {}", dir.display()))?;
-    }
-    std::fs::create_dir_all(report)?;
-    std::fs::write(
-        report.join("robust.json"),
-        serde_json::to_string_pretty(&summary_json(result, "")).context("robust.json")?,
-    )
-    .with_context(|| format!("writing {}", report.join("robust.json").display()))?;
     Ok(())
 }

@@ -4,9 +4,8 @@
 //! zeros and exit status 2; SIGINT or SIGTERM stop it with zeros (exit 0). The counters go to
 //! stderr at the end.
 
-use crate::InputError;
 use anyhow::Context;
-use guppy_can::drive::{DriveEvent, DriveInputs, DriveSummary, StopReason, drive, read_lines};
+use guppy_can::drive::{DriveEvent, DriveInputs, DriveSummary, StopReason, drive, spawn_reader};
 use guppy_can::{
     BusVerdict, EstopPolarity, MonoTime, StandardId, T200Config, T200Interface,
     default_throttle_ids, parse_standard_id,
@@ -14,7 +13,6 @@ use guppy_can::{
 use guppy_control::VehicleState;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
-use std::sync::mpsc;
 use std::time::Instant;
 
 /// Arguments of `guppy t200`.
@@ -126,14 +124,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if load.verdict() == BusVerdict::Warn {
         tracing::warn!("CAN bus budget above 50 %: {load}");
     }
-    let stop = Arc::new(AtomicBool::new(false));
-    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        // A second signal while stopping ends the process at once.
-        signal_hook::flag::register_conditional_shutdown(signal, 130, Arc::clone(&stop))
-            .context("installing the signal handler")?;
-        signal_hook::flag::register(signal, Arc::clone(&stop))
-            .context("installing the signal handler")?;
-    }
+    let stop = stop_twice_exits()?;
     let motors = config.ids.len();
     let ids: Vec<String> = config
         .ids
@@ -145,21 +136,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(state) = args.board_state {
         iface.set_board_state(state);
     }
+    let (iface_name, hz) = (&args.iface, args.tx_hz);
     tracing::info!(
-        "t200: {motors} motors on {} (ids {}), {} Hz; bus budget {load}",
-        args.iface,
-        ids.join(","),
-        args.tx_hz
+        "t200: {motors} motors on {iface_name} (ids {}), {hz} Hz; bus budget {load}",
+        ids.join(",")
     );
-    let (tx, rx) = mpsc::channel();
-    std::thread::Builder::new()
-        .name("t200-stdin".into())
-        .spawn(move || {
-            // The shared line reader: 1 MiB per line at most, invalid UTF-8 named by its line.
-            let lines = guppy_config::lines::Lines::new(std::io::stdin().lock());
-            read_lines(lines, motors, &tx);
-        })
-        .context("starting the stdin reader")?;
+    // The shared line reader: 1 MiB per line at most, invalid UTF-8 named by its line.
+    let open_stdin = || guppy_config::lines::Lines::new(std::io::stdin().lock());
+    let rx = spawn_reader(open_stdin, motors).context("starting the stdin reader")?;
     let started = Instant::now();
     let inputs = DriveInputs {
         rx: &rx,
@@ -170,27 +154,35 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let outcome = drive(&mut iface, &inputs, log_event);
     let elapsed = started.elapsed();
     iface.shutdown();
-    let stop = outcome.as_ref().map_or(StopReason::BadInput, |stop| *stop);
-    let summary = DriveSummary::new(&args.iface, stop, elapsed, &iface);
+    let stopped = outcome.as_ref().map_or(StopReason::BadInput, |stop| *stop);
+    let summary = DriveSummary::new(iface_name, stopped, elapsed, &iface);
     eprintln!("{summary}");
     if args.stats_json {
         eprintln!("{}", serde_json::to_string(&summary)?);
     }
     drop(iface);
-    outcome
-        .map(|_| ())
-        .map_err(|message| InputError(message).into())
+    // A bad line is guppy_can's BadInput: the input's fault, exit status 2.
+    outcome.map(|_| ()).map_err(anyhow::Error::new)
+}
+
+/// A stop flag set by SIGINT or SIGTERM; a second signal while stopping ends the process at
+/// once (exit status 130).
+fn stop_twice_exits() -> anyhow::Result<Arc<AtomicBool>> {
+    let stop = Arc::new(AtomicBool::new(false));
+    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register_conditional_shutdown(signal, 130, Arc::clone(&stop))
+            .context("installing the signal handler")?;
+        signal_hook::flag::register(signal, Arc::clone(&stop))
+            .context("installing the signal handler")?;
+    }
+    Ok(stop)
 }
 
 fn log_event(event: DriveEvent) {
-    match event {
-        DriveEvent::Reasons(reasons) if reasons.is_disabled() => {
-            tracing::warn!("t200: output {reasons}; sending zeros");
-        }
-        DriveEvent::Reasons(_) => tracing::info!("t200: output enabled"),
-        DriveEvent::SendErrors { kind, count } => {
-            tracing::warn!("t200: {count} frame(s) failed to send so far: {kind}");
-        }
+    if event.is_warning() {
+        tracing::warn!("t200: {event}");
+    } else {
+        tracing::info!("t200: {event}");
     }
 }
 

@@ -151,6 +151,29 @@ fn scale_for_saturation(shape: &[Vector6<f64>], allocator: &Allocator, target: f
     hi
 }
 
+/// Writes `wrenches` of `workload` to `out` as CSV: a `#` header line naming the columns, then
+/// one `Fx,Fy,Fz,Tx,Ty,Tz` line per wrench (N, N m, body FLU) with 17 significant digits, so
+/// that `guppy bench alloc --input` reads back the same values.
+pub fn write_csv(
+    out: &mut dyn std::io::Write,
+    workload: Workload,
+    wrenches: &[Vector6<f64>],
+) -> std::io::Result<()> {
+    writeln!(
+        out,
+        "# {} workload: Fx,Fy,Fz,Tx,Ty,Tz (N, N m, body FLU)",
+        workload.name()
+    )?;
+    for w in wrenches {
+        writeln!(
+            out,
+            "{:.17e},{:.17e},{:.17e},{:.17e},{:.17e},{:.17e}",
+            w[0], w[1], w[2], w[3], w[4], w[5]
+        )?;
+    }
+    out.flush()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,18 +1,20 @@
-//! `guppy bench`: timing of the allocator on the benchmark workloads.
+//! Timing of the allocator on the benchmark workloads (`guppy bench alloc`).
 //!
 //! Each solve is timed on its own with the monotonic clock; the clock's own cost (the median of
 //! back-to-back readings, measured first) is subtracted. The workload is solved `passes` times
 //! in order, warm starts carrying over as in a control loop.
 
-use guppy_control::allocation::Allocator;
-use guppy_control::bench::workload::{self, Workload};
-use nalgebra::Vector6;
-use serde::Serialize;
 use std::hint::black_box;
 use std::time::Instant;
 
+use nalgebra::Vector6;
+
+use super::workload::{self, Workload};
+use crate::allocation::Allocator;
+
 /// Timing of one allocator on one sequence of wrenches.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct AllocTiming {
     /// Solves timed.
     pub solves: usize,
@@ -34,7 +36,9 @@ pub struct AllocTiming {
     pub max_iterations: u32,
 }
 
-fn clock_overhead_ns() -> f64 {
+/// The cost of one back-to-back pair of monotonic clock readings (ns): their median over
+/// 200 000 pairs.
+pub(crate) fn clock_overhead_ns() -> f64 {
     let mut samples: Vec<u64> = (0..200_000)
         .map(|_| {
             let start = Instant::now();
@@ -46,7 +50,8 @@ fn clock_overhead_ns() -> f64 {
     samples[samples.len() / 2] as f64
 }
 
-fn percentile(sorted: &[f64], fraction: f64) -> f64 {
+/// The value at `fraction` (0..=1) of `sorted` (ascending, not empty), nearest rank.
+pub(crate) fn percentile(sorted: &[f64], fraction: f64) -> f64 {
     let index = ((sorted.len() as f64 - 1.0) * fraction).round() as usize;
     sorted[index.min(sorted.len() - 1)]
 }
@@ -96,14 +101,15 @@ pub fn time_allocator(
 }
 
 /// One row of the benchmark table.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct BenchRow {
     /// Vehicle or params file.
     pub vehicle: String,
     /// Workload name or input file.
     pub workload: String,
     /// Its timing.
-    #[serde(flatten)]
+    #[cfg_attr(feature = "serde", serde(flatten))]
     pub timing: AllocTiming,
 }
 
@@ -166,95 +172,4 @@ pub fn print_table(out: &mut dyn std::io::Write, rows: &[BenchRow]) -> std::io::
         )?;
     }
     out.flush()
-}
-
-/// Timing of whole controller ticks.
-#[derive(Debug, Clone, Serialize)]
-pub struct TickTiming {
-    /// Vehicle.
-    pub vehicle: String,
-    /// Ticks timed.
-    pub ticks: usize,
-    /// Mean (ns).
-    pub mean_ns: f64,
-    /// Median (ns).
-    pub median_ns: f64,
-    /// 99th percentile (ns).
-    pub p99_ns: f64,
-    /// Slowest tick (ns).
-    pub max_ns: f64,
-    /// Fraction of ticks whose allocation saturated.
-    pub saturated_fraction: f64,
-}
-
-/// A deterministic 1 kHz input sequence of `seconds`: surge, heave and yaw commands switching
-/// on and off (so axes track, settle and hold), a wandering pose and twist, and hold commands
-/// every 5 s.
-pub fn tick_inputs(seconds: f64) -> Vec<guppy_control::controller::Inputs> {
-    use guppy_control::controller::{Inputs, Odometry};
-    use guppy_control::station_keeping::{HoldCommand, HoldType, Pose};
-    use nalgebra::{UnitQuaternion, Vector3};
-    let ticks = (seconds * 1000.0) as usize;
-    (0..ticks)
-        .map(|k| {
-            let t = k as f64 * 0.001;
-            let on = |period: f64| if (t / period).fract() < 0.5 { 1.0 } else { 0.0 };
-            let command = Vector6::new(0.4 * on(6.0), 0.0, -0.2 * on(9.0), 0.0, 0.0, 0.3 * on(4.0));
-            let wobble = (t * 1.3).sin();
-            let hold_command = (k % 5000 == 2500).then(|| HoldCommand {
-                kind: HoldType::Relative,
-                pose: Pose {
-                    position: Vector3::new(0.5, 0.0, 0.0),
-                    orientation: UnitQuaternion::identity(),
-                },
-            });
-            Inputs {
-                command,
-                odometry: Odometry {
-                    position: Vector3::new(0.2 * t.sin(), 0.05 * wobble, -1.0 + 0.02 * wobble),
-                    orientation: *UnitQuaternion::from_euler_angles(0.05 * wobble, 0.02, 0.3 * t)
-                        .quaternion(),
-                    twist: command * 0.8 + Vector6::repeat(0.01 * wobble),
-                },
-                enabled: true,
-                hold_command,
-            }
-        })
-        .collect()
-}
-
-/// Times `controller.tick` over `inputs` at dt 1 ms.
-pub fn time_ticks(
-    vehicle: &str,
-    controller: &mut guppy_control::controller::ChassisController,
-    inputs: &[guppy_control::controller::Inputs],
-) -> TickTiming {
-    let overhead = clock_overhead_ns();
-    // One untimed pass on a copy first: caches, branch predictors and the CPU clock settle.
-    let mut warm_up = controller.clone();
-    for inputs in inputs {
-        black_box(warm_up.tick(black_box(inputs), 0.001));
-    }
-    let mut samples = Vec::with_capacity(inputs.len());
-    let mut saturated = 0usize;
-    for inputs in inputs {
-        let start = Instant::now();
-        let out = controller.tick(black_box(inputs), 0.001);
-        let end = Instant::now();
-        let out = black_box(out);
-        saturated += usize::from(out.allocation.any_saturated());
-        samples.push(((end - start).as_nanos() as f64 - overhead).max(0.0));
-    }
-    let ticks = samples.len().max(1);
-    let mean_ns = samples.iter().sum::<f64>() / ticks as f64;
-    samples.sort_by(f64::total_cmp);
-    TickTiming {
-        vehicle: vehicle.to_string(),
-        ticks: samples.len(),
-        mean_ns,
-        median_ns: percentile(&samples, 0.5),
-        p99_ns: percentile(&samples, 0.99),
-        max_ns: samples.last().copied().unwrap_or(0.0),
-        saturated_fraction: saturated as f64 / ticks as f64,
-    }
 }
