@@ -212,3 +212,43 @@ fn cdr_messages() {
         !odometries.is_empty()
     });
 }
+
+const REPLAY_SEEDS: [&str; 3] = [
+    r#"{"t": 0.0, "cmd_vel": [0.2,0,0,0,0,0.1], "position": [0,0,-1], "orientation": [0,0,0,1], "twist": [0,0,0,0,0,0]}"#,
+    r#"{"t": 0.001, "cmd_vel": [0,0,0,0,0,0], "position": [1,2,-3], "orientation": [0,0,0.7071,0.7071], "twist": [0.1,0,0,0,0,0], "enabled": true, "hold": {"type": 1, "position": [1,2,-3]}}"#,
+    r#"{"t": 0.002, "cmd_vel": [0,0,0,0,0,0], "position": [0,0,0], "orientation": [0,0,0,1], "twist": [0,0,0,0,0,0], "enabled": false}"#,
+];
+
+/// `guppy replay` input lines (JSON) through the controller: whatever the input, no panic, and
+/// every thrust written is a finite number (serde_json writes NaN as `null`).
+#[test]
+fn replay_lines() {
+    use guppy_control::controller::ChassisController;
+    let params = parse_params_str(PARAMS_FILES[0], DEFAULT_NODE_NAME, "guppy.yaml")
+        .expect("guppy.yaml loads")
+        .params;
+    let template = ChassisController::new(&params).expect("controller");
+    let seeds: Vec<Vec<u8>> = vec![
+        REPLAY_SEEDS.join("\n").into_bytes(),
+        REPLAY_SEEDS[0].as_bytes().to_vec(),
+        format!("# comment\n\n{}\n{}\n", REPLAY_SEEDS[1], REPLAY_SEEDS[2]).into_bytes(),
+    ];
+    fuzz("replay_lines", &seeds, |bytes| {
+        let mut controller = template.clone();
+        let mut out = Vec::new();
+        let result = guppy_config::replay::replay(&mut controller, bytes, &mut out);
+        let mut ticks = 0;
+        for line in String::from_utf8(out).expect("UTF-8 output").lines() {
+            let value: serde_json::Value = serde_json::from_str(line).expect("JSON output");
+            let thrust = value["thrust"].as_array().expect("thrust array");
+            assert!(
+                thrust
+                    .iter()
+                    .all(|t| t.as_f64().is_some_and(f64::is_finite)),
+                "non-finite thrust in {line}"
+            );
+            ticks += 1;
+        }
+        result.is_ok() && ticks > 0
+    });
+}

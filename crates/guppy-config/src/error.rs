@@ -4,6 +4,7 @@ use std::io;
 use std::path::PathBuf;
 
 use crate::ParamReadError;
+use crate::param_map::ParamReadErrorKind;
 
 /// A params file that cannot be used. Every message starts with the file (or source) name.
 ///
@@ -203,4 +204,51 @@ pub enum ConfigError {
         /// Which parameter broke which rule.
         error: ParamReadError,
     },
+}
+
+/// What kind of [`ConfigError`]: what callers branch on (every kind is the input's fault).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum ConfigErrorKind {
+    /// The file could not be read.
+    Read,
+    /// The text is refused before parsing: too large, not UTF-8, a control character.
+    Text,
+    /// The YAML is refused: syntax, aliases, nesting, documents, maps, keys, values.
+    Yaml,
+    /// No (or no single) entry for the node, or no `ros__parameters` under it.
+    Node,
+    /// The parameters were read but are not valid.
+    Params(ParamReadErrorKind),
+}
+
+impl ConfigErrorKind {
+    /// Whether the caller's input is at fault: always (a path, a file's content).
+    pub fn is_input(self) -> bool {
+        true
+    }
+}
+
+impl ConfigError {
+    /// Its kind.
+    pub fn kind(&self) -> ConfigErrorKind {
+        match self {
+            Self::Read { .. } => ConfigErrorKind::Read,
+            Self::TooLarge { .. } | Self::InvalidUtf8 { .. } | Self::ControlCharacter { .. } => {
+                ConfigErrorKind::Text
+            }
+            Self::AliasExpansion { .. }
+            | Self::TooDeep { .. }
+            | Self::Syntax { .. }
+            | Self::MultipleDocuments { .. }
+            | Self::NotAMap { .. }
+            | Self::InvalidKey { .. }
+            | Self::UnsupportedValue { .. }
+            | Self::DuplicateParameter { .. } => ConfigErrorKind::Yaml,
+            Self::NodeNotFound { .. }
+            | Self::AmbiguousNode { .. }
+            | Self::MissingRosParameters { .. } => ConfigErrorKind::Node,
+            Self::Params { error, .. } => ConfigErrorKind::Params(error.kind()),
+        }
+    }
 }

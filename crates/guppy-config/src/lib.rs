@@ -33,6 +33,9 @@
 //!
 //! The built-in vehicles' files are embedded here, in one registry: [`Vehicle`].
 //!
+//! The line-oriented inputs are here too: [`lines`] (the one line reader and number parser)
+//! and [`replay`] (`guppy replay`'s JSON lines in and out).
+//!
 //! No logging: warnings come back in [`LoadedParams::warnings`] for the caller to report.
 
 mod convert;
@@ -41,6 +44,7 @@ mod guard;
 pub mod lines;
 mod node;
 pub mod param_map;
+pub mod replay;
 pub mod vehicles;
 
 use std::path::Path;
@@ -48,11 +52,13 @@ use std::path::Path;
 use guppy_control::params::ChassisControllerParams;
 use yaml_rust2::{Yaml, YamlLoader};
 
-pub use error::ConfigError;
+pub use error::{ConfigError, ConfigErrorKind};
 pub use guard::{
     MAX_DEPTH, MAX_EXPANDED_NODES, MAX_FILE_BYTES, check_structure, check_text, read_yaml_file,
 };
-pub use param_map::{ParamMap, ParamMapExt, ParamReadError, ParamValue, ReadWarning, names};
+pub use param_map::{
+    ParamMap, ParamMapExt, ParamReadError, ParamReadErrorKind, ParamValue, ReadWarning, names,
+};
 pub use vehicles::Vehicle;
 
 pub use guppy_msgs::topics::DEFAULT_NODE_NAME;

@@ -67,7 +67,37 @@ impl LineError {
     }
 }
 
+/// What kind of [`LineError`]: what callers branch on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LineErrorKind {
+    /// Longer than [`MAX_LINE_BYTES`].
+    TooLong,
+    /// Not UTF-8.
+    InvalidUtf8,
+    /// Reading failed (the operating system's error, not the input's content).
+    Read,
+    /// The content is wrong.
+    Invalid,
+}
+
+impl LineErrorKind {
+    /// Whether the input itself is at fault: every kind but [`LineErrorKind::Read`].
+    pub fn is_input(self) -> bool {
+        self != Self::Read
+    }
+}
+
 impl LineError {
+    /// Its kind.
+    pub fn kind(&self) -> LineErrorKind {
+        match self {
+            Self::TooLong { .. } => LineErrorKind::TooLong,
+            Self::InvalidUtf8 { .. } => LineErrorKind::InvalidUtf8,
+            Self::Read { .. } => LineErrorKind::Read,
+            Self::Invalid { .. } => LineErrorKind::Invalid,
+        }
+    }
+
     /// What is wrong, without the line number (for errors that carry the line separately).
     pub fn reason(&self) -> String {
         match self {

@@ -24,7 +24,7 @@ use guppy_control::params::{
 };
 use nalgebra::{DVector, Matrix6, Matrix6xX, Vector3, Vector6};
 
-pub use error::{ParamReadError, ReadWarning};
+pub use error::{ParamReadError, ParamReadErrorKind, ReadWarning};
 pub use value::{ParamMap, ParamValue};
 
 /// Reading [`ChassisControllerParams`] from a ROS 2 parameter map and writing them back.

@@ -5,6 +5,12 @@
 //!   every tick runs the whole control law.
 //! - [`probe_latency`]: the DDS round trip of a running node: odometry in -> motor force out,
 //!   measured by a separate participant on the same host.
+//! - [`write_loop_header`], [`write_loop_row`], [`write_loop_footer`]: the loop benchmark's
+//!   table.
+
+mod loop_table;
+
+pub use loop_table::{write_loop_footer, write_loop_header, write_loop_row};
 
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};

@@ -49,16 +49,49 @@ pub enum NodeError {
     Thread(String),
 }
 
-impl NodeError {
-    /// Whether the user's input (arguments, files, environment) is at fault.
-    pub fn is_input_error(&self) -> bool {
+/// What kind of [`NodeError`]: what callers branch on (one kind per variant).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum NodeErrorKind {
+    /// A node parameter is invalid.
+    Parameter,
+    /// The params files could not be read or validated.
+    Config,
+    /// A ROS environment variable is invalid.
+    Environment,
+    /// The CAN interface could not be opened or configured.
+    Can,
+    /// DDS / ROS 2 set-up failed.
+    Ros,
+    /// The controller could not be built.
+    Controller,
+    /// A thread could not be started or ended abnormally.
+    Thread,
+}
+
+impl NodeErrorKind {
+    /// Whether the user's input (arguments, files, environment, the CAN interface named) is
+    /// at fault.
+    pub fn is_input(self) -> bool {
         matches!(
             self,
-            Self::Parameter { .. }
-                | Self::Config { .. }
-                | Self::Environment { .. }
-                | Self::Can { .. }
+            Self::Parameter | Self::Config | Self::Environment | Self::Can
         )
+    }
+}
+
+impl NodeError {
+    /// Its kind.
+    pub fn kind(&self) -> NodeErrorKind {
+        match self {
+            Self::Parameter { .. } => NodeErrorKind::Parameter,
+            Self::Config { .. } => NodeErrorKind::Config,
+            Self::Environment { .. } => NodeErrorKind::Environment,
+            Self::Can { .. } => NodeErrorKind::Can,
+            Self::Ros(_) => NodeErrorKind::Ros,
+            Self::Controller(_) => NodeErrorKind::Controller,
+            Self::Thread(_) => NodeErrorKind::Thread,
+        }
     }
 }
 

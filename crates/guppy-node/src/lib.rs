@@ -39,4 +39,4 @@ pub mod state_topic;
 mod tasks;
 pub mod wake;
 
-pub use error::{NodeError, ros};
+pub use error::{NodeError, NodeErrorKind, ros};

@@ -39,12 +39,31 @@ pub enum SimNodeError {
     Node(#[from] NodeError),
 }
 
-impl SimNodeError {
+/// What kind of [`SimNodeError`]: the simulator's or the node's kind.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SimNodeErrorKind {
+    /// The simulation could not be built (its configuration is the input).
+    Sim(guppy_sim::SimErrorKind),
+    /// ROS 2 set-up or a name.
+    Node(guppy_node::NodeErrorKind),
+}
+
+impl SimNodeErrorKind {
     /// Whether the user's input (arguments, files, environment) is at fault.
-    pub fn is_input_error(&self) -> bool {
+    pub fn is_input(self) -> bool {
         match self {
-            Self::Sim(_) => true,
-            Self::Node(e) => e.is_input_error(),
+            Self::Sim(kind) => kind.is_input(),
+            Self::Node(kind) => kind.is_input(),
+        }
+    }
+}
+
+impl SimNodeError {
+    /// Its kind.
+    pub fn kind(&self) -> SimNodeErrorKind {
+        match self {
+            Self::Sim(e) => SimNodeErrorKind::Sim(e.kind()),
+            Self::Node(e) => SimNodeErrorKind::Node(e.kind()),
         }
     }
 }

@@ -103,10 +103,43 @@ pub enum SimError {
     },
 }
 
-impl SimError {
+/// What kind of [`SimError`]: what callers branch on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum SimErrorKind {
+    /// The simulated-vehicle file could not be read or parsed.
+    Config(guppy_config::ConfigErrorKind),
+    /// A parameter is missing, of the wrong type or breaks a rule (the thruster curve's
+    /// supply voltage included).
+    Parameter,
+    /// A run-time input (a motor count or index, a non-finite value, an open-loop line).
+    Input,
+    /// The integration produced a non-finite state.
+    NonFiniteState,
+}
+
+impl SimErrorKind {
     /// Whether the caller's input (a file, a parameter, an input line or value) is at fault,
     /// rather than the simulation itself (a non-finite state).
-    pub fn is_input_error(&self) -> bool {
-        !matches!(self, Self::NonFiniteState { .. })
+    pub fn is_input(self) -> bool {
+        self != Self::NonFiniteState
+    }
+}
+
+impl SimError {
+    /// Its kind.
+    pub fn kind(&self) -> SimErrorKind {
+        match self {
+            Self::Config(e) => SimErrorKind::Config(e.kind()),
+            Self::MissingParameter { .. }
+            | Self::ParameterType { .. }
+            | Self::InvalidParameter { .. }
+            | Self::Thruster(_) => SimErrorKind::Parameter,
+            Self::MotorCount { .. }
+            | Self::NoSuchMotor { .. }
+            | Self::NonFiniteInput { .. }
+            | Self::OpenLoopInput { .. } => SimErrorKind::Input,
+            Self::NonFiniteState { .. } => SimErrorKind::NonFiniteState,
+        }
     }
 }

@@ -88,7 +88,7 @@ pub mod vehicles;
 pub use config::{LoadedSimConfig, SIM_NODE_NAME, SimWarning, load_sim_file, parse_sim_str};
 pub use current::CurrentSettings;
 pub use dynamics::{Dynamics, RigidBodyState};
-pub use error::SimError;
+pub use error::{SimError, SimErrorKind};
 pub use model::VehicleModel;
 pub use odometry::{Odometry, OdometrySettings};
 pub use simulator::{SimConfig, SimSnapshot, SimState, Simulator, StepDiagnostics};

@@ -1,6 +1,6 @@
 //! `guppy alloc`: allocate wrenches read from stdin, in order, as a control loop would.
 
-use guppy_config::lines::{LineError, Lines, parse_wrench};
+use guppy_config::lines::{Lines, parse_wrench};
 use guppy_control::allocation::{Allocation, AllocationStatus, Allocator};
 use serde::Serialize;
 use std::io::{BufRead, Write};
@@ -61,15 +61,6 @@ fn write_line(out: &mut impl Write, result: &Allocation, format: Format) -> std:
     }
 }
 
-/// A line error as the binary reports it: a read failure is exit 1, anything else the
-/// input's fault (exit 2). `what` names the input (`stdin`).
-pub fn line_error(error: LineError, what: &str) -> anyhow::Error {
-    match error {
-        LineError::Read { .. } => anyhow::anyhow!("{what} {error}"),
-        _ => crate::InputError(format!("{what} {error}")).into(),
-    }
-}
-
 /// Runs the allocation loop: every earlier line's answer is written (and flushed) before a
 /// malformed line's error is returned.
 pub fn run(
@@ -83,7 +74,9 @@ pub fn run(
             Ok(wrench) => wrench,
             Err(error) => {
                 out.flush()?;
-                return Err(line_error(error, "stdin"));
+                // The LineError's kind decides the exit status (a read failure is not the
+                // input's fault).
+                return Err(anyhow::Error::new(error).context("stdin"));
             }
         };
         let result = allocator.solve(&wrench);

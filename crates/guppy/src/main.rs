@@ -21,7 +21,6 @@ use anyhow::Context;
 use clap::{Parser, Subcommand};
 use guppy_config::DEFAULT_NODE_NAME;
 use guppy_control::allocation::Allocator;
-use guppy_control::controller::ChassisController;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -118,29 +117,46 @@ fn main() -> ExitCode {
 }
 
 /// Whether this error (one cause of a chain) says the input is at fault (exit status 2): the
-/// binary's own [`InputError`], or a library error whose kind says so.
+/// binary's own [`InputError`], an error that is always the input's (invalid parameters for
+/// the controller or the allocator, a bad throttle line), or a library error whose kind says so.
 fn input_at_fault(cause: &(dyn std::error::Error + 'static)) -> bool {
     if cause.is::<InputError>()
-        || cause.is::<guppy_config::ConfigError>()
         || cause.is::<guppy_control::controller::ControllerError>()
         || cause.is::<guppy_control::allocation::AllocationError>()
+        || cause.is::<guppy_can::drive::BadInput>()
         || cause.is::<guppy_can::drive::ThrottleLineError>()
-        || cause.is::<guppy_config::lines::LineError>()
     {
         return true;
     }
-    if let Some(e) = cause.downcast_ref::<guppy_node::NodeError>() {
-        return e.is_input_error();
+    kind_is_input(cause).unwrap_or(false)
+}
+
+/// What the kind of a library error says about the input, if `error` is one that has a kind.
+fn kind_is_input(error: &(dyn std::error::Error + 'static)) -> Option<bool> {
+    use guppy_config::{ConfigError, ParamReadError, lines::LineError, replay::ReplayError};
+    if let Some(e) = error.downcast_ref::<ConfigError>() {
+        return Some(e.kind().is_input());
     }
-    if let Some(e) = cause.downcast_ref::<guppy_sim_node::SimNodeError>() {
-        return e.is_input_error();
+    if let Some(e) = error.downcast_ref::<ParamReadError>() {
+        return Some(e.kind().is_input());
     }
-    if let Some(e) = cause.downcast_ref::<guppy_sim::SimError>() {
-        return e.is_input_error();
+    if let Some(e) = error.downcast_ref::<LineError>() {
+        return Some(e.kind().is_input());
     }
-    cause
-        .downcast_ref::<guppy_can::CanError>()
-        .is_some_and(|e| e.kind() == guppy_can::ErrorKind::Config)
+    if let Some(e) = error.downcast_ref::<ReplayError>() {
+        return Some(e.kind().is_input());
+    }
+    if let Some(e) = error.downcast_ref::<guppy_node::NodeError>() {
+        return Some(e.kind().is_input());
+    }
+    if let Some(e) = error.downcast_ref::<guppy_sim_node::SimNodeError>() {
+        return Some(e.kind().is_input());
+    }
+    if let Some(e) = error.downcast_ref::<guppy_sim::SimError>() {
+        return Some(e.kind().is_input());
+    }
+    let can = error.downcast_ref::<guppy_can::CanError>()?;
+    Some(can.kind() == guppy_can::ErrorKind::Config)
 }
 
 /// A flag set by SIGINT or SIGTERM, for the commands that run until stopped.
@@ -182,14 +198,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let mut stdout = std::io::BufWriter::new(std::io::stdout().lock());
             alloc_cmd::run(&mut allocator, stdin, &mut stdout, format)
         }
-        Command::Replay { params, node_name } => {
-            let loaded = vehicles::load(&params, &node_name)?;
-            let mut controller = ChassisController::new(&loaded.params)
-                .with_context(|| params.display().to_string())?;
-            let stdin = std::io::stdin().lock();
-            let mut stdout = std::io::BufWriter::new(std::io::stdout().lock());
-            replay_cmd::run(&mut controller, stdin, &mut stdout)
-        }
+        Command::Replay { params, node_name } => replay_cmd::run(&params, &node_name),
         Command::Bench { what } => bench_cmd::run(what),
         Command::T200(args) => t200_cmd::run(args),
         Command::Sim(args) => sim_cmd::run(args),

@@ -6,7 +6,9 @@ use std::process::{Child, Command};
 use std::time::Duration;
 
 use guppy_config::DEFAULT_NODE_NAME;
-use guppy_node::bench::{LoopBenchResult, bench_loop, probe_latency};
+use guppy_node::bench::{
+    bench_loop, probe_latency, write_loop_footer, write_loop_header, write_loop_row,
+};
 use guppy_node::config::{NodeConfig, load_config, parse_overrides};
 use guppy_node::control::LoopTiming;
 use guppy_node::diagnostics::Percentiles;
@@ -84,47 +86,8 @@ fn load(args: &NodeArgs) -> anyhow::Result<NodeConfig> {
 /// `guppy node`.
 pub fn run_node_cmd(args: NodeArgs) -> anyhow::Result<()> {
     let config = load(&args)?;
-    let realtime = args.realtime.then_some(RealtimeOptions {
-        priority: args.rt_priority,
-        cpu: args.cpu,
-    });
-    let timing = LoopTiming {
-        spin_ns: args.spin_us * 1000,
-    };
     if let Some(secs) = args.bench_loop {
-        crate::flags::seconds(secs, "--bench-loop", false)?;
-        let mut out = std::io::stdout().lock();
-        writeln!(
-            out,
-            "# control loop benchmark: {secs} s per rate, realtime {}, spin {} us",
-            if args.realtime { "asked" } else { "off" },
-            args.spin_us
-        )?;
-        writeln!(
-            out,
-            "{:>8} {:>8} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>10}",
-            "rate_hz",
-            "ticks",
-            "late_p50",
-            "late_p99",
-            "late_max",
-            "tick_p50",
-            "tick_p99",
-            "overruns",
-            "realtime"
-        )?;
-        for &rate in &args.rate_hz {
-            if rate == 0 || rate > 100_000 {
-                return Err(InputError(format!("--rate-hz {rate}: must be 1..=100000")).into());
-            }
-            let result = bench_loop(&config.controller, rate, secs, realtime, timing)?;
-            print_loop_result(&mut out, &result)?;
-        }
-        writeln!(
-            out,
-            "# lateness = wake-up minus deadline, tick = wake-up to end of tick; in us"
-        )?;
-        return Ok(());
+        return loop_bench(&args, &config, secs);
     }
     if let Some(samples) = args.bench_latency {
         return bench_latency(&args, samples);
@@ -132,26 +95,21 @@ pub fn run_node_cmd(args: NodeArgs) -> anyhow::Result<()> {
     let can = if args.no_can {
         CanChoice::None
     } else {
-        CanChoice::Interface(
-            args.can
-                .clone()
-                .unwrap_or_else(|| config.node.can_interface.clone()),
-        )
+        let iface = args.can.as_ref().unwrap_or(&config.node.can_interface);
+        CanChoice::Interface(iface.clone())
     };
     let env = RosEnv::from_env()?;
-    let summary = run_node(
-        NodeRunOptions {
-            node_name: args.node_name.clone(),
-            namespace: args.namespace.clone(),
-            config,
-            can,
-            realtime,
-            timing,
-            run_for: seconds(args.run_for, "--run-for")?,
-            stop: Some(crate::stop_on_signals()?),
-        },
-        env,
-    )?;
+    let options = NodeRunOptions {
+        node_name: args.node_name.clone(),
+        namespace: args.namespace.clone(),
+        config,
+        can,
+        realtime: realtime(&args),
+        timing: timing(&args),
+        run_for: seconds(args.run_for, "--run-for")?,
+        stop: Some(crate::stop_on_signals()?),
+    };
+    let summary = run_node(options, env)?;
     let c = summary.last.counters;
     tracing::info!(
         "stopped: {} ticks, {} overruns, {} saturated ticks, odometry lost {} times, {} \
@@ -165,28 +123,37 @@ pub fn run_node_cmd(args: NodeArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn us(ns: u64) -> String {
-    format!("{:.1}", ns as f64 / 1000.0)
+fn realtime(args: &NodeArgs) -> Option<RealtimeOptions> {
+    args.realtime.then_some(RealtimeOptions {
+        priority: args.rt_priority,
+        cpu: args.cpu,
+    })
 }
 
-fn print_loop_result(out: &mut dyn std::io::Write, r: &LoopBenchResult) -> std::io::Result<()> {
-    writeln!(
-        out,
-        "{:>8} {:>8} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>10}",
-        r.rate_hz,
-        r.ticks,
-        us(r.lateness.p50),
-        us(r.lateness.p99),
-        us(r.lateness.max),
-        us(r.tick_cost.p50),
-        us(r.tick_cost.p99),
-        r.overruns,
-        match r.realtime {
-            None => "off",
-            Some(true) => "granted",
-            Some(false) => "REFUSED",
+fn timing(args: &NodeArgs) -> LoopTiming {
+    LoopTiming {
+        spin_ns: args.spin_us * 1000,
+    }
+}
+
+/// `--bench-loop S`: the control thread alone at each `--rate-hz`, one table row per rate.
+fn loop_bench(args: &NodeArgs, config: &NodeConfig, secs: f64) -> anyhow::Result<()> {
+    crate::flags::seconds(secs, "--bench-loop", false)?;
+    let mut out = std::io::stdout().lock();
+    write_loop_header(&mut out, secs, args.realtime, args.spin_us)?;
+    for &rate in &args.rate_hz {
+        if rate == 0 || rate > 100_000 {
+            return Err(InputError(format!("--rate-hz {rate}: must be 1..=100000")).into());
         }
-    )
+        let result = bench_loop(&config.controller, rate, secs, realtime(args), timing(args))?;
+        write_loop_row(&mut out, &result)?;
+    }
+    write_loop_footer(&mut out)?;
+    Ok(())
+}
+
+fn us(ns: u64) -> String {
+    format!("{:.1}", ns as f64 / 1000.0)
 }
 
 /// Stops the child node with SIGTERM when dropped (and waits for it).

@@ -53,6 +53,39 @@ pub enum ParamReadError {
     Invalid(#[from] ParamError),
 }
 
+/// What kind of [`ParamReadError`]: what callers branch on (every kind is the input's fault).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum ParamReadErrorKind {
+    /// A required parameter is not set.
+    Missing,
+    /// The motor geometry is missing or given twice.
+    Geometry,
+    /// A parameter has the wrong type.
+    WrongType,
+    /// A value breaks a rule of the parameters.
+    Invalid,
+}
+
+impl ParamReadErrorKind {
+    /// Whether the caller's input is at fault: always (the parameters given).
+    pub fn is_input(self) -> bool {
+        true
+    }
+}
+
+impl ParamReadError {
+    /// Its kind.
+    pub fn kind(&self) -> ParamReadErrorKind {
+        match self {
+            Self::Missing { .. } => ParamReadErrorKind::Missing,
+            Self::MissingGeometry | Self::ConflictingGeometry => ParamReadErrorKind::Geometry,
+            Self::WrongType { .. } => ParamReadErrorKind::WrongType,
+            Self::Invalid(_) => ParamReadErrorKind::Invalid,
+        }
+    }
+}
+
 /// Something accepted but probably wrong. Returned, not logged: the caller decides.
 #[derive(Clone, Debug, PartialEq)]
 #[non_exhaustive]
