@@ -47,7 +47,7 @@ use crate::error::{NodeError, ros};
 use crate::log_limit::RateLimit;
 use crate::param_bridge::ParamGate;
 use crate::ros_env::{Exact, RosEnv, default_qos, latched_qos, latest_qos, ros_name, type_name};
-use crate::shared::{LoopOutputs, RosEnds, channels};
+use crate::shared::{ControlEnds, LoopOutputs, RosEnds, channels};
 use crate::state_topic::STATE_TOPIC;
 use crate::tasks::{self, HoldLink, LoopReaders, Outputs};
 
@@ -416,6 +416,38 @@ fn hold_server(
     .map_err(ros("/reset_holding_pose server"))
 }
 
+/// The channels between the ROS side and the control thread, the loop's outputs starting at
+/// zero thrust in the configured initial state.
+fn loop_channels(config: &NodeConfig, motors: usize) -> (RosEnds, ControlEnds) {
+    channels(LoopOutputs::initial(
+        motors,
+        config.node.initial_state,
+        u64::from(config.controller.dt_us) * 1000,
+    ))
+}
+
+/// The control loop around `controller` (the node's supervisor settings), started on its
+/// thread ([`start_control_thread`]).
+fn start_control(
+    controller: ChassisController,
+    ends: ControlEnds,
+    thrusters: Box<dyn ThrusterOutput>,
+    options: &NodeRunOptions,
+) -> Result<std::thread::JoinHandle<LoopOutputs>, NodeError> {
+    let settings = options.config.node.supervisor_settings();
+    let control = ControlLoop::new(controller, ends, thrusters, settings);
+    start_control_thread(control, options)
+}
+
+/// The spinner's work, logging the error it may stop with.
+fn spin_logged(spinner: ros2_client::Spinner) -> impl std::future::Future<Output = ()> {
+    spinner.spin().map(|result| {
+        if let Err(e) = result {
+            tracing::error!("ROS spinner stopped: {e:?}");
+        }
+    })
+}
+
 /// Starts the control thread and logs what `--realtime` got.
 fn start_control_thread(
     control: ControlLoop<Box<dyn ThrusterOutput>>,
@@ -505,11 +537,7 @@ pub fn run_node(options: NodeRunOptions, env: RosEnv) -> Result<NodeSummary, Nod
     tracing::info!("ROS 2: {}", env.describe());
     let context = env.context()?;
 
-    let (ends, control_ends) = channels(LoopOutputs::initial(
-        motors,
-        config.node.initial_state,
-        u64::from(config.controller.dt_us) * 1000,
-    ));
+    let (ends, control_ends) = loop_channels(config, motors);
     let RosEnds {
         mut cmd,
         mut odom,
@@ -535,13 +563,7 @@ pub fn run_node(options: NodeRunOptions, env: RosEnv) -> Result<NodeSummary, Nod
     } = join_graph(&context, &options, &gate, motors, &env)?;
     let spinner = node.spinner().map_err(ros("spinner"))?;
 
-    let control = ControlLoop::new(
-        controller,
-        control_ends,
-        thrusters,
-        config.node.supervisor_settings(),
-    );
-    let control_handle = start_control_thread(control, &options)?;
+    let control_handle = start_control(controller, control_ends, thrusters, &options)?;
     log_start(&options, &fq_name, motors);
 
     let counters = RefCell::new(RosCounters::default());
@@ -557,11 +579,7 @@ pub fn run_node(options: NodeRunOptions, env: RosEnv) -> Result<NodeSummary, Nod
     // Drop order at the end: the node while the spinner still runs (so the node's drop can
     // tell it to stop), then the spinner, then the participant (so nothing is left to remove
     // from a participant already gone).
-    let mut spin = Box::pin(spinner.spin().map(|result| {
-        if let Err(e) = result {
-            tracing::error!("ROS spinner stopped: {e:?}");
-        }
-    }));
+    let mut spin = Box::pin(spin_logged(spinner));
     let work = async {
         futures::join!(
             tasks::cmd_input(&inputs.cmd, &mut cmd, &wake, &counters),

@@ -11,8 +11,6 @@ use guppy_can::{
     default_throttle_ids, parse_standard_id,
 };
 use guppy_control::VehicleState;
-use std::sync::Arc;
-use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 /// Arguments of `guppy t200`.
@@ -124,7 +122,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if load.verdict() == BusVerdict::Warn {
         tracing::warn!("CAN bus budget above 50 %: {load}");
     }
-    let stop = stop_twice_exits()?;
+    let stop = crate::stop_on_signals_twice_exits()?;
     let motors = config.ids.len();
     let ids: Vec<String> = config
         .ids
@@ -163,19 +161,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     drop(iface);
     // A bad line is guppy_can's BadInput: the input's fault, exit status 2.
     outcome.map(|_| ()).map_err(anyhow::Error::new)
-}
-
-/// A stop flag set by SIGINT or SIGTERM; a second signal while stopping ends the process at
-/// once (exit status 130).
-fn stop_twice_exits() -> anyhow::Result<Arc<AtomicBool>> {
-    let stop = Arc::new(AtomicBool::new(false));
-    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        signal_hook::flag::register_conditional_shutdown(signal, 130, Arc::clone(&stop))
-            .context("installing the signal handler")?;
-        signal_hook::flag::register(signal, Arc::clone(&stop))
-            .context("installing the signal handler")?;
-    }
-    Ok(stop)
 }
 
 fn log_event(event: DriveEvent) {

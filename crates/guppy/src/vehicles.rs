@@ -63,3 +63,25 @@ pub fn loop_settings(
         },
     })
 }
+
+/// The parameter sets a command runs on, each with its name: a params file, one built-in
+/// vehicle, or all of them.
+pub fn param_sets(
+    params: Option<std::path::PathBuf>,
+    vehicle: Option<Vehicle>,
+) -> anyhow::Result<Vec<(String, guppy_control::params::ChassisControllerParams)>> {
+    if let Some(path) = params {
+        let loaded = load(&path, DEFAULT_NODE_NAME)?;
+        return Ok(vec![(path.display().to_string(), loaded.params)]);
+    }
+    let chosen = vehicle.map_or(Vehicle::ALL.to_vec(), |v| vec![v]);
+    chosen
+        .into_iter()
+        .map(|v| {
+            let loaded = v
+                .params()
+                .with_context(|| format!("built-in vehicle {}", v.name()))?;
+            Ok((v.name().to_string(), loaded.params))
+        })
+        .collect()
+}

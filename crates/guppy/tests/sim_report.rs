@@ -69,7 +69,14 @@ fn report_files_html_and_json() {
     assert!(html.contains("<dt>vehicle</dt><dd>guppy</dd>"), "vehicle");
     assert!(html.contains("<dt>seed</dt><dd>7</dd>"), "seed");
     assert!(html.contains("class=\"verdict pass\">PASS<"), "verdict");
-    // The table: its header and a row per metric, with the JSON's metrics.
+    assert_table_holds(&html, &json);
+    assert_plots(&html);
+    assert_self_contained(&html);
+    cleanup(&report, &record);
+}
+
+/// The page's table: its header and a row per metric, with the JSON's metrics.
+fn assert_table_holds(html: &str, json: &serde_json::Value) {
     assert!(
         html.contains(
             "<th>scenario</th><th>metric</th><th>value</th><th>threshold</th><th>pass</th>"
@@ -85,7 +92,10 @@ fn report_files_html_and_json() {
         );
         assert!(html.contains(&cell), "table row {cell}");
     }
-    // One SVG per plot: 6 pose, 6 velocity, 8 thrust, 1 saturation, 6 wrench.
+}
+
+/// One SVG per plot (6 pose, 6 velocity, 8 thrust, 1 saturation, 6 wrench), each with axes.
+fn assert_plots(html: &str) {
     assert_eq!(html.matches("<svg ").count(), 27);
     assert_eq!(html.matches("</svg>").count(), 27);
     for title in [
@@ -109,7 +119,10 @@ fn report_files_html_and_json() {
     assert_eq!(html.matches("class=\"frame\"").count(), 27);
     assert_eq!(html.matches(">t (s)</text>").count(), 27);
     assert!(html.matches("<polyline class=\"s0\"").count() >= 26);
-    // Self-contained: no script, nothing fetched, only links within the report.
+}
+
+/// Self-contained: no script, nothing fetched, only links within the report; under 1 MB.
+fn assert_self_contained(html: &str) {
     assert!(!html.contains("<script"), "no script");
     assert!(!html.contains("<link"), "no stylesheet links");
     assert!(!html.contains(" src="), "nothing embedded by URL");
@@ -130,7 +143,6 @@ fn report_files_html_and_json() {
         "{} bytes for one scenario",
         html.len()
     );
-    cleanup(&report, &record);
 }
 
 #[test]
@@ -162,14 +174,9 @@ fn decode<T: serde::de::DeserializeOwned>(data: &[u8]) -> T {
         .0
 }
 
-#[test]
-fn recording_holds_the_node_topics_in_cdr() {
-    let (_, report, record) = hold("mcap", true);
-    let bytes = std::fs::read(&record).expect("recording");
-    let summary = mcap::Summary::read(&bytes)
-        .expect("summary readable")
-        .expect("has a summary");
-    let topics: BTreeMap<String, String> = summary
+/// Each recorded topic with its schema name; every schema ros2msg, every message CDR.
+fn recorded_topics(summary: &mcap::Summary) -> BTreeMap<String, String> {
+    summary
         .channels
         .values()
         .map(|c| {
@@ -178,7 +185,11 @@ fn recording_holds_the_node_topics_in_cdr() {
             assert_eq!(c.message_encoding, "cdr");
             (c.topic.clone(), schema.name.clone())
         })
-        .collect();
+        .collect()
+}
+
+/// The node's topics with their types, as a recording must hold them.
+fn expected_topics() -> BTreeMap<String, String> {
     let mut expected: BTreeMap<String, String> = [
         ("/odometry/filtered", "nav_msgs/msg/Odometry"),
         ("/cmd_vel", "geometry_msgs/msg/Twist"),
@@ -200,7 +211,45 @@ fn recording_holds_the_node_topics_in_cdr() {
             "std_msgs/msg/Float32".to_owned(),
         );
     }
-    assert_eq!(topics, expected);
+    expected
+}
+
+/// One recorded message of `topic`, decoded and checked: frames, stamps, values of a hold.
+fn check_message(topic: &str, data: &[u8], log_time: u64) {
+    match topic {
+        "/odometry/filtered" => {
+            let odometry: Odometry = decode(data);
+            assert_eq!(odometry.header.frame_id, "odom");
+            assert_eq!(odometry.child_frame_id, "base_link");
+            let p = odometry.pose.pose.position;
+            assert!(p.x.is_finite() && p.y.is_finite() && p.z.is_finite());
+            assert!(p.x.hypot(p.y).hypot(p.z) < 0.5, "held near the origin");
+            assert!(odometry.header.stamp.as_nanos() as u64 <= log_time);
+        }
+        "/cmd_vel" => {
+            let twist: Twist = decode(data);
+            assert_eq!(twist, Twist::default(), "hold commands nothing");
+        }
+        t if t.starts_with("/sim/motor_forces/m_") => {
+            let force: Float32 = decode(data);
+            assert!((-49.4..=64.3).contains(&force.data), "{t}: {}", force.data);
+        }
+        _ => {
+            let wrench: WrenchStamped = decode(data);
+            assert_eq!(wrench.header.frame_id, "base_link");
+            assert_eq!(wrench.header.stamp.as_nanos() as u64, log_time);
+        }
+    }
+}
+
+#[test]
+fn recording_holds_the_node_topics_in_cdr() {
+    let (_, report, record) = hold("mcap", true);
+    let bytes = std::fs::read(&record).expect("recording");
+    let summary = mcap::Summary::read(&bytes)
+        .expect("summary readable")
+        .expect("has a summary");
+    assert_eq!(recorded_topics(&summary), expected_topics());
 
     let mut counts: BTreeMap<String, u64> = BTreeMap::new();
     let mut last_log = 0;
@@ -210,30 +259,7 @@ fn recording_holds_the_node_topics_in_cdr() {
         last_log = message.log_time;
         let topic = message.channel.topic.as_str();
         *counts.entry(topic.to_owned()).or_default() += 1;
-        match topic {
-            "/odometry/filtered" => {
-                let odometry: Odometry = decode(&message.data);
-                assert_eq!(odometry.header.frame_id, "odom");
-                assert_eq!(odometry.child_frame_id, "base_link");
-                let p = odometry.pose.pose.position;
-                assert!(p.x.is_finite() && p.y.is_finite() && p.z.is_finite());
-                assert!(p.x.hypot(p.y).hypot(p.z) < 0.5, "held near the origin");
-                assert!(odometry.header.stamp.as_nanos() as u64 <= message.log_time);
-            }
-            "/cmd_vel" => {
-                let twist: Twist = decode(&message.data);
-                assert_eq!(twist, Twist::default(), "hold commands nothing");
-            }
-            t if t.starts_with("/sim/motor_forces/m_") => {
-                let force: Float32 = decode(&message.data);
-                assert!((-49.4..=64.3).contains(&force.data), "{t}: {}", force.data);
-            }
-            _ => {
-                let wrench: WrenchStamped = decode(&message.data);
-                assert_eq!(wrench.header.frame_id, "base_link");
-                assert_eq!(wrench.header.stamp.as_nanos() as u64, message.log_time);
-            }
-        }
+        check_message(topic, &message.data, message.log_time);
     }
     // 65 s at 50 Hz: 3250 samples, each odometry sample once.
     assert_eq!(counts["/cmd_vel"], 3250);
