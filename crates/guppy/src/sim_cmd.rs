@@ -86,8 +86,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .map(|vehicle| vehicle_config(args.model.as_deref(), vehicle))
             .collect::<anyhow::Result<Vec<_>>>()?;
         let mut out = std::io::stdout().lock();
-        return guppy_sim::bench::write_bench_table(&mut out, &vehicles, args.bench_seconds)
-            .context("simulator benchmark");
+        guppy_sim::bench::write_bench_header(&mut out)?;
+        for (name, config) in &vehicles {
+            let result = guppy_sim::bench::bench_simulator(config, args.bench_seconds)
+                .with_context(|| format!("simulator benchmark of {name}"))?;
+            guppy_sim::bench::write_bench_row(&mut out, name, &result)?;
+        }
+        return Ok(());
     }
     if let Some(input) = &args.open_loop {
         let (name, config) = vehicle_config(args.model.as_deref(), args.vehicle)?;
