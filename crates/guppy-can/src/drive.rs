@@ -301,6 +301,32 @@ pub fn drive<B: CanBus>(
     }
 }
 
+/// [`drive`] to its end, then the interface's shutdown (its zero rounds) and the run's
+/// summary on `iface_name`; the summary is made whatever the outcome.
+pub fn drive_to_end<B: CanBus>(
+    iface_name: &str,
+    iface: &mut T200Interface<B>,
+    inputs: &DriveInputs<'_>,
+    on_event: impl FnMut(DriveEvent),
+) -> (Result<StopReason, BadInput>, DriveSummary) {
+    let started = Instant::now();
+    let outcome = drive(iface, inputs, on_event);
+    let elapsed = started.elapsed();
+    iface.shutdown();
+    let stop = outcome.as_ref().map_or(StopReason::BadInput, |stop| *stop);
+    let summary = DriveSummary::new(iface_name, stop, elapsed, iface);
+    (outcome, summary)
+}
+
+/// Frame ids as `guppy t200` logs them: hex, comma separated (`0x411,0x412`).
+pub fn ids_text(ids: &[crate::StandardId]) -> String {
+    let ids: Vec<String> = ids
+        .iter()
+        .map(|id| format!("{:#05x}", id.as_raw()))
+        .collect();
+    ids.join(",")
+}
+
 /// Reports the first send failure of each kind, then every 1000th, so a long outage does not
 /// flood the log.
 fn report_new_errors(
@@ -542,6 +568,46 @@ mod tests {
         let summary = DriveSummary::new("loop", StopReason::Duration, Duration::ZERO, &iface);
         assert!(summary.nan_clamped >= 1, "{summary}");
         assert!(summary.to_string().contains("stop=duration"), "{summary}");
+    }
+
+    /// A bad line ends the run with its error, the interface shut down (zeros last) and a
+    /// summary saying why.
+    #[test]
+    fn driving_to_a_bad_line_shuts_down_and_sums_up() {
+        use crate::bus::LoopbackBus;
+        use crate::codec::decode_throttle;
+        use crate::interface::T200Config;
+
+        let bus = LoopbackBus::new();
+        let config = T200Config {
+            zero_round_gap: Duration::ZERO,
+            heartbeat_timeout: None,
+            ..T200Config::default()
+        };
+        let mut iface = T200Interface::new(bus.clone(), config, MonoTime::ZERO).unwrap();
+        let (tx, rx) = mpsc::channel();
+        read_lines(numbered("0.5 0 0 0 0 0 0 0\n2 0 0 0 0 0 0 0\n"), 8, &tx);
+        let stop = AtomicBool::new(false);
+        let inputs = DriveInputs {
+            rx: &rx,
+            stop: &stop,
+            duration: Some(Duration::from_secs(10)),
+            opened: Instant::now(),
+        };
+        let (outcome, summary) = drive_to_end("loop", &mut iface, &inputs, |_| {});
+        let bad = outcome.expect_err("line 2 is out of range");
+        assert_eq!(
+            bad.to_string(),
+            "stdin line 2: throttle 2 is outside [-1, 1]"
+        );
+        assert_eq!(summary.stop, "bad-input");
+        let sent = bus.take_sent();
+        assert!(
+            sent[sent.len() - 8..]
+                .iter()
+                .all(|f| decode_throttle(f).unwrap() == 0.0)
+        );
+        assert_eq!(ids_text(&iface.config().ids[..2]), "0x411,0x412");
     }
 
     #[test]

@@ -5,7 +5,7 @@
 //! stderr at the end.
 
 use anyhow::Context;
-use guppy_can::drive::{DriveEvent, DriveInputs, DriveSummary, StopReason, drive, spawn_reader};
+use guppy_can::drive::{DriveEvent, DriveInputs, drive_to_end, spawn_reader};
 use guppy_can::{
     BusVerdict, EstopPolarity, MonoTime, StandardId, T200Config, T200Interface,
     default_throttle_ids, parse_standard_id,
@@ -124,36 +124,24 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let stop = crate::stop_on_signals_twice_exits()?;
     let motors = config.ids.len();
-    let ids: Vec<String> = config
-        .ids
-        .iter()
-        .map(|id| format!("{:#05x}", id.as_raw()))
-        .collect();
+    let ids = guppy_can::drive::ids_text(&config.ids);
     let opened = Instant::now();
     let mut iface = T200Interface::open(&args.iface, config, MonoTime::ZERO)?;
     if let Some(state) = args.board_state {
         iface.set_board_state(state);
     }
     let (iface_name, hz) = (&args.iface, args.tx_hz);
-    tracing::info!(
-        "t200: {motors} motors on {iface_name} (ids {}), {hz} Hz; bus budget {load}",
-        ids.join(",")
-    );
+    tracing::info!("t200: {motors} motors on {iface_name} (ids {ids}), {hz} Hz; bus budget {load}");
     // The shared line reader: 1 MiB per line at most, invalid UTF-8 named by its line.
     let open_stdin = || guppy_config::lines::Lines::new(std::io::stdin().lock());
     let rx = spawn_reader(open_stdin, motors).context("starting the stdin reader")?;
-    let started = Instant::now();
     let inputs = DriveInputs {
         rx: &rx,
         stop: &stop,
         duration,
         opened,
     };
-    let outcome = drive(&mut iface, &inputs, log_event);
-    let elapsed = started.elapsed();
-    iface.shutdown();
-    let stopped = outcome.as_ref().map_or(StopReason::BadInput, |stop| *stop);
-    let summary = DriveSummary::new(iface_name, stopped, elapsed, &iface);
+    let (outcome, summary) = drive_to_end(iface_name, &mut iface, &inputs, log_event);
     eprintln!("{summary}");
     if args.stats_json {
         eprintln!("{}", serde_json::to_string(&summary)?);
