@@ -6,6 +6,7 @@
 mod alloc_cmd;
 mod bench_cmd;
 mod check;
+mod exit;
 mod flags;
 mod node_cmd;
 mod output;
@@ -103,60 +104,13 @@ fn main() -> ExitCode {
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(error) => {
-            if is_broken_pipe(&error) {
+            if exit::is_broken_pipe(&error) {
                 return ExitCode::SUCCESS;
             }
             eprintln!("error: {error:#}");
-            if error.chain().any(input_at_fault) {
-                ExitCode::from(2)
-            } else {
-                ExitCode::FAILURE
-            }
+            exit::status(&error)
         }
     }
-}
-
-/// Whether this error (one cause of a chain) says the input is at fault (exit status 2): the
-/// binary's own [`InputError`], an error that is always the input's (invalid parameters for
-/// the controller or the allocator, a bad throttle line), or a library error whose kind says so.
-fn input_at_fault(cause: &(dyn std::error::Error + 'static)) -> bool {
-    if cause.is::<InputError>()
-        || cause.is::<guppy_control::controller::ControllerError>()
-        || cause.is::<guppy_control::allocation::AllocationError>()
-        || cause.is::<guppy_can::drive::BadInput>()
-        || cause.is::<guppy_can::drive::ThrottleLineError>()
-    {
-        return true;
-    }
-    kind_is_input(cause).unwrap_or(false)
-}
-
-/// What the kind of a library error says about the input, if `error` is one that has a kind.
-fn kind_is_input(error: &(dyn std::error::Error + 'static)) -> Option<bool> {
-    use guppy_config::{ConfigError, ParamReadError, lines::LineError, replay::ReplayError};
-    if let Some(e) = error.downcast_ref::<ConfigError>() {
-        return Some(e.kind().is_input());
-    }
-    if let Some(e) = error.downcast_ref::<ParamReadError>() {
-        return Some(e.kind().is_input());
-    }
-    if let Some(e) = error.downcast_ref::<LineError>() {
-        return Some(e.kind().is_input());
-    }
-    if let Some(e) = error.downcast_ref::<ReplayError>() {
-        return Some(e.kind().is_input());
-    }
-    if let Some(e) = error.downcast_ref::<guppy_node::NodeError>() {
-        return Some(e.kind().is_input());
-    }
-    if let Some(e) = error.downcast_ref::<guppy_sim_node::SimNodeError>() {
-        return Some(e.kind().is_input());
-    }
-    if let Some(e) = error.downcast_ref::<guppy_sim::SimError>() {
-        return Some(e.kind().is_input());
-    }
-    let can = error.downcast_ref::<guppy_can::CanError>()?;
-    Some(can.kind() == guppy_can::ErrorKind::Config)
 }
 
 /// A flag set by SIGINT or SIGTERM, for the commands that run until stopped.
@@ -181,14 +135,6 @@ pub(crate) fn stop_on_signals_twice_exits()
             .context("installing the signal handler")?;
     }
     Ok(stop)
-}
-
-fn is_broken_pipe(error: &anyhow::Error) -> bool {
-    error.chain().any(|cause| {
-        cause
-            .downcast_ref::<std::io::Error>()
-            .is_some_and(|e| e.kind() == std::io::ErrorKind::BrokenPipe)
-    })
 }
 
 /// The allocator of `params` as the controller runs it (disabled motors held at 0 N).
