@@ -63,8 +63,10 @@ pub enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
-    /// Write a built-in workload's wrenches as CSV lines to stdout, shaped by the geometry and
-    /// bounds of the params file or vehicle given (default guppy).
+    /// Write a built-in workload's wrenches as CSV lines to stdout.
+    ///
+    /// The workload is shaped by the geometry and bounds of the params file or vehicle given
+    /// (default: guppy).
     Workload {
         #[command(flatten)]
         vehicles: Vehicles,
