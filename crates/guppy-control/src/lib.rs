@@ -1,7 +1,8 @@
 //! # guppy-control
 //!
 //! The pure chassis-controller core of guppy-control: no I/O, no threads, no clocks and no heap
-//! allocation on the per-tick path.
+//! allocation on the per-tick path (the [`bench`] module alone reads the monotonic clock, to
+//! time solves and ticks for `guppy bench`).
 //!
 //! Brief overview:
 //! - [`params`]: [`params::ChassisControllerParams`] and its validation, with errors that name
