@@ -1,7 +1,6 @@
 //! `guppy bench`: the allocator and controller-tick benchmarks, and the workload generator
 //! (the timing and the tables are [`guppy_control::bench`]).
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
@@ -11,24 +10,14 @@ use guppy_control::bench::workload::{self, Workload};
 use guppy_control::bench::{ticks, timing};
 use guppy_control::controller::ChassisController;
 
-use crate::vehicles::{self, Vehicle};
+use crate::output::json_lines;
+use crate::vehicles::Vehicles;
 use crate::{InputError, allocator_for};
 
 /// `--workload NAME`.
 fn parse_workload(name: &str) -> Result<Workload, String> {
     Workload::from_name(name)
         .ok_or_else(|| format!("no such workload {name:?} (trajectory, random)"))
-}
-
-/// The vehicles a bench command runs on.
-#[derive(clap::Args)]
-pub struct Vehicles {
-    /// Params file; default: the built-in vehicles.
-    #[arg(long, value_name = "FILE", conflicts_with = "vehicle")]
-    params: Option<PathBuf>,
-    /// Built-in vehicle: guppy or bluerov2-heavy.
-    #[arg(long, value_parser = vehicles::parse)]
-    vehicle: Option<Vehicle>,
 }
 
 /// What `guppy bench` runs.
@@ -76,13 +65,13 @@ pub enum BenchCommand {
     },
 }
 
-/// The allocators of `vehicles` (see [`vehicles::param_sets`]); only the first when
+/// The allocators of `vehicles` (see [`Vehicles::param_sets`]); only the first when
 /// `all_by_default` is false.
 fn allocators(
     vehicles: Vehicles,
     all_by_default: bool,
 ) -> anyhow::Result<Vec<(String, Allocator)>> {
-    let mut sets = vehicles::param_sets(vehicles.params, vehicles.vehicle)?;
+    let mut sets = vehicles.param_sets()?;
     if !all_by_default {
         sets.truncate(1);
     }
@@ -161,19 +150,11 @@ fn tick_rows(vehicles: Vehicles, seconds: f64) -> anyhow::Result<Vec<ticks::Tick
     }
     let inputs = ticks::tick_inputs(seconds);
     let mut rows = Vec::new();
-    for (name, params) in vehicles::param_sets(vehicles.params, vehicles.vehicle)? {
+    for (name, params) in vehicles.param_sets()? {
         let mut controller = ChassisController::new(&params).with_context(|| name.clone())?;
         rows.push(ticks::time_ticks(&name, &mut controller, &inputs));
     }
     Ok(rows)
-}
-
-fn json_lines<T: serde::Serialize>(out: &mut impl Write, rows: &[T]) -> anyhow::Result<()> {
-    for row in rows {
-        serde_json::to_writer(&mut *out, row)?;
-        writeln!(out)?;
-    }
-    Ok(())
 }
 
 fn read_wrench_file(path: &Path) -> anyhow::Result<Vec<nalgebra::Vector6<f64>>> {

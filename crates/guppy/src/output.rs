@@ -6,7 +6,7 @@
 //! - Any other write error (a full disk, `/dev/full`, an I/O error) is an error message with
 //!   exit status 1, never a panic: output goes through `write!` and `?`, not `println!`.
 
-use std::io;
+use std::io::{self, Write};
 
 /// `error` from writing stdout, with what was being done; the `io::Error` stays in the chain
 /// so that a broken pipe is still recognised.
@@ -38,4 +38,13 @@ pub fn warn_each<T: std::fmt::Display>(
         );
     }
     count
+}
+
+/// `rows` as JSON lines (one object per line).
+pub fn json_lines<T: serde::Serialize>(out: &mut impl Write, rows: &[T]) -> anyhow::Result<()> {
+    for row in rows {
+        serde_json::to_writer(&mut *out, row)?;
+        writeln!(out)?;
+    }
+    Ok(())
 }

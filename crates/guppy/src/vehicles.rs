@@ -2,7 +2,7 @@
 
 use anyhow::Context;
 use guppy_config::{DEFAULT_NODE_NAME, LoadedParams, load_params_file};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 pub use guppy_config::Vehicle;
 
@@ -67,7 +67,7 @@ pub fn loop_settings(
 /// The parameter sets a command runs on, each with its name: a params file, one built-in
 /// vehicle, or all of them.
 pub fn param_sets(
-    params: Option<std::path::PathBuf>,
+    params: Option<PathBuf>,
     vehicle: Option<Vehicle>,
 ) -> anyhow::Result<Vec<(String, guppy_control::params::ChassisControllerParams)>> {
     if let Some(path) = params {
@@ -84,4 +84,24 @@ pub fn param_sets(
             Ok((v.name().to_string(), loaded.params))
         })
         .collect()
+}
+
+/// The vehicles a bench command runs on.
+#[derive(clap::Args)]
+pub struct Vehicles {
+    /// Params file; default: the built-in vehicles.
+    #[arg(long, value_name = "FILE", conflicts_with = "vehicle")]
+    params: Option<PathBuf>,
+    /// Built-in vehicle: guppy or bluerov2-heavy.
+    #[arg(long, value_parser = parse)]
+    vehicle: Option<Vehicle>,
+}
+
+impl Vehicles {
+    /// The parameter sets chosen (see [`param_sets`]).
+    pub fn param_sets(
+        self,
+    ) -> anyhow::Result<Vec<(String, guppy_control::params::ChassisControllerParams)>> {
+        param_sets(self.params, self.vehicle)
+    }
 }
