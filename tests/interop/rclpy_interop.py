@@ -297,7 +297,8 @@ def test_every_endpoint_announces_its_type_hash(domain):
         n = peer.node
         wanted = {"rt/cmd_vel", "rt/odometry/filtered", "rt/state", "rt/diagnostics", "rt/rosout",
                   "rt/parameter_events", "rt/control_chassis/wrench_desired",
-                  "rt/control_chassis/wrench_achieved", "rq/reset_holding_poseRequest",
+                  "rt/control_chassis/wrench_achieved", "rt/control_chassis/hold_target",
+                  "rq/reset_holding_poseRequest",
                   "rr/reset_holding_poseReply"}
         wanted.update(f"rt/sim/motor_forces/m_{i}" for i in range(MOTORS))
         for service in ("get_parameters", "set_parameters", "list_parameters", "describe_parameters",

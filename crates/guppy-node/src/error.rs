@@ -78,7 +78,7 @@ pub enum NodeErrorKind {
     Controller,
     /// A thread could not be started or ended abnormally.
     Thread,
-    /// No subscriber appeared on a topic in time (`guppy excite`).
+    /// Nobody subscribed a topic in time.
     NoSubscriber,
 }
 

@@ -238,8 +238,8 @@ fn check_message(topic: &str, data: &[u8], log_time: u64) {
             let target: PoseStamped = decode(data);
             assert_eq!(target.header.frame_id, "odom");
             assert_eq!(target.header.stamp.as_nanos() as u64, log_time);
-            // Taken where the vehicle was at the first driving tick, then the GLOBAL hold
-            // at the origin, upright, requested at once.
+            // Taken where the vehicle was at the first driving tick, then the GLOBAL hold at
+            // the origin, upright, requested at once.
             let (p, q) = (target.pose.position, target.pose.orientation);
             assert!(p.x.hypot(p.y).hypot(p.z) < 0.1, "{p:?}");
             if log_time >= 100_000_000 {
