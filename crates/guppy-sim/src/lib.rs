@@ -17,6 +17,7 @@
 //!   thrust at the supply voltage -> first-order lag; or direct forces (Gazebo-style).
 //! - [`Odometry`]: what the sensor fusion reports ([`odometry`] documents the noise model).
 //! - [`open_loop`]: forces-in, states-out runs for model validation (`guppy sim --open-loop`).
+//! - [`analyze`]: the scenarios' metrics on a recording (`guppy analyze`).
 //! - [`bag`]: reads MCAP recordings (its own and `ros2 bag`'s) back, decoded per topic.
 //! - [`report`]: the scenarios' table, metrics JSON, CSV traces and HTML report with SVG plots;
 //!   [`record`]: the scenario runs as an MCAP ROS 2 recording.
@@ -65,6 +66,7 @@
 
 #![warn(missing_docs)]
 
+pub mod analyze;
 pub mod bag;
 pub mod bench;
 pub mod board;

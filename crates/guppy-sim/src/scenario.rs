@@ -404,16 +404,34 @@ pub(crate) fn cross_current(config: &SimConfig) -> SimConfig {
 /// Station keeping errors of a held run from `from_s` on: RMS and max position error (m), RMS
 /// attitude error (deg), against the fixed hold pose `target`.
 pub(crate) fn hold_errors(trace: &Trace, target: &Pose, from_s: f64) -> (f64, f64, f64) {
-    let held = trace.samples.iter().filter(|s| s.t >= from_s);
-    let position = held.clone().map(|s| (s.position - target.position).norm());
-    let attitude = held.map(|s| {
-        let truth = UnitQuaternion::from_euler_angles(
-            s.rpy_deg.x.to_radians(),
-            s.rpy_deg.y.to_radians(),
-            s.rpy_deg.z.to_radians(),
-        );
-        attitude_error_deg(&truth, &target.orientation)
-    });
+    let held: Vec<(Vector3<f64>, UnitQuaternion<f64>)> = trace
+        .samples
+        .iter()
+        .filter(|s| s.t >= from_s)
+        .map(|s| {
+            let truth = UnitQuaternion::from_euler_angles(
+                s.rpy_deg.x.to_radians(),
+                s.rpy_deg.y.to_radians(),
+                s.rpy_deg.z.to_radians(),
+            );
+            (s.position, truth)
+        })
+        .collect();
+    pose_errors(&held, target)
+}
+
+/// Station keeping errors of `poses` (world position m, attitude world <- body) against the
+/// fixed hold pose `target`: RMS and max position error (m), RMS attitude error (deg); NaN
+/// when there are no poses. The hold scenarios' definition, also used by
+/// [`crate::analyze`] on recorded odometry.
+pub fn pose_errors(
+    poses: &[(Vector3<f64>, UnitQuaternion<f64>)],
+    target: &Pose,
+) -> (f64, f64, f64) {
+    let position = poses.iter().map(|(p, _)| (p - target.position).norm());
+    let attitude = poses
+        .iter()
+        .map(|(_, q)| attitude_error_deg(q, &target.orientation));
     (rms(position.clone()), max(position), rms(attitude))
 }
 
@@ -444,8 +462,7 @@ fn hold(setup: &Setup) -> Result<Outcome, SimError> {
     Ok((metrics, vec![trace]))
 }
 
-/// One velocity step: rise time 10-90 % (s), overshoot (% of the step), steady-state error
-/// (% of the step, mean over the step's last 3 s).
+/// One velocity step of a run's trace on body axis `axis` (see [`step_metrics`]).
 fn step_response(
     trace: &Trace,
     axis: usize,
@@ -453,11 +470,24 @@ fn step_response(
     end_s: f64,
     target: f64,
 ) -> (f64, f64, f64) {
-    let samples: Vec<(f64, f64)> = trace
-        .samples
-        .iter()
-        .filter(|s| s.t >= start_s && s.t < end_s)
-        .map(|s| (s.t - start_s, s.twist[axis] / target))
+    let samples = trace.samples.iter().map(|s| (s.t, s.twist[axis]));
+    step_metrics(samples, start_s, end_s, target)
+}
+
+/// One velocity step from rest to `target` (m/s or rad/s, not 0) commanded from `start_s` to
+/// `end_s` (s), from `samples` of (time s, velocity on the stepped axis): rise time 10-90 %
+/// (s; infinite when 90 % is never reached), overshoot (% of the step), steady-state error (%
+/// of the step, mean over the step's last 3 s). The steps scenario's definition, also used by
+/// [`crate::analyze`] on recorded odometry.
+pub fn step_metrics(
+    samples: impl Iterator<Item = (f64, f64)>,
+    start_s: f64,
+    end_s: f64,
+    target: f64,
+) -> (f64, f64, f64) {
+    let samples: Vec<(f64, f64)> = samples
+        .filter(|(t, _)| *t >= start_s && *t < end_s)
+        .map(|(t, v)| (t - start_s, v / target))
         .collect();
     let crossing = |level: f64| samples.iter().find(|(_, v)| *v >= level).map(|(t, _)| *t);
     let rise = match (crossing(0.1), crossing(0.9)) {
