@@ -30,15 +30,17 @@ use guppy_control::station_keeping::Pose;
 use guppy_msgs::topics;
 use nalgebra::{Quaternion, UnitQuaternion, Vector3, Vector6};
 
+mod output;
 mod segments;
 
-pub use segments::{HoldSegment, StepSegment};
+pub use output::AnalyzedSection;
+pub use segments::{AXIS_NAMES, HoldSegment, StepSegment};
 
 /// Shortest step analysed (s): the steady-state error is the mean of the step's last 3 s.
 pub const MIN_STEP_S: f64 = 4.0;
 /// A motor force within this fraction of its bound span of a bound is saturated.
 pub const SATURATION_TOLERANCE: f64 = 1e-3;
-/// Shortest hold measured after its settling time (s); shorter segments are listed unmeasured.
+/// Shortest hold measured after its settling time (s); shorter segments are only counted.
 pub const MIN_HOLD_MEASURED_S: f64 = 1.0;
 
 /// Why a recording cannot be analysed.
@@ -128,8 +130,11 @@ pub struct Analysis {
     pub odometry: Vec<OdometrySample>,
     /// Its median period (s).
     pub odometry_period_s: f64,
-    /// Hold segments, in time order.
+    /// Hold segments long enough to measure, in time order.
     pub holds: Vec<HoldSegment>,
+    /// Hold segments too short to measure (a target that moves, a hold under
+    /// [`HOLD_SETTLE_S`] + [`MIN_HOLD_MEASURED_S`]).
+    pub short_holds: usize,
     /// Steps, in time order.
     pub steps: Vec<StepSegment>,
     /// Saturation (None without motor forces).
@@ -362,7 +367,7 @@ pub fn analyze(
         });
     }
     let period = median_period(&series.odometry);
-    let holds = segments::holds(&series, settings, period);
+    let (holds, short_holds) = segments::holds(&series, settings, period);
     let steps = segments::steps(&series);
     let saturation = saturation(&series, settings);
     let trace = segments::trace(&series, settings, period);
@@ -374,6 +379,7 @@ pub fn analyze(
         odometry_period_s: period,
         odometry: series.odometry,
         holds,
+        short_holds,
         steps,
         saturation,
         unused: lines,
@@ -443,6 +449,7 @@ impl Analysis {
                 self.gaps.iter().map(|g| g.length_s).fold(0.0, f64::max),
             ),
             Metric::reported("hold_segments", self.holds.len() as f64),
+            Metric::reported("short_hold_segments", self.short_holds as f64),
             Metric::reported("steps", self.steps.len() as f64),
         ];
         if let Some(s) = self.saturation {

@@ -15,7 +15,8 @@ use std::fmt::Write as _;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-fn threshold_json(threshold: Option<Threshold>) -> Value {
+/// A threshold as JSON: `{"max": v}`, `{"min": v}`, both, or null.
+pub fn threshold_json(threshold: Option<Threshold>) -> Value {
     match threshold {
         Some(Threshold::AtMost(v)) => json!({"max": v}),
         Some(Threshold::AtLeast(v)) => json!({"min": v}),
@@ -91,17 +92,25 @@ pub fn print_summary(
 
 /// The plain-text table: scenario, metric, value, threshold, pass.
 pub fn print_table(out: &mut impl Write, results: &[ScenarioResult]) -> std::io::Result<()> {
+    let sections: Vec<Section> = results.iter().map(Section::of_scenario).collect();
+    print_section_table(out, &sections)?;
+    let passed = results.iter().filter(|r| r.pass()).count();
+    writeln!(out, "{passed} of {} scenarios pass", results.len())
+}
+
+/// The plain-text table of `sections`: section, metric, value, threshold, pass.
+pub fn print_section_table(out: &mut impl Write, sections: &[Section]) -> std::io::Result<()> {
     writeln!(
         out,
         "{:<13} {:<34} {:>12} {:>10} {:>5}",
         "scenario", "metric", "value", "threshold", "pass"
     )?;
-    for result in results {
-        for metric in &result.metrics {
+    for section in sections {
+        for metric in section.metrics {
             writeln!(
                 out,
                 "{:<13} {:<34} {:>12.4} {:>10} {:>5}",
-                result.kind.name(),
+                section.name,
                 metric.name,
                 metric.value,
                 threshold_text(metric.threshold),
@@ -115,8 +124,7 @@ pub fn print_table(out: &mut impl Write, results: &[ScenarioResult]) -> std::io:
             )?;
         }
     }
-    let passed = results.iter().filter(|r| r.pass()).count();
-    writeln!(out, "{passed} of {} scenarios pass", results.len())
+    Ok(())
 }
 
 /// Why a report could not be written.
@@ -157,16 +165,86 @@ pub fn write_report(
         dir.join("metrics.json"),
         serde_json::to_string_pretty(json)?,
     )?;
-    for result in results {
-        for trace in &result.traces {
-            write_file(dir.join(csv_name(result, trace)), trace_csv(trace))?;
-        }
-    }
+    let sections: Vec<Section> = results.iter().map(Section::of_scenario).collect();
+    write_sections(dir, &sections)?;
     write_file(dir.join("index.html"), html_report(results, seed))
 }
 
-fn csv_name(result: &ScenarioResult, trace: &Trace) -> String {
-    format!("{}-{}.csv", result.kind.name(), trace.label)
+/// Writes one CSV per trace of `sections` (`<section>-<run>.csv`) into `dir`, which exists.
+pub fn write_sections(dir: &Path, sections: &[Section]) -> Result<(), ReportError> {
+    for section in sections {
+        for trace in section.traces {
+            write_file(dir.join(csv_name(section, trace)), trace_csv(trace))?;
+        }
+    }
+    Ok(())
+}
+
+/// Creates `dir` if needed.
+pub fn create_dir(dir: &Path) -> Result<(), ReportError> {
+    std::fs::create_dir_all(dir).map_err(|source| ReportError::Io {
+        path: dir.to_path_buf(),
+        source,
+    })
+}
+
+/// Writes `contents` to `dir/name`.
+pub fn write_named(dir: &Path, name: &str, contents: impl AsRef<[u8]>) -> Result<(), ReportError> {
+    write_file(dir.join(name), contents)
+}
+
+/// One section of the page: a scenario of `guppy sim`, or a segment of `guppy analyze`.
+#[derive(Clone, Copy, Debug)]
+pub struct Section<'a> {
+    /// Its name (the anchor, the CSV files' prefix).
+    pub name: &'a str,
+    /// One line on what it is.
+    pub description: &'a str,
+    /// The vehicle's name.
+    pub vehicle: &'a str,
+    /// Its metrics.
+    pub metrics: &'a [Metric],
+    /// Its runs' traces.
+    pub traces: &'a [Trace],
+    /// Whether to plot the x-y path against the targets (the square).
+    pub xy_path: bool,
+}
+
+impl<'a> Section<'a> {
+    /// A scenario's section.
+    pub fn of_scenario(result: &'a ScenarioResult) -> Self {
+        Self {
+            name: result.kind.name(),
+            description: result.kind.description(),
+            vehicle: &result.vehicle,
+            metrics: &result.metrics,
+            traces: &result.traces,
+            xy_path: result.kind == ScenarioKind::Square,
+        }
+    }
+
+    /// Whether every metric passes.
+    pub fn pass(&self) -> bool {
+        self.metrics.iter().all(Metric::passes)
+    }
+}
+
+/// What the page says above its table: its title, heading, the facts (name, value) in the
+/// summary box, and the key to the plots' colours.
+#[derive(Clone, Debug)]
+pub struct Page {
+    /// The `<title>` (its verdict is appended).
+    pub title: String,
+    /// The `<h1>`.
+    pub heading: String,
+    /// The summary's (name, value) pairs.
+    pub facts: Vec<(String, String)>,
+    /// The key paragraph (HTML).
+    pub key_html: String,
+}
+
+fn csv_name(section: &Section, trace: &Trace) -> String {
+    format!("{}-{}.csv", section.name, trace.label)
 }
 
 /// A trace as CSV: time, true pose, target, twist, command, allocated and applied thrust,
@@ -274,12 +352,12 @@ const WIDE: (f64, f64) = (444.0, 220.0);
 /// Width and height of the four-per-row thrust plots, px.
 const NARROW: (f64, f64) = (330.0, 200.0);
 
-/// Unique vehicle names of the results, in order.
-fn vehicles(results: &[ScenarioResult]) -> String {
+/// Unique vehicle names of the sections, in order.
+fn vehicles(sections: &[Section]) -> String {
     let mut names: Vec<&str> = Vec::new();
-    for result in results {
-        if !names.contains(&result.vehicle.as_str()) {
-            names.push(&result.vehicle);
+    for section in sections {
+        if !names.contains(&section.vehicle) {
+            names.push(section.vehicle);
         }
     }
     names.join(", ")
@@ -307,14 +385,14 @@ fn verdict(pass: bool) -> &'static str {
     if pass { "pass" } else { "fail" }
 }
 
-fn anchor(kind: ScenarioKind) -> String {
-    format!("s-{}", kind.name())
+fn anchor(name: &str) -> String {
+    format!("s-{name}")
 }
 
 /// The table rows (scenario, metric, value, threshold, pass) of `results`.
-fn metric_rows(html: &mut String, results: &[ScenarioResult], link: bool) {
-    for result in results {
-        for (i, metric) in result.metrics.iter().enumerate() {
+fn metric_rows(html: &mut String, sections: &[Section], link: bool) {
+    for section in sections {
+        for (i, metric) in section.metrics.iter().enumerate() {
             let mut classes = Vec::new();
             if i == 0 {
                 classes.push("first");
@@ -325,10 +403,10 @@ fn metric_rows(html: &mut String, results: &[ScenarioResult], link: bool) {
             let scenario = match (i, link) {
                 (0, true) => format!(
                     r##"<a href="#{}">{}</a>"##,
-                    anchor(result.kind),
-                    escape(result.kind.name())
+                    anchor(section.name),
+                    escape(section.name)
                 ),
-                (0, false) => escape(result.kind.name()),
+                (0, false) => escape(section.name),
                 _ => String::new(),
             };
             let _ = writeln!(
@@ -344,81 +422,103 @@ fn metric_rows(html: &mut String, results: &[ScenarioResult], link: bool) {
     }
 }
 
-fn metric_table(html: &mut String, results: &[ScenarioResult], link: bool) {
+fn metric_table(html: &mut String, sections: &[Section], link: bool) {
     html.push_str(
         "<table class=\"metrics\"><thead><tr><th>scenario</th><th>metric</th><th>value</th>\
          <th>threshold</th><th>pass</th></tr></thead><tbody>\n",
     );
-    metric_rows(html, results, link);
+    metric_rows(html, sections, link);
     html.push_str("</tbody></table>\n");
 }
 
-/// The whole page.
+/// The whole page of `guppy sim`.
 pub fn html_report(results: &[ScenarioResult], seed: u64) -> String {
-    let pass = results.iter().all(ScenarioResult::pass);
-    let passed = results.iter().filter(|r| r.pass()).count();
-    let vehicle = vehicles(results);
-    let mut html = String::new();
-    let _ = write!(
-        html,
-        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
-         <meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n\
-         <title>guppy sim: {} (seed {seed}): {}</title>\n<style>\n{CSS}</style>\n</head>\n<body>\n",
-        escape(&vehicle),
-        if pass { "PASS" } else { "FAIL" },
-    );
-    let _ = writeln!(
-        html,
-        "<h1>guppy sim report</h1>\n<div class=\"summary\"><div class=\"verdict {v}\">{V}</div>\
-         <dl><dt>vehicle</dt><dd>{}</dd><dt>seed</dt><dd>{seed}</dd><dt>scenarios</dt>\
-         <dd>{passed} of {} pass</dd><dt>written by</dt><dd>guppy {}</dd></dl></div>",
-        escape(&vehicle),
-        results.len(),
-        env!("CARGO_PKG_VERSION"),
-        v = verdict(pass),
-        V = if pass { "PASS" } else { "FAIL" },
-    );
-    html.push_str("<nav>");
-    for result in results {
-        let _ = write!(
-            html,
-            r##"<a class="{}" href="#{}">{}</a>"##,
-            verdict(result.pass()),
-            anchor(result.kind),
-            escape(result.kind.name())
-        );
-    }
-    html.push_str("<a href=\"metrics.json\">metrics.json</a></nav>\n");
-    metric_table(&mut html, results, true);
-    html.push_str(
-        "<p class=\"key\">Plots: <b style=\"color:#1f77b4\">blue</b> is the simulation's truth \
+    let sections: Vec<Section> = results.iter().map(Section::of_scenario).collect();
+    let vehicle = vehicles(&sections);
+    let passed = sections.iter().filter(|s| s.pass()).count();
+    let page = Page {
+        title: format!("guppy sim: {vehicle} (seed {seed})"),
+        heading: "guppy sim report".to_owned(),
+        facts: vec![
+            ("vehicle".to_owned(), vehicle),
+            ("seed".to_owned(), seed.to_string()),
+            (
+                "scenarios".to_owned(),
+                format!("{passed} of {} pass", sections.len()),
+            ),
+        ],
+        key_html: SIM_KEY.to_owned(),
+    };
+    html_page(&page, &sections)
+}
+
+/// The key to the plots of `guppy sim`.
+const SIM_KEY: &str = "Plots: <b style=\"color:#1f77b4\">blue</b> is the simulation's truth \
          (the true pose and body twist, the allocated thrust, the achieved wrench); \
          <b style=\"color:#ff7f0e\">orange dashed</b> is what was asked (the hold target, the \
          commanded twist, the desired wrench); <b style=\"color:#2ca02c\">green</b> is the thrust \
          the simulated thrusters applied; <b style=\"color:#d62728\">red dotted</b> lines are the \
          thrust bounds and the <b style=\"color:#d62728\">red bands</b> mark the ticks where the \
          allocation saturated. World frame ENU (odom), body frame FLU (base_link). Each run's \
-         samples (50 Hz) are in the CSV linked above its plots.</p>\n",
+         samples (50 Hz) are in the CSV linked above its plots.";
+
+/// A page in the report's layout: summary, metrics table, then each section with its plots.
+pub fn html_page(page: &Page, sections: &[Section]) -> String {
+    let pass = sections.iter().all(Section::pass);
+    let mut html = String::new();
+    let _ = write!(
+        html,
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
+         <meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n\
+         <title>{}: {}</title>\n<style>\n{CSS}</style>\n</head>\n<body>\n",
+        escape(&page.title),
+        if pass { "PASS" } else { "FAIL" },
     );
-    for result in results {
-        scenario_section(&mut html, result);
+    let mut facts = String::new();
+    for (name, value) in &page.facts {
+        let _ = write!(facts, "<dt>{}</dt><dd>{}</dd>", escape(name), escape(value));
+    }
+    let _ = writeln!(
+        html,
+        "<h1>{}</h1>\n<div class=\"summary\"><div class=\"verdict {v}\">{V}</div>\
+         <dl>{facts}<dt>written by</dt><dd>guppy {}</dd></dl></div>",
+        escape(&page.heading),
+        env!("CARGO_PKG_VERSION"),
+        v = verdict(pass),
+        V = if pass { "PASS" } else { "FAIL" },
+    );
+    html.push_str("<nav>");
+    for section in sections {
+        let _ = write!(
+            html,
+            r##"<a class="{}" href="#{}">{}</a>"##,
+            verdict(section.pass()),
+            anchor(section.name),
+            escape(section.name)
+        );
+    }
+    html.push_str("<a href=\"metrics.json\">metrics.json</a></nav>\n");
+    metric_table(&mut html, sections, true);
+    let _ = writeln!(html, "<p class=\"key\">{}</p>", page.key_html);
+    for section in sections {
+        scenario_section(&mut html, section);
     }
     html.push_str("</body>\n</html>\n");
     html
 }
 
-fn scenario_section(html: &mut String, result: &ScenarioResult) {
+fn scenario_section(html: &mut String, section: &Section) {
     let _ = writeln!(
         html,
         "<section id=\"{}\">\n<h2>{} <span class=\"badge {v}\">{v}</span></h2>\n<p>{}</p>",
-        anchor(result.kind),
-        escape(result.kind.name()),
-        escape(result.kind.description()),
-        v = verdict(result.pass()),
+        anchor(section.name),
+        escape(section.name),
+        escape(section.description),
+        v = verdict(section.pass()),
     );
-    metric_table(html, std::slice::from_ref(result), false);
-    for trace in &result.traces {
-        trace_plots(html, result, trace);
+    metric_table(html, std::slice::from_ref(section), false);
+    for trace in section.traces {
+        trace_plots(html, section, trace);
     }
     html.push_str("</section>\n");
 }
@@ -461,19 +561,20 @@ fn grid(html: &mut String, heading: &str, plots: &[Plot]) {
     html.push_str("</div>\n");
 }
 
-fn trace_plots(html: &mut String, result: &ScenarioResult, trace: &Trace) {
+fn trace_plots(html: &mut String, section: &Section, trace: &Trace) {
     let samples = &trace.samples;
     let (Some(first), Some(last)) = (samples.first(), samples.last()) else {
         let _ = writeln!(html, "<h3>run {}: no samples</h3>", escape(&trace.label));
         return;
     };
-    let csv = csv_name(result, trace);
+    let csv = csv_name(section, trace);
     let _ = writeln!(
         html,
-        "<h3>run {}</h3>\n<p class=\"files\">{} samples at {TRACE_HZ} Hz, t = {:.2} to {:.2} s; \
+        "<h3>run {}</h3>\n<p class=\"files\">{} samples at {} Hz, t = {:.2} to {:.2} s; \
          data: <a href=\"{}\">{}</a></p>",
         escape(&trace.label),
         samples.len(),
+        sample_rate_text(samples.len(), first.t, last.t),
         first.t,
         last.t,
         escape(&csv),
@@ -488,7 +589,7 @@ fn trace_plots(html: &mut String, result: &ScenarioResult, trace: &Trace) {
         "Pose vs target (world ENU)",
         &pose_plots(&frame, trace),
     );
-    if result.kind == ScenarioKind::Square {
+    if section.xy_path {
         grid(
             html,
             "Path in the x-y plane vs the square",
@@ -515,6 +616,17 @@ fn trace_plots(html: &mut String, result: &ScenarioResult, trace: &Trace) {
         "Desired vs achieved wrench (base_link FLU)",
         &wrench_plots(&frame, trace, &bands),
     );
+}
+
+/// The samples' mean rate (Hz), as a whole number; the trace rate for a single sample.
+fn sample_rate_text(count: usize, first_s: f64, last_s: f64) -> String {
+    let span = last_s - first_s;
+    let rate = if count > 1 && span > 0.0 {
+        (count - 1) as f64 / span
+    } else {
+        TRACE_HZ
+    };
+    format!("{}", rate.round())
 }
 
 /// The time axis every plot of one run shares (s, from its first to its last sample).

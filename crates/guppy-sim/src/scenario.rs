@@ -369,6 +369,20 @@ impl Setup<'_> {
 
 pub(crate) type Outcome = (Vec<Metric>, Vec<Trace>);
 
+/// The hold scenario's thresholds: RMS and max position error (m), RMS attitude error (deg).
+pub const HOLD_THRESHOLDS: [Threshold; 3] = [
+    Threshold::AtMost(0.03),
+    Threshold::AtMost(0.10),
+    Threshold::AtMost(1.0),
+];
+
+/// The steps scenario's thresholds: rise time (s), overshoot (%), steady-state error (%).
+pub const STEP_THRESHOLDS: [Threshold; 3] = [
+    Threshold::AtMost(3.0),
+    Threshold::AtMost(10.0),
+    Threshold::AtMost(2.0),
+];
+
 /// Longest wait for the loop to drive at the start of a scenario (s).
 const START_TIMEOUT_S: f64 = 2.0;
 
@@ -443,21 +457,9 @@ fn hold(setup: &Setup) -> Result<Outcome, SimError> {
     let trace = cl.into_trace("hold");
     let (rms_position, max_position, rms_attitude) = hold_errors(&trace, &target, SETTLE_S);
     let metrics = vec![
-        Metric::judged(
-            "rms_position_error_m",
-            rms_position,
-            Threshold::AtMost(0.03),
-        ),
-        Metric::judged(
-            "max_position_error_m",
-            max_position,
-            Threshold::AtMost(0.10),
-        ),
-        Metric::judged(
-            "rms_attitude_error_deg",
-            rms_attitude,
-            Threshold::AtMost(1.0),
-        ),
+        Metric::judged("rms_position_error_m", rms_position, HOLD_THRESHOLDS[0]),
+        Metric::judged("max_position_error_m", max_position, HOLD_THRESHOLDS[1]),
+        Metric::judged("rms_attitude_error_deg", rms_attitude, HOLD_THRESHOLDS[2]),
     ];
     Ok((metrics, vec![trace]))
 }
@@ -504,6 +506,24 @@ pub fn step_metrics(
     (rise, overshoot, (mean - 1.0).abs() * 100.0)
 }
 
+/// A step's three metrics named `<axis>_rise_time_s`, `<axis>_overshoot_pct` and
+/// `<axis>_steady_state_error_pct`, judged by [`STEP_THRESHOLDS`].
+pub fn step_metric_list(axis: &str, (rise, overshoot, error): (f64, f64, f64)) -> [Metric; 3] {
+    [
+        Metric::judged(format!("{axis}_rise_time_s"), rise, STEP_THRESHOLDS[0]),
+        Metric::judged(
+            format!("{axis}_overshoot_pct"),
+            overshoot,
+            STEP_THRESHOLDS[1],
+        ),
+        Metric::judged(
+            format!("{axis}_steady_state_error_pct"),
+            error,
+            STEP_THRESHOLDS[2],
+        ),
+    ]
+}
+
 fn steps(setup: &Setup) -> Result<Outcome, SimError> {
     let mut cl = setup.start()?;
     cl.run_until(SETTLE_S, |_, _| {})?;
@@ -528,21 +548,7 @@ fn steps(setup: &Setup) -> Result<Outcome, SimError> {
     let mut metrics = Vec::new();
     for (name, axis, value, start, end) in windows {
         let (rise, overshoot, error) = step_response(&trace, axis, start, end, value);
-        metrics.push(Metric::judged(
-            format!("{name}_rise_time_s"),
-            rise,
-            Threshold::AtMost(3.0),
-        ));
-        metrics.push(Metric::judged(
-            format!("{name}_overshoot_pct"),
-            overshoot,
-            Threshold::AtMost(10.0),
-        ));
-        metrics.push(Metric::judged(
-            format!("{name}_steady_state_error_pct"),
-            error,
-            Threshold::AtMost(2.0),
-        ));
+        metrics.extend(step_metric_list(name, (rise, overshoot, error)));
     }
     Ok((metrics, vec![trace]))
 }

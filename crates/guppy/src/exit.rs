@@ -25,6 +25,7 @@ fn input_at_fault(cause: &(dyn std::error::Error + 'static)) -> bool {
         || cause.is::<guppy_can::drive::ThrottleLineError>()
         || cause.is::<guppy_sim::bag::BagError>()
         || cause.is::<guppy_sim::identify::IdentifyError>()
+        || cause.is::<guppy_sim::analyze::AnalyzeError>()
     {
         return true;
     }

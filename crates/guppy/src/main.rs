@@ -4,6 +4,7 @@
 //! 1 for any other failure.
 
 mod alloc_cmd;
+mod analyze_cmd;
 mod bench_cmd;
 mod check;
 mod excite_cmd;
@@ -78,6 +79,9 @@ enum Command {
     /// exit 0 only if every threshold holds. Also open-loop force runs (--open-loop) and the
     /// simulator benchmark (--bench).
     Sim(sim_cmd::Args),
+    /// The scenarios' metrics on a recording of the vehicle (MCAP): hold errors against the
+    /// hold target, step responses, saturation, odometry gaps; the same report as `guppy sim`.
+    Analyze(analyze_cmd::Args),
     /// Fit the simulator's vehicle model to a recording (odometry and allocated thrusts):
     /// per axis mass, damping; buoyancy; thruster lag. Writes a `guppy sim --model` file.
     Identify(identify_cmd::Args),
@@ -171,6 +175,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Bench { what } => bench_cmd::run(what),
         Command::T200(args) => t200_cmd::run(args),
         Command::Sim(args) => sim_cmd::run(args),
+        Command::Analyze(args) => analyze_cmd::run(args),
         Command::Identify(args) => identify_cmd::run(args),
         Command::Node(args) => node_cmd::run_node_cmd(args),
         Command::SimNode(args) => sim_node_cmd::run_sim_node_cmd(args),

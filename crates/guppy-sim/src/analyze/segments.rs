@@ -24,9 +24,8 @@ pub struct HoldSegment {
     pub target: Pose,
     /// Odometry samples measured (from `start_s` + the settling time on).
     pub samples: usize,
-    /// RMS and max position error (m), RMS attitude error (deg); None when under
-    /// [`MIN_HOLD_MEASURED_S`] is left after the settling time.
-    pub errors: Option<(f64, f64, f64)>,
+    /// RMS and max position error (m), RMS attitude error (deg).
+    pub errors: (f64, f64, f64),
 }
 
 /// A velocity step from rest on one axis.
@@ -108,8 +107,13 @@ fn same_target(a: &Pose, b: &Pose) -> bool {
         && a.orientation.angle_to(&b.orientation) < SAME_TARGET
 }
 
-/// The hold segments (see the module docs of [`crate::analyze`]).
-pub(crate) fn holds(series: &Series, settings: &AnalyzeSettings, period: f64) -> Vec<HoldSegment> {
+/// The hold segments (see the module docs of [`crate::analyze`]) long enough to measure (at
+/// least [`MIN_HOLD_MEASURED_S`] after the settling time), and how many were shorter.
+pub(crate) fn holds(
+    series: &Series,
+    settings: &AnalyzeSettings,
+    period: f64,
+) -> (Vec<HoldSegment>, usize) {
     let targets = targets_at(series, period);
     let commands = commands_at(series);
     let mut runs: Vec<(Pose, Vec<usize>)> = Vec::new();
@@ -129,12 +133,16 @@ pub(crate) fn holds(series: &Series, settings: &AnalyzeSettings, period: f64) ->
         }
         open = true;
     }
-    runs.into_iter()
-        .map(|(target, members)| measure_hold(series, target, &members))
-        .collect()
+    let all = runs.len();
+    let measured: Vec<HoldSegment> = runs
+        .into_iter()
+        .filter_map(|(target, members)| measure_hold(series, target, &members))
+        .collect();
+    let short = all - measured.len();
+    (measured, short)
 }
 
-fn measure_hold(series: &Series, target: Pose, members: &[usize]) -> HoldSegment {
+fn measure_hold(series: &Series, target: Pose, members: &[usize]) -> Option<HoldSegment> {
     let odometry = &series.odometry;
     let start_s = odometry[members[0]].t;
     let end_s = odometry[members[members.len() - 1]].t;
@@ -145,15 +153,16 @@ fn measure_hold(series: &Series, target: Pose, members: &[usize]) -> HoldSegment
         .filter(|o| o.t >= from_s)
         .map(|o| (o.position, o.orientation))
         .collect();
-    let errors =
-        (end_s - from_s >= MIN_HOLD_MEASURED_S).then(|| super::hold_metrics(&poses, &target));
-    HoldSegment {
+    if end_s - from_s < MIN_HOLD_MEASURED_S {
+        return None;
+    }
+    Some(HoldSegment {
         start_s,
         end_s,
         target,
         samples: poses.len(),
-        errors,
-    }
+        errors: super::hold_metrics(&poses, &target),
+    })
 }
 
 /// The command's changes: (time, new value), the first command included.
