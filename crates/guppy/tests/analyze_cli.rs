@@ -45,7 +45,7 @@ fn noiseless(sim_file: &str) -> String {
         out.push_str(&replaced);
         out.push('\n');
     }
-    assert_eq!(out.matches("[0.0, 0.0, 0.0]").count() >= 4, true);
+    assert_eq!(out.matches("[0.0, 0.0, 0.0]").count(), 4, "{out}");
     out
 }
 
