@@ -240,7 +240,10 @@ fn nonzero(counts: &[u64; ErrorKind::COUNT]) -> impl Iterator<Item = (ErrorKind,
 /// - **Decimated**: [`update`](Self::update) may be called at the loop rate (at least twice per
 ///   1 / `tx_hz`); it sends a round on a fixed 1 / `tx_hz` grid, so the average rate holds when
 ///   a call comes late (a missed slot follows at the next call, never closer than half a period
-///   to the previous round; more than 4 periods late, missed slots are dropped).
+///   to the previous round; more than 4 periods late, missed slots are dropped). A round asked
+///   for by [`expedite`](Self::expedite) may go before its slot, taking it.
+/// - **Polled once per tick**: a loop that needs the board's status before computing the
+///   throttles calls [`poll`](Self::poll), then [`send_due`](Self::send_due).
 #[derive(Debug)]
 pub struct T200Interface<B: CanBus> {
     bus: B,
@@ -252,6 +255,8 @@ pub struct T200Interface<B: CanBus> {
     board_state: VehicleState,
     tx_schedule: Schedule,
     state_schedule: Option<Schedule>,
+    /// [`Self::expedite`] asked for an early round that has not gone yet.
+    expedite: bool,
     counters: Counters,
     shut_down: bool,
 }
@@ -291,6 +296,7 @@ impl<B: CanBus> T200Interface<B> {
             reasons: DisableReasons::default(),
             output_enabled: true,
             board_state: VehicleState::Disabled,
+            expedite: false,
             counters: Counters::default(),
             shut_down: false,
         };
@@ -300,8 +306,10 @@ impl<B: CanBus> T200Interface<B> {
     }
 
     /// Drains frames from the board (at most `max_rx_per_poll`) and re-evaluates the disabled
-    /// state at `now`.
+    /// state at `now`. Output just disabled: the next [`send_due`](Self::send_due) sends its
+    /// round of zeros at once.
     pub fn poll(&mut self, now: MonoTime) -> DisableReasons {
+        let was_disabled = self.reasons.is_disabled();
         for _ in 0..self.config.max_rx_per_poll {
             match self.bus.try_receive() {
                 Ok(Some(frame)) => {
@@ -321,6 +329,9 @@ impl<B: CanBus> T200Interface<B> {
             ..self.monitor.update(now)
         };
         self.counters.board = self.monitor.counters();
+        if self.reasons.is_disabled() && !was_disabled {
+            self.tx_schedule.restart();
+        }
         self.reasons
     }
 
@@ -343,9 +354,7 @@ impl<B: CanBus> T200Interface<B> {
         Ok(self.send_round(Some(throttles)))
     }
 
-    /// The loop's call: [`poll`](Self::poll), then the board state frame if one is due, then a
-    /// throttle round if one is due at `tx_hz` (at once when output has just been disabled).
-    /// Returns the round's report, or `None` when no round was due.
+    /// The loop's call: [`poll`](Self::poll), then [`send_due`](Self::send_due).
     pub fn update(
         &mut self,
         now: MonoTime,
@@ -354,21 +363,41 @@ impl<B: CanBus> T200Interface<B> {
         if self.shut_down {
             return Err(CanError::ShutDown);
         }
-        let was_disabled = self.reasons.is_disabled();
-        let reasons = self.poll(now);
+        self.poll(now);
+        self.send_due(now, throttles)
+    }
+
+    /// After a [`poll`](Self::poll) in the same tick: the board state frame if one is due,
+    /// then a throttle round if one is due at `tx_hz` (at once when output has just been
+    /// disabled, early when [`expedite`](Self::expedite) asked). Returns the round's report,
+    /// or `None` when no round was due.
+    pub fn send_due(
+        &mut self,
+        now: MonoTime,
+        throttles: &[f64],
+    ) -> Result<Option<WriteReport>, CanError> {
+        if self.shut_down {
+            return Err(CanError::ShutDown);
+        }
         if let Some(schedule) = self.state_schedule.as_mut()
-            && schedule.due(now)
+            && schedule.due(now, false)
         {
             self.send_board_state();
         }
-        if reasons.is_disabled() && !was_disabled {
-            self.tx_schedule.restart();
-        }
-        if self.tx_schedule.due(now) {
+        if self.tx_schedule.due(now, self.expedite) {
+            self.expedite = false;
             self.write(throttles).map(Some)
         } else {
             Ok(None)
         }
+    }
+
+    /// New throttles that should not wait for the grid (the controller has just used a new
+    /// input): the next round goes as soon as half a period has passed since the last one,
+    /// taking the grid's next slot, so the average rate and the bus budget stay those of
+    /// `tx_hz` (at most one round per slot, no two closer than half a period).
+    pub fn expedite(&mut self) {
+        self.expedite = true;
     }
 
     /// Turns output on or off for the controller's own reasons (e.g. its DISABLED state).
@@ -590,14 +619,20 @@ impl Schedule {
         self.earliest = None;
     }
 
-    /// Whether a send is due at `now`; if so, the slot is taken.
-    fn due(&mut self, now: MonoTime) -> bool {
+    /// Whether a send is due at `now`; if so, the slot is taken. With `early`, the next slot
+    /// may be taken before its time, once per slot: only while it is at most one period away
+    /// (after an early send the following slot is more than a period away until the slot
+    /// taken has passed), so the rounds never outnumber the slots.
+    fn due(&mut self, now: MonoTime, early: bool) -> bool {
         let Some(next) = self.next else {
             self.next = Some(now + self.period);
             self.earliest = Some(now + self.period / 2);
             return true;
         };
-        if now < next || self.earliest.is_some_and(|e| now < e) {
+        if self.earliest.is_some_and(|e| now < e) {
+            return false;
+        }
+        if now < next && !(early && now + self.period >= next) {
             return false;
         }
         self.next = Some(if now >= next + self.period * Self::MAX_BEHIND {
@@ -775,27 +810,79 @@ mod tests {
     fn schedule_catches_up_short_stalls_and_drops_long_ones() {
         let t0 = MonoTime::ZERO;
         let mut s = Schedule::new(10 * MS);
-        assert!(s.due(t0));
-        assert!(!s.due(t0 + 9 * MS));
+        assert!(s.due(t0, false));
+        assert!(!s.due(t0 + 9 * MS, false));
         // 25 ms late: the missed slots follow, at least 5 ms apart, then the grid goes on.
-        assert!(s.due(t0 + 35 * MS));
+        assert!(s.due(t0 + 35 * MS, false));
         assert!(
-            !s.due(t0 + 36 * MS),
+            !s.due(t0 + 36 * MS, false),
             "no two sends closer than half a period"
         );
-        assert!(s.due(t0 + 40 * MS));
-        assert!(s.due(t0 + 45 * MS));
-        assert!(!s.due(t0 + 49 * MS));
-        assert!(s.due(t0 + 50 * MS));
-        assert!(s.due(t0 + 55 * MS), "slot 50 ms, the last one missed");
+        assert!(s.due(t0 + 40 * MS, false));
+        assert!(s.due(t0 + 45 * MS, false));
+        assert!(!s.due(t0 + 49 * MS, false));
+        assert!(s.due(t0 + 50 * MS, false));
+        assert!(
+            s.due(t0 + 55 * MS, false),
+            "slot 50 ms, the last one missed"
+        );
         assert_eq!(s.next, Some(t0 + 60 * MS));
-        assert!(!s.due(t0 + 59 * MS));
-        assert!(s.due(t0 + 60 * MS));
+        assert!(!s.due(t0 + 59 * MS, false));
+        assert!(s.due(t0 + 60 * MS, false));
         // Far behind: no burst, the grid restarts from now.
-        assert!(s.due(t0 + 500 * MS));
+        assert!(s.due(t0 + 500 * MS, false));
         assert_eq!(s.next, Some(t0 + 510 * MS));
         s.restart();
-        assert!(s.due(t0 + 501 * MS));
+        assert!(s.due(t0 + 501 * MS, false));
+    }
+
+    /// An early round (new input) goes once half a period has passed since the last round and
+    /// takes the next slot: the grid's slot after it is skipped, and asked every tick the rate
+    /// stays at `tx_hz`.
+    #[test]
+    fn expedited_rounds_go_early_but_keep_the_rate_and_spacing() {
+        let probe = LoopbackBus::new();
+        let t0 = MonoTime::ZERO;
+        let mut iface = T200Interface::new(probe.clone(), quiet_config(), t0).unwrap();
+        probe.take_sent();
+        // Whether a round went at `ms` (ms), with an early round asked for or not.
+        let call = |iface: &mut T200Interface<LoopbackBus>, ms: u32, early: bool| {
+            if early {
+                iface.expedite();
+            }
+            let now = t0 + ms * MS;
+            iface.poll(now);
+            iface.send_due(now, &[0.2; 8]).unwrap().is_some()
+        };
+        let script = [
+            (0, false),
+            (10, false),
+            (12, true),
+            (14, false),
+            (15, false),
+            (20, false),
+            (29, false),
+            (30, false),
+        ];
+        let sent_at: Vec<u32> = script
+            .into_iter()
+            .filter(|&(ms, early)| call(&mut iface, ms, early))
+            .map(|(ms, _)| ms)
+            .collect();
+        assert_eq!(
+            sent_at,
+            vec![0, 10, 15, 30],
+            "12 asked, 15 sent, slot 20 taken"
+        );
+        let sent_at: Vec<u32> = (31..1031)
+            .filter(|&ms| call(&mut iface, ms, true))
+            .collect();
+        assert!(
+            (100..=101).contains(&sent_at.len()),
+            "{} rounds in 1 s",
+            sent_at.len()
+        );
+        assert!(sent_at.windows(2).all(|w| w[1] - w[0] >= 5), "{sent_at:?}");
     }
 
     #[test]

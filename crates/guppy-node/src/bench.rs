@@ -3,18 +3,23 @@
 //!   wake-up lateness p50 / p99 / max, the tick cost and the overruns, with or without
 //!   `--realtime`. A feeder thread stands in for the ROS side (odometry at 50 Hz, HOLDING), so
 //!   every tick runs the whole control law.
-//! - [`probe_latency`]: the DDS round trip of a running node: odometry in -> motor force out,
-//!   measured by a separate participant on the same host.
+//! - [`bench_latency`]: starts the node as a child process and runs [`probe_latency`]: the DDS
+//!   round trips of a running node, odometry in -> motor force out and `/cmd_vel` in ->
+//!   `wrench_desired` out, measured by a separate participant on the same host.
 
+use std::path::PathBuf;
+use std::process::{Child, Command};
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
 use guppy_control::controller::{ChassisController, Odometry};
 use guppy_control::params::ChassisControllerParams;
 use guppy_msgs::builtin_interfaces::Time;
+use guppy_msgs::geometry_msgs::{Twist, WrenchStamped};
 use guppy_msgs::guppy_msgs::State;
 use guppy_msgs::nav_msgs;
 use guppy_msgs::std_msgs::Float32;
+use guppy_msgs::topics::{CMD_VEL_TOPIC, WRENCH_DESIRED_TOPIC};
 use nalgebra::{UnitQuaternion, Vector3, Vector6};
 use ros2_client::{NodeName, NodeOptions, Publisher, Subscription};
 
@@ -67,7 +72,8 @@ pub fn bench_loop(
         motors,
         VehicleState::Holding,
         u64::from(params.dt_us) * 1000,
-    ));
+    ))
+    .map_err(|e| NodeError::Thread(format!("the outputs-ready eventfd: {e}")))?;
     let expected = (seconds * f64::from(rate_hz) * 1.2) as usize + 1000;
     let stop = ros_ends.stop.clone();
     let handle = std::thread::Builder::new()
@@ -141,16 +147,16 @@ fn feed(ros_ends: &mut RosEnds, seconds: f64) {
     }
 }
 
-/// Result of the latency probe.
+/// Result of one path of the latency probe.
 #[derive(Clone, Debug, Default)]
 pub struct LatencyResult {
-    /// Latencies measured (odometry published -> first force of the new sign received), ns.
+    /// Latencies measured (input published -> first output of the new sign received), ns.
     pub latencies_ns: Vec<u64>,
     /// Samples that got no answer within the timeout.
     pub timeouts: u64,
-    /// Time to the first force message of any sign after each publication (ns).
+    /// Time to the first output message of any sign after each publication (ns).
     pub first_message_ns: Vec<u64>,
-    /// Force messages that still carried the old sign, over all samples.
+    /// Output messages that still carried the old sign, over all samples.
     pub stale_messages: u64,
 }
 
@@ -160,7 +166,32 @@ impl LatencyResult {
         let mut samples = self.latencies_ns.clone();
         Percentiles::of(&mut samples)
     }
+
+    /// Percentiles of the first message of any sign (ns).
+    pub fn first_percentiles(&self) -> Percentiles {
+        let mut samples = self.first_message_ns.clone();
+        Percentiles::of(&mut samples)
+    }
 }
+
+/// Both paths the probe measures.
+#[derive(Clone, Debug, Default)]
+pub struct LatencyResults {
+    /// Odometry (surge speed flipped) -> `/sim/motor_forces/m_0`.
+    pub odometry: LatencyResult,
+    /// `/cmd_vel` (surge flipped) -> `<node>/wrench_desired` (its force x).
+    pub cmd_vel: LatencyResult,
+}
+
+/// Which input the probe flips and which output it watches.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Path {
+    OdometryToForce,
+    CmdVelToWrench,
+}
+
+/// Surge speed of the probe's flips (m/s).
+const SURGE: f64 = 0.3;
 
 fn odom_with_surge(u: f64) -> nav_msgs::Odometry {
     nav_msgs::Odometry::from_state(
@@ -171,56 +202,51 @@ fn odom_with_surge(u: f64) -> nav_msgs::Odometry {
     )
 }
 
-/// Measures a running node's odometry -> motor force latency over DDS: publishes the HOLDING
-/// state and odometry whose surge speed alternates in sign (the velocity loop then flips the
-/// sign of motor 0's force), and times each flip from publication to the first force message
-/// of the new sign. `samples` flips, one every `gap` plus 0-10 ms.
+fn cmd_with_surge(u: f64) -> Twist {
+    Twist::from(&Vector6::new(u, 0.0, 0.0, 0.0, 0.0, 0.0))
+}
+
+/// Measures a running node's latencies over DDS: publishes the HOLDING state, then flips
+/// (a) the surge speed of the odometry (the velocity loop then flips the sign of motor 0's
+/// force) and (b) the surge of `/cmd_vel`, odometry at rest (which flips the sign of
+/// `wrench_desired`'s force x), timing each flip from publication to the first output of the
+/// new sign. `samples` flips per path, one every `gap` plus 0-10 ms; both inputs are
+/// republished every 10 ms in between, so neither watchdog fires. `node` is the node's fully
+/// qualified name (its wrench topics are under it).
 pub fn probe_latency(
     env: &RosEnv,
     odom_topic: &str,
+    node: &str,
     samples: usize,
     gap: Duration,
     on_progress: impl Fn(&str),
-) -> Result<LatencyResult, NodeError> {
-    let probe = Probe::open(env, odom_topic)?;
+) -> Result<LatencyResults, NodeError> {
+    let probe = Probe::open(env, odom_topic, node)?;
     on_progress("waiting for the node's motor forces");
-    let positive_sign = probe.calibrate()?;
-    on_progress("measuring");
-    let mut result = LatencyResult::default();
-    let mut surge = 0.05;
-    let mut jitter = 0x853c_49e6_748f_ea9b_u64;
-    for _ in 0..samples {
-        surge = -surge;
-        let expected = if surge > 0.0 {
-            positive_sign
-        } else {
-            -positive_sign
-        };
-        probe.time_flip(surge, expected, &mut result)?;
-        // Keep the odometry fresh until the next flip, after `gap` plus a pseudo-random 0-10 ms
-        // so the flips do not lock to the phase of the node's tick and publish timers.
-        jitter = jitter
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1_442_695_040_888_963_407);
-        let until = Instant::now() + gap + Duration::from_micros((jitter >> 33) % 10_000);
-        probe.keep_fresh(surge, until);
-    }
-    Ok(result)
+    let force_sign = probe.calibrate()?;
+    on_progress("measuring odometry -> motor force");
+    let odometry = probe.measure(Path::OdometryToForce, force_sign, samples, gap)?;
+    on_progress("measuring cmd_vel -> wrench_desired");
+    let cmd_vel = probe.measure(Path::CmdVelToWrench, 1.0, samples, gap)?;
+    Ok(LatencyResults { odometry, cmd_vel })
 }
 
-/// The probe's own participant: odometry and state out, motor 0's force in.
+/// The probe's own participant: odometry, `/cmd_vel` and state out, motor 0's force and the
+/// desired wrench in.
 struct Probe {
     odom_pub: Publisher<nav_msgs::Odometry>,
+    cmd_pub: Publisher<Twist>,
     state_pub: Publisher<State>,
     force_sub: Subscription<Float32>,
-    /// Kept alive while its publishers and subscription are used, and dropped after them
+    wrench_sub: Subscription<WrenchStamped>,
+    /// Kept alive while its publishers and subscriptions are used, and dropped after them
     /// (fields drop in declaration order).
     _node: ros2_client::Node,
 }
 
 impl Probe {
     /// Joins the domain of `env` and publishes the HOLDING state once.
-    fn open(env: &RosEnv, odom_topic: &str) -> Result<Self, NodeError> {
+    fn open(env: &RosEnv, odom_topic: &str, node_name: &str) -> Result<Self, NodeError> {
         let context = env.context()?;
         let mut node = context
             .new_node(
@@ -230,59 +256,80 @@ impl Probe {
                     .start_parameter_services(false),
             )
             .map_err(ros("node"))?;
-        let odom_t = node
-            .create_topic(
-                &ros_name(odom_topic)?,
-                type_name::<nav_msgs::Odometry>(),
-                &default_qos(),
-            )
-            .map_err(ros("topic"))?;
-        let odom_pub: Publisher<nav_msgs::Odometry> = node
-            .create_publisher(&odom_t, None)
-            .map_err(ros("publisher"))?;
+        let topic = |node: &mut ros2_client::Node, name: &str, type_name| {
+            node.create_topic(&ros_name(name)?, type_name, &default_qos())
+                .map_err(ros("topic"))
+        };
+        let odom_t = topic(&mut node, odom_topic, type_name::<nav_msgs::Odometry>())?;
+        let cmd_t = topic(&mut node, CMD_VEL_TOPIC, type_name::<Twist>())?;
+        let wrench_name = format!("{}/{WRENCH_DESIRED_TOPIC}", node_name.trim_end_matches('/'));
+        let wrench_t = topic(&mut node, &wrench_name, type_name::<WrenchStamped>())?;
         let state_t = node
             .create_topic(&ros_name("/state")?, type_name::<State>(), &latched_qos())
             .map_err(ros("topic"))?;
-        let state_pub: Publisher<State> = node
-            .create_publisher(&state_t, Some(latched_qos()))
-            .map_err(ros("publisher"))?;
         let force_t = motor_force_topic(&node, 0)?;
-        let force_sub: Subscription<Float32> = node
-            .create_subscription(&force_t, Some(default_qos()))
-            .map_err(ros("subscription"))?;
-        state_pub
-            .publish(State {
-                state: State::HOLDING,
-            })
-            .map_err(ros("publish"))?;
-        Ok(Self {
-            odom_pub,
-            state_pub,
-            force_sub,
+        let probe = Self {
+            odom_pub: node
+                .create_publisher(&odom_t, None)
+                .map_err(ros("publisher"))?,
+            cmd_pub: node
+                .create_publisher(&cmd_t, None)
+                .map_err(ros("publisher"))?,
+            state_pub: node
+                .create_publisher(&state_t, Some(latched_qos()))
+                .map_err(ros("publisher"))?,
+            force_sub: node
+                .create_subscription(&force_t, Some(default_qos()))
+                .map_err(ros("subscription"))?,
+            wrench_sub: node
+                .create_subscription(&wrench_t, Some(default_qos()))
+                .map_err(ros("subscription"))?,
             _node: node,
-        })
+        };
+        probe.publish_holding();
+        Ok(probe)
     }
 
-    /// Every force message waiting, oldest first (N).
-    fn take_all(&self) -> Vec<f32> {
-        let mut values = Vec::new();
-        while let Ok(Some((msg, _))) = self.force_sub.take() {
-            values.push(msg.data);
+    fn publish_holding(&self) {
+        let _ = self.state_pub.publish(State {
+            state: State::HOLDING,
+        });
+    }
+
+    /// The next output of `path` waiting, oldest first: motor 0's force (N) or the desired
+    /// wrench's force x (N).
+    fn take(&self, path: Path) -> Option<f64> {
+        match path {
+            Path::OdometryToForce => match self.force_sub.take() {
+                Ok(Some((msg, _))) => Some(f64::from(msg.data)),
+                _ => None,
+            },
+            Path::CmdVelToWrench => match self.wrench_sub.take() {
+                Ok(Some((msg, _))) => Some(msg.wrench.force.x),
+                _ => None,
+            },
         }
-        values
+    }
+
+    /// Drops every waiting output of `path`; returns the last one.
+    fn drain(&self, path: Path) -> Option<f64> {
+        let mut last = None;
+        while let Some(value) = self.take(path) {
+            last = Some(value);
+        }
+        last
     }
 
     /// Discovery and calibration: the sign of motor 0's force for a positive surge speed.
-    fn calibrate(&self) -> Result<f32, NodeError> {
+    fn calibrate(&self) -> Result<f64, NodeError> {
         let deadline = Instant::now() + Duration::from_secs(20);
         let mut positive_sign = None;
         while Instant::now() < deadline {
-            let _ = self.state_pub.publish(State {
-                state: State::HOLDING,
-            });
-            let _ = self.odom_pub.publish(odom_with_surge(0.05));
+            self.publish_holding();
+            let _ = self.odom_pub.publish(odom_with_surge(SURGE));
             std::thread::sleep(Duration::from_millis(20));
-            if let Some(last) = self.take_all().last()
+            let _ = self.drain(Path::CmdVelToWrench);
+            if let Some(last) = self.drain(Path::OdometryToForce)
                 && last.abs() > 1.0
             {
                 positive_sign = Some(last.signum());
@@ -301,34 +348,72 @@ impl Probe {
         })
     }
 
-    /// Publishes odometry with surge speed `surge` (m/s) and times the first force of sign
-    /// `expected` (1 s timeout), adding the sample or the timeout to `result`.
+    /// `samples` flips of `path`'s input; `sign` is the output's sign for a positive surge.
+    fn measure(
+        &self,
+        path: Path,
+        sign: f64,
+        samples: usize,
+        gap: Duration,
+    ) -> Result<LatencyResult, NodeError> {
+        let mut result = LatencyResult::default();
+        let mut surge = SURGE;
+        let mut jitter = 0x853c_49e6_748f_ea9b_u64;
+        self.keep_fresh(path, surge, Instant::now() + Duration::from_millis(500));
+        for _ in 0..samples {
+            surge = -surge;
+            self.time_flip(path, surge, sign * surge.signum(), &mut result)?;
+            // Keep the inputs fresh until the next flip, after `gap` plus a pseudo-random
+            // 0-10 ms so the flips do not lock to the phase of the node's tick and timers.
+            jitter = jitter
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            let until = Instant::now() + gap + Duration::from_micros((jitter >> 33) % 10_000);
+            self.keep_fresh(path, surge, until);
+        }
+        Ok(result)
+    }
+
+    /// Publishes `path`'s input with surge `surge` (m/s): odometry moving, or `/cmd_vel`.
+    fn publish_input(&self, path: Path, surge: f64) -> Result<(), NodeError> {
+        match path {
+            Path::OdometryToForce => self
+                .odom_pub
+                .publish(odom_with_surge(surge))
+                .map_err(ros("publish")),
+            Path::CmdVelToWrench => self
+                .cmd_pub
+                .publish(cmd_with_surge(surge))
+                .map_err(ros("publish")),
+        }
+    }
+
+    /// Publishes the flipped input and times the first output of sign `expected` (1 s
+    /// timeout), adding the sample or the timeout to `result`.
     fn time_flip(
         &self,
+        path: Path,
         surge: f64,
-        expected: f32,
+        expected: f64,
         result: &mut LatencyResult,
     ) -> Result<(), NodeError> {
-        let _ = self.take_all();
+        let _ = self.drain(path);
         let sent = Instant::now();
-        self.odom_pub
-            .publish(odom_with_surge(surge))
-            .map_err(ros("publish"))?;
+        self.publish_input(path, surge)?;
         let timeout = sent + Duration::from_secs(1);
         let mut got = None;
         let mut first = None;
         let mut stale = 0u64;
         while Instant::now() < timeout && got.is_none() {
-            while let Ok(Some((msg, _))) = self.force_sub.take() {
+            while let Some(value) = self.take(path) {
                 first.get_or_insert_with(|| sent.elapsed());
-                if msg.data.abs() > 1.0 && msg.data.signum() == expected {
+                if value.abs() > 1.0 && value.signum() == expected {
                     got = Some(sent.elapsed());
                     break;
                 }
                 stale += 1;
             }
             if got.is_none() {
-                std::hint::spin_loop();
                 std::thread::sleep(Duration::from_micros(20));
             }
         }
@@ -345,8 +430,9 @@ impl Probe {
         Ok(())
     }
 
-    /// Republishes odometry with surge speed `surge` (m/s) every 10 ms until `until`.
-    fn keep_fresh(&self, surge: f64, until: Instant) {
+    /// Republishes the inputs every 10 ms until `until`: `path`'s with surge `surge`, the
+    /// other at rest (odometry) or none (`/cmd_vel` while odometry is measured).
+    fn keep_fresh(&self, path: Path, surge: f64, until: Instant) {
         // (The last sleep ends at `until` exactly, not on a 10 ms step, which would lock the
         // flips to the phase of the replies.)
         loop {
@@ -355,7 +441,103 @@ impl Probe {
                 break;
             }
             std::thread::sleep(left.min(Duration::from_millis(10)));
-            let _ = self.odom_pub.publish(odom_with_surge(surge));
+            match path {
+                Path::OdometryToForce => {
+                    let _ = self.odom_pub.publish(odom_with_surge(surge));
+                }
+                Path::CmdVelToWrench => {
+                    let _ = self.odom_pub.publish(odom_with_surge(0.0));
+                    let _ = self.cmd_pub.publish(cmd_with_surge(surge));
+                }
+            }
         }
+    }
+}
+
+/// What `guppy node --bench-latency` runs.
+#[derive(Clone, Debug)]
+pub struct LatencyBench {
+    /// The `guppy` executable that runs the node.
+    pub exe: PathBuf,
+    /// Arguments after `guppy node --no-can` (params files, overrides, node name, ...).
+    pub node_args: Vec<String>,
+    /// The node's odometry topic.
+    pub odom_topic: String,
+    /// The node's fully qualified name (its wrench topics are under it).
+    pub node_name: String,
+    /// Flips per path.
+    pub samples: usize,
+}
+
+/// Stops the child node with SIGTERM when dropped (and waits for it).
+struct ChildNode(Child);
+
+impl Drop for ChildNode {
+    fn drop(&mut self) {
+        if let Ok(pid) = i32::try_from(self.0.id()) {
+            // SAFETY: kill(2) on our own child's pid, which `wait` below has not reaped yet.
+            unsafe { libc::kill(pid, libc::SIGTERM) };
+        }
+        let _ = self.0.wait();
+    }
+}
+
+/// Starts the node of `bench` (with `--no-can`) as a child process, probes both latency paths
+/// (flips 50 ms apart plus jitter) and stops it. Progress goes to `on_progress`.
+pub fn bench_latency(
+    env: &RosEnv,
+    bench: &LatencyBench,
+    on_progress: impl Fn(&str),
+) -> Result<LatencyResults, NodeError> {
+    let mut command = Command::new(&bench.exe);
+    command.arg("node").arg("--no-can").args(&bench.node_args);
+    on_progress(&format!("starting the node: {command:?}"));
+    let _child = ChildNode(
+        command
+            .spawn()
+            .map_err(|e| NodeError::Thread(format!("cannot start {:?}: {e}", bench.exe)))?,
+    );
+    probe_latency(
+        env,
+        &bench.odom_topic,
+        &bench.node_name,
+        bench.samples,
+        Duration::from_millis(50),
+        on_progress,
+    )
+}
+
+fn us(ns: u64) -> String {
+    format!("{:.1}", ns as f64 / 1000.0)
+}
+
+impl LatencyResults {
+    /// The report `guppy node --bench-latency` prints: per path, samples, timeouts, median,
+    /// p90, p99 and max (us), and the first message of any sign.
+    pub fn report(&self, sim_publish_hz: f64, dt_us: u32) -> String {
+        let mut text = format!(
+            "# DDS latency on loopback, node sim_publish_hz {sim_publish_hz} (keep-alive), \
+             dt_us {dt_us}; us\n{:<28} {:>7} {:>8} {:>9} {:>9} {:>9} {:>9} {:>11} {:>6}\n",
+            "path", "samples", "timeouts", "median", "p90", "p99", "max", "first_p50", "stale"
+        );
+        for (label, r) in [
+            ("odometry -> m_0 force", &self.odometry),
+            ("cmd_vel -> wrench_desired", &self.cmd_vel),
+        ] {
+            let p = r.percentiles();
+            text += &format!(
+                "{label:<28} {:>7} {:>8} {:>9} {:>9} {:>9} {:>9} {:>11} {:>6}\n",
+                p.count,
+                r.timeouts,
+                us(p.p50),
+                us(p.p90),
+                us(p.p99),
+                us(p.max),
+                us(r.first_percentiles().p50),
+                r.stale_messages
+            );
+        }
+        text += "# first_p50: first output of any sign; stale: outputs still of the old sign\n";
+        text
     }
 }

@@ -39,14 +39,18 @@ pub trait ThrusterOutput: Send {
     /// heartbeat). Must not block or allocate.
     fn board_status(&mut self, now_ns: u64) -> BoardStatus;
 
-    /// One call per tick: `throttles` (zeros when not driving) and whether output is enabled.
-    /// Must not block or allocate. Returns the CAN status, if any.
+    /// One call per tick, after [`Self::board_status`] (which has already taken in what the
+    /// board sent: this does not look again): `throttles` (zeros when not driving), whether
+    /// output is enabled, and whether this tick first used a new input (`new_input`: send
+    /// these throttles early rather than at the next slot of the output's grid, as far as its
+    /// rate limit allows). Must not block or allocate. Returns the CAN status, if any.
     fn update(
         &mut self,
         now_ns: u64,
         throttles: &[f64],
         enabled: bool,
         state: VehicleState,
+        new_input: bool,
     ) -> Option<CanStatus>;
 
     /// Sends zeros and stops (at shutdown; may block briefly).
@@ -62,7 +66,14 @@ impl ThrusterOutput for NoThrusters {
         BoardStatus::default()
     }
 
-    fn update(&mut self, _: u64, _: &[f64], _: bool, _: VehicleState) -> Option<CanStatus> {
+    fn update(
+        &mut self,
+        _: u64,
+        _: &[f64],
+        _: bool,
+        _: VehicleState,
+        _: bool,
+    ) -> Option<CanStatus> {
         None
     }
 
@@ -82,8 +93,9 @@ impl<T: ThrusterOutput + ?Sized> ThrusterOutput for Box<T> {
         throttles: &[f64],
         enabled: bool,
         state: VehicleState,
+        new_input: bool,
     ) -> Option<CanStatus> {
-        (**self).update(now_ns, throttles, enabled, state)
+        (**self).update(now_ns, throttles, enabled, state, new_input)
     }
 
     fn shutdown(&mut self) -> Option<CanStatus> {
@@ -102,12 +114,16 @@ impl<B: CanBus + Send> ThrusterOutput for T200Interface<B> {
         throttles: &[f64],
         enabled: bool,
         state: VehicleState,
+        new_input: bool,
     ) -> Option<CanStatus> {
         self.set_output_enabled(enabled);
         self.set_board_state(state);
-        // Errors here are the caller's (wrong count, use after shutdown) and are counted in
-        // the interface; the loop carries on.
-        let _ = T200Interface::update(self, MonoTime::from_ns(now_ns), throttles);
+        if new_input {
+            self.expedite();
+        }
+        // `board_status` polled this tick. Errors here are the caller's (wrong count, use
+        // after shutdown) and are counted in the interface; the loop carries on.
+        let _ = self.send_due(MonoTime::from_ns(now_ns), throttles);
         Some(CanStatus {
             counters: *self.counters(),
             disable_reasons: self.disable_reasons(),
@@ -138,6 +154,9 @@ pub struct ControlLoop<T: ThrusterOutput> {
     counters: LoopCounters,
     pending_hold: Option<(u64, HoldCommand)>,
     last: LoopOutputs,
+    /// The [`crate::wake::Wake`] sequence the last tick read: a tick that finds it moved is
+    /// the first to use a new input.
+    used_sequence: u32,
 }
 
 impl<T: ThrusterOutput> ControlLoop<T> {
@@ -162,6 +181,7 @@ impl<T: ThrusterOutput> ControlLoop<T> {
             counters: LoopCounters::default(),
             pending_hold: None,
             last,
+            used_sequence: 0,
         }
     }
 
@@ -227,9 +247,16 @@ impl<T: ThrusterOutput> ControlLoop<T> {
 
     /// One tick at monotonic time `now_ns`: commands, inputs, the supervisor's step,
     /// thrusters, outputs. Does not allocate, parameter updates included
-    /// ([`ControlCommand::Controller`]).
+    /// ([`ControlCommand::Controller`]). A tick that first uses a new `/cmd_vel` or odometry
+    /// sample (the ROS side wrote it and notified [`ControlEnds::wake`]) expedites its CAN
+    /// round and notifies [`ControlEnds::outputs_ready`], so its outputs go out at once.
     pub fn step(&mut self, now_ns: u64) -> &LoopOutputs {
         self.apply_commands();
+        // Read before the cells (the writer bumps it after writing them): a sample that came
+        // after this read is ticked again by the next wake-up.
+        let sequence = self.ends.wake.sequence();
+        let new_input = sequence != self.used_sequence;
+        self.used_sequence = sequence;
         let state_msg = *self.ends.state.read();
         let inputs = SupervisorInputs {
             cmd: *self.ends.cmd.read(),
@@ -245,8 +272,9 @@ impl<T: ThrusterOutput> ControlLoop<T> {
         }
         let can = self
             .thrusters
-            .update(now_ns, d.throttles(), d.active(), d.state);
+            .update(now_ns, d.throttles(), d.active(), d.state, new_input);
         self.counters.supervisor = *self.supervisor.counters();
+        self.counters.new_input_ticks += u64::from(new_input);
         self.last = LoopOutputs {
             tick: self.counters.supervisor.ticks,
             stamp_ns: now_ns,
@@ -272,6 +300,9 @@ impl<T: ThrusterOutput> ControlLoop<T> {
             stopped: false,
         };
         self.ends.outputs.write(self.last);
+        if new_input {
+            self.ends.outputs_ready.notify();
+        }
         &self.last
     }
 

@@ -14,6 +14,8 @@ pub struct Percentiles {
     pub count: usize,
     /// Median.
     pub p50: u64,
+    /// 90th percentile.
+    pub p90: u64,
     /// 99th percentile.
     pub p99: u64,
     /// Largest.
@@ -34,6 +36,7 @@ impl Percentiles {
         Self {
             count: samples.len(),
             p50: rank(0.50),
+            p90: rank(0.90),
             p99: rank(0.99),
             max: samples[samples.len() - 1],
         }
@@ -63,6 +66,10 @@ pub struct RosCounters {
     pub read_errors: u64,
     /// Publications that failed.
     pub publish_errors: u64,
+    /// Publications of the outputs right after a tick that used a new input.
+    pub input_publications: u64,
+    /// Keep-alive publications of the outputs (`1 / sim_publish_hz` without new input).
+    pub keepalive_publications: u64,
     /// `/state` publishers (at the last check) that reach neither `/state` subscription:
     /// another type on the topic, or QoS policies neither accepts.
     pub state_publishers_unmatched: u64,
@@ -235,6 +242,8 @@ fn control_status(
             kv("params_accepted", window.params_accepted),
             kv("params_rejected", window.params_rejected),
             kv("publish_errors", ros.publish_errors),
+            kv("publications_on_input", ros.input_publications),
+            kv("publications_keepalive", ros.keepalive_publications),
         ],
     }
 }

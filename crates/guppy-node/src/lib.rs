@@ -20,6 +20,8 @@
 //!   of publishers that match neither subscription.
 //! - [`bench`]: the control-loop jitter benchmark and the DDS latency probe.
 //! - [`clock`]: `CLOCK_MONOTONIC`, absolute sleeps, `--realtime`.
+//! - [`wake`], [`outputs_ready`]: new input wakes the control thread; its outputs wake the
+//!   publisher.
 //!
 //! Frames and units as everywhere in guppy-control: world `odom` ENU, body `base_link` FLU,
 //! SI units, quaternions (x, y, z, w) on the wire.
@@ -32,6 +34,7 @@ pub mod diagnostics;
 mod error;
 pub mod log_limit;
 pub mod node;
+pub mod outputs_ready;
 pub mod param_bridge;
 pub mod ros_env;
 pub mod shared;

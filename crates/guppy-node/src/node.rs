@@ -505,11 +505,7 @@ pub fn run_node(options: NodeRunOptions, env: RosEnv) -> Result<NodeSummary, Nod
     tracing::info!("ROS 2: {}", env.describe());
     let context = env.context()?;
 
-    let (ends, control_ends) = channels(LoopOutputs::initial(
-        motors,
-        config.node.initial_state,
-        u64::from(config.controller.dt_us) * 1000,
-    ));
+    let (ends, control_ends) = loop_channels(config, motors)?;
     let RosEnds {
         mut cmd,
         mut odom,
@@ -521,7 +517,9 @@ pub fn run_node(options: NodeRunOptions, env: RosEnv) -> Result<NodeSummary, Nod
         acks,
         stop,
         wake,
+        outputs_ready,
     } = ends;
+    let outputs_ready = async_io::Async::new(outputs_ready).map_err(eventfd_error)?;
     let commands = Arc::new(Mutex::new(commands));
     let sim_publish_hz = Arc::new(AtomicU64::new(config.node.sim_publish_hz.to_bits()));
     let gate = param_gate(config, &commands, &sim_publish_hz);
@@ -569,7 +567,13 @@ pub fn run_node(options: NodeRunOptions, env: RosEnv) -> Result<NodeSummary, Nod
             tasks::state_input(&inputs.state, &mut state, &counters),
             tasks::state_publishers(&context, &counters),
             tasks::hold_service(&server, &link, &counters),
-            tasks::publisher(&publishers, &readers, &sim_publish_hz, &counters),
+            tasks::publisher(
+                &publishers,
+                &readers,
+                &outputs_ready,
+                &sim_publish_hz,
+                &counters
+            ),
             tasks::diagnostics(&fq_name, &publishers, &readers, &gate, &counters),
         );
     };
@@ -584,6 +588,23 @@ pub fn run_node(options: NodeRunOptions, env: RosEnv) -> Result<NodeSummary, Nod
     drop(spin);
     drop(context);
     Ok(summary)
+}
+
+/// The cells and queues between the ROS side and the control thread, starting from zero thrust.
+fn loop_channels(
+    config: &NodeConfig,
+    motors: usize,
+) -> Result<(RosEnds, crate::shared::ControlEnds), NodeError> {
+    channels(LoopOutputs::initial(
+        motors,
+        config.node.initial_state,
+        u64::from(config.controller.dt_us) * 1000,
+    ))
+    .map_err(eventfd_error)
+}
+
+fn eventfd_error(e: std::io::Error) -> NodeError {
+    NodeError::Thread(format!("the outputs-ready eventfd: {e}"))
 }
 
 /// The gate `ros2 param set` goes through, starting from the loaded parameters.

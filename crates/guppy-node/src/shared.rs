@@ -19,6 +19,7 @@ use triple_buffer::triple_buffer;
 use guppy_control::VehicleState;
 use guppy_control::supervisor::SupervisorCounters;
 
+use crate::outputs_ready::OutputsReady;
 use crate::wake::Wake;
 
 /// Capacity of the command queue to the control thread.
@@ -99,6 +100,9 @@ pub struct LoopCounters {
     pub holds_superseded: u64,
     /// Ticks run at once on a new input, between the grid's deadlines.
     pub input_ticks: u64,
+    /// Ticks that first used a new `/cmd_vel` or odometry sample (grid ticks included): each
+    /// asked for its outputs to be published at once and its CAN round to go early.
+    pub new_input_ticks: u64,
     /// Lateness samples lost because the queue was full.
     pub lateness_dropped: u64,
 }
@@ -209,6 +213,8 @@ pub struct RosEnds {
     pub stop: Arc<AtomicBool>,
     /// Notify after writing `cmd` or `odom`: the control thread ticks at once.
     pub wake: Arc<Wake>,
+    /// Readable when a tick has used a new input: publish its outputs now.
+    pub outputs_ready: Arc<OutputsReady>,
 }
 
 /// The control thread's ends.
@@ -233,10 +239,13 @@ pub struct ControlEnds {
     pub stop: Arc<AtomicBool>,
     /// New-input notifications.
     pub wake: Arc<Wake>,
+    /// Notified after a tick that used a new input.
+    pub outputs_ready: Arc<OutputsReady>,
 }
 
-/// Makes the two ends of every cell and queue.
-pub fn channels(initial: LoopOutputs) -> (RosEnds, ControlEnds) {
+/// Makes the two ends of every cell and queue; fails only if the process has no file
+/// descriptor left for the [`OutputsReady`] eventfd.
+pub fn channels(initial: LoopOutputs) -> std::io::Result<(RosEnds, ControlEnds)> {
     let (cmd_in, cmd_out) = triple_buffer(&Stamped::default());
     let (odom_in, odom_out) = triple_buffer(&Stamped::default());
     let (state_in, state_out) = triple_buffer(&Stamped::default());
@@ -247,7 +256,8 @@ pub fn channels(initial: LoopOutputs) -> (RosEnds, ControlEnds) {
     let acks = Arc::new(Acks::default());
     let stop = Arc::new(AtomicBool::new(false));
     let wake = Arc::new(Wake::new());
-    (
+    let outputs_ready = Arc::new(OutputsReady::new()?);
+    Ok((
         RosEnds {
             cmd: cmd_in,
             odom: odom_in,
@@ -259,6 +269,7 @@ pub fn channels(initial: LoopOutputs) -> (RosEnds, ControlEnds) {
             acks: acks.clone(),
             stop: stop.clone(),
             wake: wake.clone(),
+            outputs_ready: outputs_ready.clone(),
         },
         ControlEnds {
             cmd: cmd_out,
@@ -271,6 +282,7 @@ pub fn channels(initial: LoopOutputs) -> (RosEnds, ControlEnds) {
             acks,
             stop,
             wake,
+            outputs_ready,
         },
-    )
+    ))
 }

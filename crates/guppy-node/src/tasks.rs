@@ -8,7 +8,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use async_io::Timer;
+use async_io::{Async, Timer};
 use futures::{StreamExt, pin_mut};
 use guppy_control::VehicleState;
 use guppy_control::controller::Odometry;
@@ -25,6 +25,7 @@ use crate::clock::mono_ns;
 use crate::diagnostics::{Percentiles, RosCounters, Window, diagnostic_array};
 use crate::log_limit::{RateLimit, suppressed_note};
 use crate::node::{HOLD_SERVICE, command_from_twist, hold_from_request, odometry_from_msg};
+use crate::outputs_ready::OutputsReady;
 use crate::param_bridge::ParamGate;
 use crate::ros_env::{Exact, MAX_FRAME_ID_BYTES};
 use crate::shared::{Acks, ControlCommand, LoopOutputs, Returned, Stamped};
@@ -382,37 +383,82 @@ impl LoopReaders {
     }
 }
 
-/// Publishes the loop's outputs at `sim_publish_hz` (read each period, so `ros2 param set`
-/// takes effect at once), gathers lateness samples and frees returned parameter sets.
+/// Closest two publications of the outputs come (so at most 2000 a second, whatever the input
+/// rate or `sim_publish_hz`): a flood of inputs (the control thread ticks up to 10 000 times a
+/// second) must not become ten times as many DDS messages.
+pub const MIN_PUBLISH_GAP: Duration = Duration::from_micros(500);
+
+/// Why the publisher published.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Cause {
+    /// A tick used a new input.
+    Input,
+    /// `1 / sim_publish_hz` passed without one.
+    KeepAlive,
+}
+
+/// Publishes the loop's outputs right after each tick that used a new input (at most one
+/// publication per [`MIN_PUBLISH_GAP`]), and between inputs as a keep-alive once
+/// `1 / sim_publish_hz` has passed since the last publication (read each time, so
+/// `ros2 param set` takes effect at once); gathers lateness samples and frees returned
+/// parameter sets.
 pub(crate) async fn publisher(
     outputs: &Outputs,
     readers: &LoopReaders,
+    ready: &Async<Arc<OutputsReady>>,
     sim_publish_hz: &AtomicU64,
     counters: &RefCell<RosCounters>,
 ) {
-    let mut next = Instant::now();
+    let mut last = Instant::now();
     loop {
         let hz = f64::from_bits(sim_publish_hz.load(Ordering::Acquire));
-        let period = Duration::from_secs_f64(1.0 / hz);
-        next += period;
-        let now = Instant::now();
-        if next < now {
-            next = now + period;
-        }
-        Timer::at(next).await;
-        let out = *readers.outputs.borrow_mut().read();
-        let failed = outputs.publish(&out.thrust_n, &out.wrench_desired, &out.wrench_achieved);
-        counters.borrow_mut().publish_errors += failed;
-        let mut samples = readers.window_samples.borrow_mut();
-        let mut lateness = readers.lateness.borrow_mut();
-        while let Ok(sample) = lateness.pop() {
-            if samples.len() < samples.capacity() {
-                samples.push(u64::from(sample));
+        let period = Duration::from_secs_f64(1.0 / hz).max(MIN_PUBLISH_GAP);
+        let cause = next_cause(ready, last + period).await;
+        if cause == Cause::Input {
+            ready.get_ref().take();
+            let earliest = last + MIN_PUBLISH_GAP;
+            if Instant::now() < earliest {
+                Timer::at(earliest).await;
             }
         }
-        // Parameter sets the control thread has finished with are freed here.
-        while readers.returned.borrow_mut().pop().is_ok() {}
+        let out = *readers.outputs.borrow_mut().read();
+        last = Instant::now();
+        let failed = outputs.publish(&out.thrust_n, &out.wrench_desired, &out.wrench_achieved);
+        {
+            let mut c = counters.borrow_mut();
+            c.publish_errors += failed;
+            match cause {
+                Cause::Input => c.input_publications += 1,
+                Cause::KeepAlive => c.keepalive_publications += 1,
+            }
+        }
+        drain(readers);
     }
+}
+
+/// Waits for the control thread's notification or the keep-alive deadline.
+async fn next_cause(ready: &Async<Arc<OutputsReady>>, keepalive: Instant) -> Cause {
+    let timer = Timer::at(keepalive);
+    let readable = ready.readable();
+    pin_mut!(readable);
+    match futures::future::select(timer, readable).await {
+        futures::future::Either::Left(_) => Cause::KeepAlive,
+        // An error here would be the eventfd's: publish anyway, the keep-alive still paces.
+        futures::future::Either::Right(_) => Cause::Input,
+    }
+}
+
+/// Moves the lateness samples into the diagnostics window and frees the parameter sets the
+/// control thread has finished with.
+fn drain(readers: &LoopReaders) {
+    let mut samples = readers.window_samples.borrow_mut();
+    let mut lateness = readers.lateness.borrow_mut();
+    while let Ok(sample) = lateness.pop() {
+        if samples.len() < samples.capacity() {
+            samples.push(u64::from(sample));
+        }
+    }
+    while readers.returned.borrow_mut().pop().is_ok() {}
 }
 
 /// The 1 Hz `/diagnostics` message, from the loop's counters, the window's lateness and the

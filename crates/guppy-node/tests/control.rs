@@ -224,7 +224,11 @@ fn run_ticks_until_stopped_and_finishes_with_zeros() {
     assert!(ticks >= 20);
     assert!(last.stopped);
     assert!(last.thrust().iter().all(|&f| f == 0.0));
-    assert_eq!(last.counters.supervisor.ticks, ticks);
+    // `on_tick` sees the grid's ticks; the odometry's wake-ups add ticks between them.
+    assert_eq!(
+        last.counters.supervisor.ticks,
+        ticks + last.counters.input_ticks
+    );
     let mut samples = 0;
     while ros.lateness.pop().is_ok() {
         samples += 1;
@@ -297,7 +301,7 @@ fn new_input_is_ticked_between_deadlines() {
     let (control_ends, mut ros) = {
         let initial =
             guppy_node::shared::LoopOutputs::initial(8, VehicleState::Holding, 250_000_000);
-        let (ros, control) = guppy_node::shared::channels(initial);
+        let (ros, control) = guppy_node::shared::channels(initial).expect("channels");
         (control, ros)
     };
     let settings = guppy_control::supervisor::SupervisorSettings {
@@ -310,7 +314,6 @@ fn new_input_is_ticked_between_deadlines() {
     let handle = std::thread::spawn(move || control.run(LoopTiming::default(), |_, _| {}));
     for round in 1..=3u64 {
         feed_odometry(&mut ros, guppy_node::clock::mono_ns(), 0.0);
-        wake.notify();
         // Wait for the tick (no assertion on how fast: tests never time).
         while ros.outputs.read().counters.input_ticks < round {
             std::thread::yield_now();

@@ -290,8 +290,9 @@ impl ClosedLoop {
         let decision = self.supervisor.step(now_ns, &inputs);
         self.can.set_output_enabled(decision.active());
         self.can.set_board_state(decision.state);
-        // The only errors are a wrong count (checked at construction) or use after shutdown.
-        let _ = self.can.update(now, decision.throttles());
+        // Polled above. The only errors are a wrong count (checked at construction) or use
+        // after shutdown.
+        let _ = self.can.send_due(now, decision.throttles());
         self.board.receive(&mut self.sim)?;
         if self.tick.is_multiple_of(self.ticks_per_sample) {
             self.record(&decision);

@@ -2,14 +2,12 @@
 
 use std::io::Write;
 use std::path::PathBuf;
-use std::process::{Child, Command};
 use std::time::Duration;
 
 use guppy_config::DEFAULT_NODE_NAME;
-use guppy_node::bench::{LoopBenchResult, bench_loop, probe_latency};
+use guppy_node::bench::{LatencyBench, LoopBenchResult, bench_loop};
 use guppy_node::config::{NodeConfig, load_config, parse_overrides};
 use guppy_node::control::LoopTiming;
-use guppy_node::diagnostics::Percentiles;
 use guppy_node::node::{CanChoice, NodeRunOptions, RealtimeOptions, run_node};
 use guppy_node::ros_env::RosEnv;
 
@@ -60,12 +58,14 @@ pub struct NodeArgs {
     #[arg(long, value_name = "HZ", value_delimiter = ',', default_values_t = [1000u32, 2000])]
     rate_hz: Vec<u32>,
     /// Benchmark: start this node (with --no-can) as a child process and measure N odometry ->
-    /// motor force round trips over DDS; prints median and p99.
+    /// motor force and N cmd_vel -> wrench_desired round trips over DDS; prints median, p90,
+    /// p99 and max.
     #[arg(long, value_name = "N")]
     bench_latency: Option<usize>,
-    /// sim_publish_hz of the node started by --bench-latency.
-    #[arg(long, value_name = "HZ", default_value_t = 1000.0)]
-    bench_publish_hz: f64,
+    /// sim_publish_hz (keep-alive rate) of the node started by --bench-latency [default: the
+    /// params' value].
+    #[arg(long, value_name = "HZ")]
+    bench_publish_hz: Option<f64>,
 }
 
 pub(crate) fn seconds(value: Option<f64>, flag: &str) -> anyhow::Result<Option<Duration>> {
@@ -189,72 +189,35 @@ fn print_loop_result(out: &mut dyn std::io::Write, r: &LoopBenchResult) -> std::
     )
 }
 
-/// Stops the child node with SIGTERM when dropped (and waits for it).
-struct ChildNode(Child);
-
-impl Drop for ChildNode {
-    fn drop(&mut self) {
-        if let Ok(pid) = i32::try_from(self.0.id()) {
-            // SAFETY: kill(2) on our own child's pid, which `wait` below has not reaped yet.
-            unsafe { libc::kill(pid, libc::SIGTERM) };
-        }
-        let _ = self.0.wait();
-    }
-}
-
 fn bench_latency(args: &NodeArgs, samples: usize) -> anyhow::Result<()> {
     let env = RosEnv::from_env()?;
-    let exe = std::env::current_exe()?;
-    let mut command = Command::new(exe);
-    command.arg("node").arg("--no-can");
+    let config = load(args)?;
+    let publish_hz = args.bench_publish_hz.unwrap_or(config.node.sim_publish_hz);
+    let mut node_args = Vec::new();
     for path in &args.params {
-        command.arg("--params").arg(path);
+        node_args.extend(["--params".to_owned(), path.display().to_string()]);
     }
     for item in &args.param {
-        command.arg("--param").arg(item);
+        node_args.extend(["--param".to_owned(), item.clone()]);
     }
-    command
-        .arg("--param")
-        .arg(format!("sim_publish_hz={}", args.bench_publish_hz))
-        .arg("--node-name")
-        .arg(&args.node_name);
+    node_args.extend([
+        "--param".to_owned(),
+        format!("sim_publish_hz={publish_hz}"),
+        "--node-name".to_owned(),
+        args.node_name.clone(),
+    ]);
     if args.realtime {
-        command.arg("--realtime");
+        node_args.push("--realtime".to_owned());
     }
-    let config = load(args)?;
-    eprintln!("starting the node: {command:?}");
-    let _child = ChildNode(command.spawn()?);
-    let result = probe_latency(
-        &env,
-        &config.node.odom_topic,
+    let bench = LatencyBench {
+        exe: std::env::current_exe()?,
+        node_args,
+        odom_topic: config.node.odom_topic.clone(),
+        node_name: format!("/{}", args.node_name),
         samples,
-        Duration::from_millis(50),
-        |what| eprintln!("latency probe: {what}"),
-    )?;
-    let p = result.percentiles();
-    let first = Percentiles::of(&mut result.first_message_ns.clone());
-    let mut out = std::io::stdout().lock();
-    writeln!(
-        out,
-        "odometry -> motor force over DDS (loopback), {} samples, {} timeouts, node \
-         sim_publish_hz {}, dt_us {}: median {} us, p99 {} us, max {} us",
-        p.count,
-        result.timeouts,
-        args.bench_publish_hz,
-        config.controller.dt_us,
-        us(p.p50),
-        us(p.p99),
-        us(p.max)
-    )?;
-    writeln!(
-        out,
-        "  first force message of any sign after the odometry: median {} us, p99 {} us; {} \
-         messages still of the old sign ({:.2} per sample)",
-        us(first.p50),
-        us(first.p99),
-        result.stale_messages,
-        result.stale_messages as f64 / p.count.max(1) as f64
-    )?;
-    out.flush()?;
+    };
+    let results =
+        guppy_node::bench::bench_latency(&env, &bench, |what| eprintln!("latency probe: {what}"))?;
+    print!("{}", results.report(publish_hz, config.controller.dt_us));
     Ok(())
 }

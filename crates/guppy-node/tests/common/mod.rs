@@ -23,6 +23,8 @@ pub fn guppy_params() -> ChassisControllerParams {
 pub struct Record {
     /// (throttles, enabled, state) per update.
     pub updates: Vec<(Vec<f64>, bool, VehicleState)>,
+    /// Updates that were told the tick first used a new input.
+    pub new_input_updates: usize,
     /// Shutdown calls.
     pub shutdowns: usize,
 }
@@ -42,12 +44,11 @@ impl ThrusterOutput for Recorder {
         throttles: &[f64],
         enabled: bool,
         state: VehicleState,
+        new_input: bool,
     ) -> Option<CanStatus> {
-        self.0
-            .lock()
-            .expect("recorder")
-            .updates
-            .push((throttles.to_vec(), enabled, state));
+        let mut record = self.0.lock().expect("recorder");
+        record.updates.push((throttles.to_vec(), enabled, state));
+        record.new_input_updates += usize::from(new_input);
         None
     }
 
@@ -64,7 +65,7 @@ pub fn make_loop<T: ThrusterOutput>(
 ) -> (ControlLoop<T>, RosEnds) {
     let params = guppy_params();
     let controller = ChassisController::new(&params).expect("controller");
-    let (ros, control) = channels(LoopOutputs::initial(8, initial, 1_000_000));
+    let (ros, control) = channels(LoopOutputs::initial(8, initial, 1_000_000)).expect("channels");
     (
         ControlLoop::new(
             controller,
@@ -88,12 +89,13 @@ pub fn odometry(surge: f64) -> Odometry {
     }
 }
 
-/// Writes odometry received at `now_ns`.
+/// Writes odometry received at `now_ns` and notifies the control thread, as the ROS side does.
 pub fn feed_odometry(ros: &mut RosEnds, now_ns: u64, surge: f64) {
     ros.odom.write(Stamped {
         value: odometry(surge),
         received_ns: now_ns,
     });
+    ros.wake.notify();
 }
 
 /// Writes a state received at `now_ns`.
@@ -104,12 +106,13 @@ pub fn feed_state(ros: &mut RosEnds, now_ns: u64, state: VehicleState) {
     });
 }
 
-/// Writes a command received at `now_ns`.
+/// Writes a command received at `now_ns` and notifies the control thread, as the ROS side does.
 pub fn feed_cmd(ros: &mut RosEnds, now_ns: u64, cmd: Vector6<f64>) {
     ros.cmd.write(Stamped {
         value: cmd,
         received_ns: now_ns,
     });
+    ros.wake.notify();
 }
 
 /// Milliseconds to ns, starting well after 0 (0 means "never received").
