@@ -433,14 +433,17 @@ impl Probe {
     /// Republishes the inputs every 10 ms until `until`: `path`'s with surge `surge`, the
     /// other at rest (odometry) or none (`/cmd_vel` while odometry is measured).
     fn keep_fresh(&self, path: Path, surge: f64, until: Instant) {
-        // (The last sleep ends at `until` exactly, not on a 10 ms step, which would lock the
-        // flips to the phase of the replies.)
+        // The last sleep ends at `until` exactly, not on a 10 ms step, which would lock the
+        // flips to the phase of the replies; and nothing is published at `until`, so the flip
+        // that follows does not come a few microseconds after another input (the node then
+        // publishes once for both, at most one publication per 0.5 ms).
         loop {
             let left = until.saturating_duration_since(Instant::now());
-            if left.is_zero() {
+            if left <= Duration::from_millis(10) {
+                std::thread::sleep(left);
                 break;
             }
-            std::thread::sleep(left.min(Duration::from_millis(10)));
+            std::thread::sleep(Duration::from_millis(10));
             match path {
                 Path::OdometryToForce => {
                     let _ = self.odom_pub.publish(odom_with_surge(surge));

@@ -214,7 +214,8 @@ fn run_ticks_until_stopped_and_finishes_with_zeros() {
     loop {
         feed_odometry(&mut ros, guppy_node::clock::mono_ns(), 0.0);
         let out = *ros.outputs.read();
-        if out.counters.supervisor.ticks >= 20 {
+        // The grid's ticks, not those the odometry's wake-ups add.
+        if out.counters.supervisor.ticks - out.counters.input_ticks >= 20 {
             break;
         }
         std::thread::sleep(std::time::Duration::from_millis(5));
@@ -327,4 +328,82 @@ fn new_input_is_ticked_between_deadlines() {
     wake.notify();
     let last = handle.join().expect("control thread");
     assert!(last.counters.input_ticks >= 3);
+}
+
+/// The tick that first uses a new cmd_vel or odometry sample, and only that one, asks for its
+/// outputs to be published at once and tells the thrusters: one notification per tick however
+/// many samples it took in, none for ticks on old inputs or after a `/state` alone.
+#[test]
+fn each_tick_on_new_input_asks_for_publication_once() {
+    let recorder = Recorder::default();
+    let (mut control, mut ros) = make_loop(recorder.clone(), VehicleState::Holding);
+    let ready = ros.outputs_ready.clone();
+    control.step(ms(0));
+    assert_eq!(ready.take(), 0, "no input yet");
+    feed_odometry(&mut ros, ms(1), 0.1);
+    control.step(ms(2));
+    assert_eq!(ready.take(), 1, "new odometry");
+    control.step(ms(3));
+    assert_eq!(ready.take(), 0, "the same odometry again");
+    feed_odometry(&mut ros, ms(4), 0.2);
+    feed_cmd(&mut ros, ms(4), Vector6::new(0.3, 0.0, 0.0, 0.0, 0.0, 0.0));
+    let out = *control.step(ms(5));
+    assert_eq!(ready.take(), 1, "two samples, one tick, one publication");
+    assert!(out.cmd_fresh && out.odom_fresh, "the tick used both");
+    feed_state(&mut ros, ms(6), VehicleState::Nav);
+    let out = *control.step(ms(7));
+    assert_eq!(ready.take(), 0, "a /state alone waits for the keep-alive");
+    assert_eq!(out.counters.new_input_ticks, 2);
+    let record = recorder.0.lock().expect("recorder");
+    assert_eq!(record.updates.len(), 5);
+    assert_eq!(
+        record.new_input_updates, 2,
+        "the thrusters hear of each new input"
+    );
+}
+
+/// On the real T200 interface (in-memory bus, 100 Hz rounds, a 1 kHz loop), a new odometry
+/// sample 6 ms after a round gets its own round in that tick instead of at the 10 ms slot,
+/// and the slot it took is not sent again: 1 s of ticks with odometry every 20 ms still sends
+/// 100 rounds (800 frames) at most.
+#[test]
+fn new_input_sends_its_can_round_early_within_the_rate() {
+    use guppy_can::{LoopbackBus, T200Config, T200Interface};
+
+    let bus = LoopbackBus::new();
+    let config = T200Config {
+        heartbeat_timeout: None,
+        board_state_hz: None,
+        zero_round_gap: std::time::Duration::ZERO,
+        ..T200Config::default()
+    };
+    let interface = T200Interface::new(bus.clone(), config, guppy_can::MonoTime::from_ns(ms(0)))
+        .expect("interface on the loopback bus");
+    let (mut control, mut ros) = make_loop(interface, VehicleState::Holding);
+    feed_odometry(&mut ros, ms(0), 0.1);
+    control.step(ms(0));
+    bus.take_sent();
+    for t in 1..6 {
+        control.step(ms(t));
+    }
+    assert!(bus.take_sent().is_empty(), "no round before the 10 ms slot");
+    feed_odometry(&mut ros, ms(6), -0.1);
+    control.step(ms(6));
+    assert_eq!(
+        bus.take_sent().len(),
+        8,
+        "a round in the tick of the new odometry"
+    );
+    for t in 7..16 {
+        control.step(ms(t));
+    }
+    assert!(bus.take_sent().is_empty(), "the 10 ms slot was taken early");
+    for t in 16..1016 {
+        if t % 20 == 0 {
+            feed_odometry(&mut ros, ms(t), 0.1);
+        }
+        control.step(ms(t));
+    }
+    let frames = bus.take_sent().len();
+    assert!(frames <= 808, "{frames} frames in 1 s");
 }
