@@ -194,7 +194,11 @@ pub fn drive<B: CanBus>(
         }
         while input_open {
             match inputs.rx.try_recv() {
-                Ok(DriveInput::Throttles(values)) => latest = values,
+                Ok(DriveInput::Throttles(values)) => {
+                    latest = values;
+                    // A new command need not wait for the next slot of the grid.
+                    iface.expedite();
+                }
                 Ok(DriveInput::Bad(message)) => return Err(message),
                 Ok(DriveInput::End) | Err(mpsc::TryRecvError::Disconnected) => {
                     input_open = false;

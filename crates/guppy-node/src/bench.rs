@@ -1,8 +1,8 @@
 //! Benchmarks (commands, never tests):
 //! - [`bench_loop`]: the control thread alone at a given rate for N seconds, reporting the
 //!   wake-up lateness p50 / p99 / max, the tick cost and the overruns, with or without
-//!   `--realtime`. A feeder thread stands in for the ROS side (odometry at 50 Hz, HOLDING), so
-//!   every tick runs the whole control law.
+//!   `--realtime`. A feeder thread stands in for the ROS side (odometry at 50 Hz, each sample
+//!   waking the loop, HOLDING), so every tick runs the whole control law.
 //! - [`bench_latency`]: starts the node as a child process and runs [`probe_latency`]: the DDS
 //!   round trips of a running node, odometry in -> motor force out and `/cmd_vel` in ->
 //!   `wrench_desired` out, measured by a separate participant on the same host.
@@ -124,7 +124,8 @@ pub fn bench_loop(
 }
 
 /// The feeder for `seconds` (s): odometry at 50 Hz and the HOLDING state, as the ROS side
-/// would write them; the lateness reports are drained so the queue never fills.
+/// would write them (each sample notified, so the loop ticks it at once between its grid
+/// ticks); the lateness reports are drained so the queue never fills.
 fn feed(ros_ends: &mut RosEnds, seconds: f64) {
     ros_ends.state.write(Stamped {
         value: Some(VehicleState::Holding),
@@ -142,6 +143,8 @@ fn feed(ros_ends: &mut RosEnds, seconds: f64) {
             },
             received_ns: mono_ns(),
         });
+        // As the ROS side does: each sample wakes the loop for a tick of its own.
+        ros_ends.wake.notify();
         while ros_ends.lateness.pop().is_ok() {}
         std::thread::sleep(Duration::from_millis(20));
     }

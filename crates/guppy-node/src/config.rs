@@ -79,8 +79,10 @@ pub struct NodeParams {
     pub odom_timeout_s: f64,
     /// `odom_topic` (default `/odometry/filtered`): the nav_msgs/Odometry subscription.
     pub odom_topic: String,
-    /// `sim_publish_hz` (Hz, in [0.1, 10000], default 100): rate of the motor-force and wrench
-    /// topics.
+    /// `sim_publish_hz` (Hz, in [0.1, 10000], default 100): keep-alive rate of the motor-force
+    /// and wrench topics. They are published right after each tick that used a new `/cmd_vel`
+    /// or odometry sample, and again `1 / sim_publish_hz` after the last publication while no
+    /// new input comes; never more than 2000 publications a second (one per 0.5 ms).
     pub sim_publish_hz: f64,
     /// `initial_state` (a State name such as `"DISABLED"` or its value, default DISABLED): the
     /// state until a `/state` message arrives.

@@ -3,6 +3,11 @@
 //! publishes its outputs. It never allocates, locks, logs or waits on the network: inputs and
 //! outputs pass through the lock-free cells and queues of [`crate::shared`].
 //!
+//! Outputs follow inputs: a new `/cmd_vel` or odometry sample wakes the thread
+//! ([`crate::wake`]) for a tick of its own, and that tick's outputs are handed to the ROS
+//! side's publisher at once ([`crate::outputs_ready`]) and its CAN round expedited (early, by
+//! at most one slot of the `can_tx_hz` grid, never closer than half a period to the last).
+//!
 //! Timing: absolute deadlines on `CLOCK_MONOTONIC` ([`crate::clock`]). A tick that ends after
 //! the next deadline is an overrun; the missed deadlines are skipped (the grid stays, nothing is
 //! made up in a burst), so overruns never accumulate.
