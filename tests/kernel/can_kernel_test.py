@@ -474,14 +474,15 @@ def analyse(results: Path, tx_hz: float, checks: Checks) -> dict:
         f"last frame {last_t - b('sigterm'):+.3f} s from the signal",
     )
 
-    # Command -> CAN frame latency (reported, not asserted): from the end of writing each line
-    # into guppy's stdin to the first frame of id 0x411 carrying the new value, by candump's
-    # receive timestamps on the guest's clock (the same clock as the scenario's `date`).
+    # Command -> CAN frame latency (reported, not asserted): from just before each line is
+    # written into guppy's stdin (the scenario's `date` ahead of it; the one after it ends tens
+    # of ms late under emulation, so this is an upper bound) to the first frame of id 0x411
+    # carrying the new value, by candump's receive timestamps on the same guest clock.
     latencies = {}
     for name, values in (("throttles-a", THROTTLES_A), ("throttles-b", THROTTLES_B)):
         want = f32_hex(values[0])
         first = next((t for t, i, d in throttle if i == MOTOR_IDS[0] and d == want and t >= b(name)), None)
-        latencies[name] = 1000 * (first - e(name)) if first is not None else float("nan")
+        latencies[name] = 1000 * (first - b(name)) if first is not None else float("nan")
     measured["command_to_frame_ms"] = latencies
 
     # Send rate. Under TCG on a shared 2-core machine the whole guest now and then stops for tens
@@ -734,8 +735,8 @@ def vm_attempt(args, qemu: str, guppy: str, kdir: Path, checks: Checks, t_start:
         )
     if measured.get("command_to_frame_ms"):
         log(
-            "command -> first CAN frame of id 0x411 with the new value (stdin line written -> "
-            "candump timestamp, reported, not asserted): "
+            "command -> first CAN frame of id 0x411 with the new value (at most; from before the "
+            "stdin line is written to candump's timestamp; reported, not asserted): "
             + ", ".join(f"{k} {v:.2f} ms" for k, v in measured["command_to_frame_ms"].items())
         )
     log(f"VM run {vm_s:.1f} s, whole test {total_s:.1f} s; files in {work}")
