@@ -6,6 +6,12 @@
 //! - [`bench_latency`]: starts the node as a child process and runs [`probe_latency`]: the DDS
 //!   round trips of a running node, odometry in -> motor force out and `/cmd_vel` in ->
 //!   `wrench_desired` out, measured by a separate participant on the same host.
+//! - [`write_loop_header`], [`write_loop_row`], [`write_loop_footer`]: the loop benchmark's
+//!   table.
+
+mod loop_table;
+
+pub use loop_table::{write_loop_footer, write_loop_header, write_loop_row};
 
 use std::path::PathBuf;
 use std::process::{Child, Command};

@@ -4,14 +4,15 @@
 //! 1 for any other failure.
 
 mod alloc_cmd;
-mod bench;
 mod bench_cmd;
 mod check;
+mod exit;
 mod flags;
 mod node_cmd;
 mod output;
 mod replay_cmd;
 mod robust_cmd;
+mod scenarios_cmd;
 mod sim_cmd;
 mod sim_node_cmd;
 mod t200_cmd;
@@ -21,7 +22,6 @@ use anyhow::Context;
 use clap::{Parser, Subcommand};
 use guppy_config::DEFAULT_NODE_NAME;
 use guppy_control::allocation::Allocator;
-use guppy_control::controller::ChassisController;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -104,43 +104,13 @@ fn main() -> ExitCode {
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(error) => {
-            if is_broken_pipe(&error) {
+            if exit::is_broken_pipe(&error) {
                 return ExitCode::SUCCESS;
             }
             eprintln!("error: {error:#}");
-            if error.chain().any(input_at_fault) {
-                ExitCode::from(2)
-            } else {
-                ExitCode::FAILURE
-            }
+            exit::status(&error)
         }
     }
-}
-
-/// Whether this error (one cause of a chain) says the input is at fault (exit status 2): the
-/// binary's own [`InputError`], or a library error whose kind says so.
-fn input_at_fault(cause: &(dyn std::error::Error + 'static)) -> bool {
-    if cause.is::<InputError>()
-        || cause.is::<guppy_config::ConfigError>()
-        || cause.is::<guppy_control::controller::ControllerError>()
-        || cause.is::<guppy_control::allocation::AllocationError>()
-        || cause.is::<guppy_can::drive::ThrottleLineError>()
-        || cause.is::<guppy_config::lines::LineError>()
-    {
-        return true;
-    }
-    if let Some(e) = cause.downcast_ref::<guppy_node::NodeError>() {
-        return e.is_input_error();
-    }
-    if let Some(e) = cause.downcast_ref::<guppy_sim_node::SimNodeError>() {
-        return e.is_input_error();
-    }
-    if let Some(e) = cause.downcast_ref::<guppy_sim::SimError>() {
-        return e.is_input_error();
-    }
-    cause
-        .downcast_ref::<guppy_can::CanError>()
-        .is_some_and(|e| e.kind() == guppy_can::ErrorKind::Config)
 }
 
 /// A flag set by SIGINT or SIGTERM, for the commands that run until stopped.
@@ -153,38 +123,25 @@ pub(crate) fn stop_on_signals() -> anyhow::Result<std::sync::Arc<std::sync::atom
     Ok(stop)
 }
 
-fn is_broken_pipe(error: &anyhow::Error) -> bool {
-    error.chain().any(|cause| {
-        cause
-            .downcast_ref::<std::io::Error>()
-            .is_some_and(|e| e.kind() == std::io::ErrorKind::BrokenPipe)
-    })
+/// A stop flag set by SIGINT or SIGTERM; a second signal while stopping ends the process at
+/// once (exit status 130).
+pub(crate) fn stop_on_signals_twice_exits()
+-> anyhow::Result<std::sync::Arc<std::sync::atomic::AtomicBool>> {
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register_conditional_shutdown(signal, 130, std::sync::Arc::clone(&stop))
+            .context("installing the signal handler")?;
+        signal_hook::flag::register(signal, std::sync::Arc::clone(&stop))
+            .context("installing the signal handler")?;
+    }
+    Ok(stop)
 }
 
-/// The allocator of `params` as the controller runs it: disabled motors held at 0 N (both
-/// bounds zero), the others taking over their share.
+/// The allocator of `params` as the controller runs it (disabled motors held at 0 N).
 pub(crate) fn allocator_for(
     params: &guppy_control::params::ChassisControllerParams,
 ) -> anyhow::Result<Allocator> {
-    let mut allocator = Allocator::from_params(params).context("allocation problem")?;
-    if !params.disabled_motors.is_empty() {
-        let held = |bounds: &[f64]| -> Vec<f64> {
-            let kept = |(i, &b): (usize, &f64)| {
-                if params.disabled_motors.contains(&i) {
-                    0.0
-                } else {
-                    b
-                }
-            };
-            bounds.iter().enumerate().map(kept).collect()
-        };
-        let lower = held(params.motor_lower_bounds.as_slice());
-        let upper = held(params.motor_upper_bounds.as_slice());
-        allocator
-            .set_bounds(&lower, &upper)
-            .context("allocation problem")?;
-    }
-    Ok(allocator)
+    Allocator::from_params_as_run(params).context("allocation problem")
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
@@ -201,14 +158,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let mut stdout = std::io::BufWriter::new(std::io::stdout().lock());
             alloc_cmd::run(&mut allocator, stdin, &mut stdout, format)
         }
-        Command::Replay { params, node_name } => {
-            let loaded = vehicles::load(&params, &node_name)?;
-            let mut controller = ChassisController::new(&loaded.params)
-                .with_context(|| params.display().to_string())?;
-            let stdin = std::io::stdin().lock();
-            let mut stdout = std::io::BufWriter::new(std::io::stdout().lock());
-            replay_cmd::run(&mut controller, stdin, &mut stdout)
-        }
+        Command::Replay { params, node_name } => replay_cmd::run(&params, &node_name),
         Command::Bench { what } => bench_cmd::run(what),
         Command::T200(args) => t200_cmd::run(args),
         Command::Sim(args) => sim_cmd::run(args),
