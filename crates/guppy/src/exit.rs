@@ -23,6 +23,8 @@ fn input_at_fault(cause: &(dyn std::error::Error + 'static)) -> bool {
         || cause.is::<guppy_control::allocation::AllocationError>()
         || cause.is::<guppy_can::drive::BadInput>()
         || cause.is::<guppy_can::drive::ThrottleLineError>()
+        || cause.is::<guppy_sim::bag::BagError>()
+        || cause.is::<guppy_sim::identify::IdentifyError>()
     {
         return true;
     }

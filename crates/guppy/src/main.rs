@@ -9,6 +9,7 @@ mod check;
 mod excite_cmd;
 mod exit;
 mod flags;
+mod identify_cmd;
 mod node_cmd;
 mod output;
 mod replay_cmd;
@@ -77,6 +78,9 @@ enum Command {
     /// exit 0 only if every threshold holds. Also open-loop force runs (--open-loop) and the
     /// simulator benchmark (--bench).
     Sim(sim_cmd::Args),
+    /// Fit the simulator's vehicle model to a recording (odometry and allocated thrusts):
+    /// per axis mass, damping; buoyancy; thruster lag. Writes a `guppy sim --model` file.
+    Identify(identify_cmd::Args),
     /// The control_chassis ROS 2 node (DDS, real-time control thread, CAN); also its loop
     /// and latency benchmarks.
     Node(node_cmd::NodeArgs),
@@ -167,6 +171,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Bench { what } => bench_cmd::run(what),
         Command::T200(args) => t200_cmd::run(args),
         Command::Sim(args) => sim_cmd::run(args),
+        Command::Identify(args) => identify_cmd::run(args),
         Command::Node(args) => node_cmd::run_node_cmd(args),
         Command::SimNode(args) => sim_node_cmd::run_sim_node_cmd(args),
         Command::Excite(args) => excite_cmd::run_excite_cmd(args),
