@@ -123,6 +123,16 @@ impl ParamMapExt for ChassisControllerParams {
             self.pose_integral_limit.as_slice(),
         );
         map.insert(names::DERIVATIVE_FILTER_S, self.derivative_filter_s);
+        for (name, values) in [
+            (
+                names::VELOCITY_ACCELERATION_LIMIT,
+                &self.velocity_acceleration_limit,
+            ),
+            (names::VELOCITY_JERK_LIMIT, &self.velocity_jerk_limit),
+            (names::TOTAL_MASS_INERTIA, &self.total_mass_inertia),
+        ] {
+            map.insert(name, values.as_slice());
+        }
         map.insert(
             names::HOLD_CAPTURE_SPEED,
             self.hold_capture_speed.as_slice(),
@@ -199,6 +209,16 @@ fn read_params(map: &ParamMap) -> Result<ChassisControllerParams, ParamReadError
     )?;
     params.derivative_filter_s =
         read::double(map, names::DERIVATIVE_FILTER_S, DEFAULT_DERIVATIVE_FILTER_S)?;
+    for (name, field) in [
+        (
+            names::VELOCITY_ACCELERATION_LIMIT,
+            &mut params.velocity_acceleration_limit,
+        ),
+        (names::VELOCITY_JERK_LIMIT, &mut params.velocity_jerk_limit),
+        (names::TOTAL_MASS_INERTIA, &mut params.total_mass_inertia),
+    ] {
+        *field = read::vector6(map, name, Vector6::zeros(), per_axis)?;
+    }
     params.hold_capture_speed = read::vector6(
         map,
         names::HOLD_CAPTURE_SPEED,

@@ -1,11 +1,19 @@
 //! The chassis controller: one [`ChassisController::tick`] per control period.
 //!
-//! The body wrench it asks for is the sum of four terms, each reported on its own
+//! A tracking axis follows a shaped reference, not the raw command: the commanded velocity
+//! through per-axis acceleration and jerk limits ([`crate::shaping`]), started at the measured
+//! velocity when the axis starts tracking. The velocity loop, the drag feed-forward and the
+//! acceleration feed-forward all see that reference.
+//!
+//! The body wrench it asks for is the sum of five terms, each reported on its own
 //! (body FLU, `[Fx, Fy, Fz, Tx, Ty, Tz]`, N and N m):
-//! - **velocity**: a PID per axis on commanded minus measured body velocity (linear gains for
-//!   x, y, z; angular for roll, pitch, yaw). Axes inside their deadband get a zero setpoint, so
-//!   a zero command still resists motion;
-//! - **drag**: the feed-forward `E (1/2 rho Cd A v |v|)` at the commanded velocity
+//! - **velocity**: a PID per axis on the reference minus the measured body velocity (linear
+//!   gains for x, y, z; angular for roll, pitch, yaw). Axes inside their deadband get a zero
+//!   setpoint, so a zero command still resists motion; there the integral holds still (the
+//!   pose loop's integral takes the steady disturbances) and is handed over from the pose
+//!   loop when the axis starts tracking again;
+//! - **acceleration**: `total_mass_inertia` times the reference's rate of change;
+//! - **drag**: the feed-forward `E (1/2 rho Cd A v |v|)` at the reference
 //!   ([`crate::feedforward::drag_feedforward`]);
 //! - **restoring**: minus the gravity and buoyancy wrench at the measured orientation
 //!   ([`crate::feedforward::restoring_wrench`]);
@@ -26,6 +34,7 @@ use crate::allocation::{Allocation, AllocationError, Allocator};
 use crate::feedforward::{drag_feedforward, restoring_wrench};
 use crate::params::ChassisControllerParams;
 use crate::pid::{Pid, PidLimits, Saturation};
+use crate::shaping::{Shaper, ShapingLimits};
 use crate::station_keeping::{AxisMode, HoldCommand, Pose, StationKeeper, StationKeepingSettings};
 use crate::thruster::{ThrottleMap, ThrusterError};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3, Vector6};
@@ -132,15 +141,21 @@ impl core::fmt::Display for Fault {
 /// Everything one tick produces.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Outputs {
+    /// The velocity reference each axis followed: the shaped command on tracking axes, zero
+    /// on holding ones (m/s, rad/s, body FLU).
+    pub reference: Vector6<f64>,
     /// Velocity PID term (N, N m, body FLU).
     pub velocity: Vector6<f64>,
     /// Drag feed-forward term (N, N m, body FLU).
     pub drag: Vector6<f64>,
     /// Restoring-force compensation term (N, N m, body FLU).
     pub restoring: Vector6<f64>,
+    /// Acceleration feed-forward: total mass or inertia times the shaped reference's rate of
+    /// change (N, N m, body FLU).
+    pub acceleration: Vector6<f64>,
     /// Station-keeping term (N, N m, body FLU).
     pub hold: Vector6<f64>,
-    /// The desired body wrench: the sum of the four terms (N, N m, body FLU).
+    /// The desired body wrench: the sum of the five terms (N, N m, body FLU).
     pub wrench: Vector6<f64>,
     /// The allocation: thrusts (N), achieved wrench, residual, saturated motors.
     pub allocation: Allocation,
@@ -160,9 +175,11 @@ pub struct Outputs {
 impl Outputs {
     fn idle(motor_count: usize, hold_target: Pose, fault: Option<Fault>) -> Self {
         Self {
+            reference: Vector6::zeros(),
             velocity: Vector6::zeros(),
             drag: Vector6::zeros(),
             restoring: Vector6::zeros(),
+            acceleration: Vector6::zeros(),
             hold: Vector6::zeros(),
             wrench: Vector6::zeros(),
             allocation: Allocation::idle(motor_count),
@@ -216,6 +233,8 @@ pub struct ChassisController {
     velocity_limits: [PidLimits; 6],
     keeping: StationKeepingSettings,
     velocity_pids: [Pid; 6],
+    shapers: [Shaper; 6],
+    shaping: [ShapingLimits; 6],
     keeper: StationKeeper,
     saturation: [Saturation; 6],
     /// Which axes tracked a command last tick.
@@ -237,6 +256,8 @@ impl ChassisController {
             }; 6],
             keeping: keeping_settings(params),
             velocity_pids: [Pid::default(); 6],
+            shapers: [Shaper::default(); 6],
+            shaping: crate::shaping::axis_limits(params),
             keeper: StationKeeper::default(),
             saturation: [Saturation::None; 6],
             was_tracking: [false; 6],
@@ -264,6 +285,7 @@ impl ChassisController {
     /// with no jump and no allocation.
     pub fn adopt_state(&mut self, previous: &ChassisController) {
         self.velocity_pids = previous.velocity_pids;
+        self.shapers = previous.shapers;
         self.keeper = previous.keeper;
         self.saturation = previous.saturation;
         self.was_tracking = previous.was_tracking;
@@ -328,6 +350,7 @@ impl ChassisController {
             self.keeper.apply(command, &pose);
         }
 
+        let learned = self.keeper.integrals();
         let hold = self.keeper.update(
             &self.keeping,
             &inputs.command,
@@ -336,7 +359,8 @@ impl ChassisController {
             dt_s,
             &self.saturation,
         );
-        let (setpoint, velocity) = self.velocity_term(&inputs.command, &twist, dt_s);
+        let (setpoint, velocity, acceleration) =
+            self.velocity_term(&inputs.command, &twist, &learned, dt_s);
         let p = &self.params;
         let drag = drag_feedforward(
             &setpoint,
@@ -353,16 +377,18 @@ impl ChassisController {
             p.gravity,
             &p.center_of_buoyancy,
         );
-        let wrench = velocity + drag + restoring + hold.wrench;
+        let wrench = velocity + acceleration + drag + restoring + hold.wrench;
         if wrench.iter().any(|v| !v.is_finite()) {
             self.reset_state(&pose);
             return Outputs::idle(n, *self.keeper.target(), Some(Fault::NonFiniteWrench));
         }
         let (allocation, throttle) = self.allocate(&wrench);
         Outputs {
+            reference: setpoint,
             velocity,
             drag,
             restoring,
+            acceleration,
             hold: hold.wrench,
             wrench,
             allocation,
@@ -375,44 +401,66 @@ impl ChassisController {
         }
     }
 
-    /// The velocity PIDs on the axes that track a command (setpoint zero on the others, so a
-    /// zero command still resists motion): the setpoint used and the PID wrench.
+    /// The velocity loop on the axes that track a command: the shaped reference
+    /// ([`crate::shaping`]), the velocity PID on it and the acceleration feed-forward. The
+    /// other axes get a zero setpoint, so a zero command still resists motion, and their
+    /// integral holds still. `learned` is the pose loop's integral before this tick, handed to
+    /// an axis that starts tracking. Returns the setpoint, the PID wrench and the feed-forward.
     fn velocity_term(
         &mut self,
         command: &Vector6<f64>,
         twist: &Vector6<f64>,
+        learned: &[f64; 6],
         dt_s: f64,
-    ) -> (Vector6<f64>, Vector6<f64>) {
+    ) -> (Vector6<f64>, Vector6<f64>, Vector6<f64>) {
         let modes = *self.keeper.modes();
-        let tracking: [bool; 6] = std::array::from_fn(|k| modes[k] == AxisMode::Tracking);
-        for (k, pid) in self.velocity_pids.iter_mut().enumerate() {
-            // The integral learned the force that holds the commanded speed (mostly drag);
-            // at the release it would push the vehicle on past where it stops.
-            if self.was_tracking[k] && !tracking[k] {
-                pid.reset();
+        let mut setpoint = Vector6::zeros();
+        let mut velocity = Vector6::zeros();
+        let mut acceleration = Vector6::zeros();
+        for k in 0..6 {
+            let tracking = modes[k] == AxisMode::Tracking;
+            if self.was_tracking[k] && !tracking {
+                // The integral learned the force that holds the commanded speed (mostly drag);
+                // at the release it would push the vehicle on past where it stops.
+                self.velocity_pids[k].reset();
             }
-        }
-        self.was_tracking = tracking;
-        let setpoint = Vector6::from_fn(|k, _| if tracking[k] { command[k] } else { 0.0 });
-        let p = &self.params;
-        let velocity = Vector6::from_fn(|k, _| {
-            let gains = if k < 3 {
-                &p.pid_gains_vel_linear
+            if tracking && !self.was_tracking[k] {
+                // The reference starts where the vehicle is, so shaping adds no jump, and the
+                // force holding learned against the disturbance (a current) stays applied.
+                self.shapers[k].reset_to(twist[k]);
+                let limit = self.velocity_limits[k].integral_limit;
+                self.velocity_pids[k].set_integral(learned[k], limit);
+            }
+            self.was_tracking[k] = tracking;
+            let mut saturation = self.saturation[k];
+            if tracking {
+                setpoint[k] = self.shapers[k].update(&self.shaping[k], command[k], dt_s);
+                let rate = self.shapers[k].rate();
+                acceleration[k] = self.params.total_mass_inertia[k] * rate;
             } else {
-                &p.pid_gains_vel_angular
+                self.shapers[k].reset_to(0.0);
+                // Holding or settling, the velocity loop only damps: the pose loop's integral
+                // takes the steady disturbances, and an integral of -v here would fight the
+                // pose loop whenever it moves the vehicle (a new hold target).
+                saturation = Saturation::Both;
+            }
+            let gains = if k < 3 {
+                &self.params.pid_gains_vel_linear
+            } else {
+                &self.params.pid_gains_vel_angular
             };
-            self.velocity_pids[k]
+            velocity[k] = self.velocity_pids[k]
                 .update(
                     gains,
                     &self.velocity_limits[k],
                     setpoint[k],
                     twist[k],
                     dt_s,
-                    self.saturation[k],
+                    saturation,
                 )
-                .output()
-        });
-        (setpoint, velocity)
+                .output();
+        }
+        (setpoint, velocity, acceleration)
     }
 
     /// Thrusts for `wrench`, the anti-windup flags from what the bounds cut, and the throttles
@@ -432,6 +480,7 @@ impl ChassisController {
 
     fn reset_state(&mut self, pose: &Pose) {
         self.velocity_pids = [Pid::default(); 6];
+        self.shapers = [Shaper::default(); 6];
         self.keeper.reset(pose);
         self.saturation = [Saturation::None; 6];
         self.was_tracking = [false; 6];

@@ -176,6 +176,21 @@ pub struct ChassisControllerParams {
     /// Time constant of the first-order filter on every PID's derivative, s, >= 0 (0 = none).
     /// Default 0.02.
     pub derivative_filter_s: f64,
+    /// Command shaping ([`crate::shaping`]): the velocity reference of a tracking axis
+    /// `[x..yaw]` changes by at most this much per second, m/s^2 and rad/s^2, >= 0. 0 (the
+    /// default) derives it where `total_mass_inertia` is given:
+    /// [`crate::shaping::DERIVED_WRENCH_FRACTION`] of the largest pure wrench along the axis
+    /// over the total mass or inertia; with neither, the axis follows the command at once.
+    pub velocity_acceleration_limit: Vector6<f64>,
+    /// The rate of change of that rate per axis, m/s^3 and rad/s^3, >= 0. 0 (the default)
+    /// derives it from the acceleration limit: that limit reached in
+    /// [`crate::shaping::DERIVED_RAMP_S`].
+    pub velocity_jerk_limit: Vector6<f64>,
+    /// Total mass (kg) and moments of inertia (kg m^2) per axis `[x..yaw]`, rigid body plus
+    /// added mass, >= 0: the acceleration feed-forward is this times the shaped reference's
+    /// rate of change (0 = unknown: no feed-forward and no derived shaping on that axis).
+    /// Default 0.
+    pub total_mass_inertia: Vector6<f64>,
     /// Per axis, the speed (m/s, rad/s) under which a released axis is at rest and captures its
     /// hold target there. Each > 0. Default 0.02 on every axis.
     pub hold_capture_speed: Vector6<f64>,
@@ -221,6 +236,9 @@ impl ChassisControllerParams {
             velocity_integral_limit: Vector6::from(DEFAULT_INTEGRAL_LIMIT),
             pose_integral_limit: Vector6::from(DEFAULT_INTEGRAL_LIMIT),
             derivative_filter_s: DEFAULT_DERIVATIVE_FILTER_S,
+            velocity_acceleration_limit: Vector6::zeros(),
+            velocity_jerk_limit: Vector6::zeros(),
+            total_mass_inertia: Vector6::zeros(),
             hold_capture_speed: Vector6::from(DEFAULT_HOLD_CAPTURE_SPEED),
             hold_capture_timeout_s: DEFAULT_HOLD_CAPTURE_TIMEOUT_S,
         }

@@ -30,6 +30,9 @@ pub enum Saturation {
     Positive,
     /// More negative output could not be delivered.
     Negative,
+    /// The integral holds still either way (the shaped reference is still moving: what the
+    /// error is then, the acceleration feed-forward and P answer, not the integral).
+    Both,
 }
 
 /// The terms of one PID update, for diagnostics.
@@ -67,6 +70,12 @@ impl Pid {
     /// The integral term now.
     pub fn integral(&self) -> f64 {
         self.integral
+    }
+
+    /// Starts the integral at `value` (clamped to `+-limit`), e.g. handed over from another
+    /// loop that has learned the same disturbance.
+    pub fn set_integral(&mut self, value: f64, limit: f64) {
+        self.integral = value.clamp(-limit, limit);
     }
 
     /// One update with the measured time step `dt_s` (> 0); the derivative is that of the
@@ -112,6 +121,7 @@ impl Pid {
             Saturation::None => false,
             Saturation::Positive => increment > 0.0,
             Saturation::Negative => increment < 0.0,
+            Saturation::Both => true,
         };
         if !blocked {
             self.integral =

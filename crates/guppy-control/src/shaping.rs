@@ -8,6 +8,62 @@
 //! braking when the remaining velocity change is what braking at the jerk limit takes
 //! (`a^2 / 2j`), landing on the command with zero acceleration.
 
+use crate::analysis::{Direction, pure_axis_extreme};
+use crate::params::ChassisControllerParams;
+
+/// Fraction of the largest pure wrench along an axis that a derived acceleration limit asks
+/// for at the total mass: the rest stays for the drag, the restoring moments and the loop's
+/// corrections, so the shaped reference does not drive the thrusters into saturation.
+pub const DERIVED_WRENCH_FRACTION: f64 = 0.25;
+/// A derived jerk limit reaches the acceleration limit in this time (s): about twice the
+/// slowest thruster lag the robustness set draws (0.2 s would be the lag alone).
+pub const DERIVED_RAMP_S: f64 = 0.2;
+
+/// Each axis's limits as the parameters give or imply them: `velocity_acceleration_limit`
+/// where > 0, else [`DERIVED_WRENCH_FRACTION`] of the smaller of the largest positive and
+/// negative pure wrench along the axis (N, N m, [`pure_axis_extreme`]) over
+/// `total_mass_inertia` where that is > 0, else none; `velocity_jerk_limit` where > 0, else
+/// the acceleration limit over [`DERIVED_RAMP_S`]. Solves a small linear program per axis
+/// (allocates): call it when the parameters change, not every tick.
+pub fn axis_limits(params: &ChassisControllerParams) -> [ShapingLimits; 6] {
+    std::array::from_fn(|axis| {
+        let given = params.velocity_acceleration_limit[axis];
+        let total = params.total_mass_inertia[axis];
+        let acceleration = if given > 0.0 {
+            given
+        } else if total > 0.0 {
+            DERIVED_WRENCH_FRACTION * largest_wrench(params, axis) / total
+        } else {
+            f64::INFINITY
+        };
+        let acceleration = if acceleration > 0.0 {
+            acceleration
+        } else {
+            // No wrench along the axis at all: nothing to shape for.
+            f64::INFINITY
+        };
+        let jerk = match params.velocity_jerk_limit[axis] {
+            j if j > 0.0 => j,
+            _ => acceleration / DERIVED_RAMP_S,
+        };
+        ShapingLimits { acceleration, jerk }
+    })
+}
+
+/// The smaller magnitude of the largest positive and negative pure wrench along `axis` (N or
+/// N m; 0 when the motors cannot produce one).
+fn largest_wrench(params: &ChassisControllerParams, axis: usize) -> f64 {
+    let a = &params.motor_coefficients;
+    let (lower, upper) = (
+        params.motor_lower_bounds.as_slice(),
+        params.motor_upper_bounds.as_slice(),
+    );
+    let extreme = |direction| pure_axis_extreme(a, lower, upper, axis, direction).unwrap_or(0.0);
+    extreme(Direction::Positive)
+        .abs()
+        .min(extreme(Direction::Negative).abs())
+}
+
 /// Limits of one axis; a limit of infinity (or 0 meaning "none") turns that bound off.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ShapingLimits {
@@ -147,6 +203,35 @@ mod tests {
             path[99].0
         );
         assert_eq!(path[250].0, -0.2);
+    }
+
+    /// Two motors pushing along +x, each -10 to 20 N: 40 N forward, 20 N back. The derived
+    /// limit takes the smaller, 25 % of 20 N over 40 kg = 0.125 m/s^2, reached in 0.2 s
+    /// (0.625 m/s^3); no pure wrench on the other axes, so none there.
+    #[test]
+    fn derived_limits_by_hand() {
+        use nalgebra::{DVector, Matrix6xX};
+        let mut a = Matrix6xX::zeros(2);
+        a[(0, 0)] = 1.0;
+        a[(0, 1)] = 1.0;
+        let mut p = ChassisControllerParams::new(
+            a,
+            DVector::from_element(2, -10.0),
+            DVector::from_element(2, 20.0),
+        );
+        p.total_mass_inertia = nalgebra::Vector6::repeat(40.0);
+        let limits = axis_limits(&p);
+        assert!(
+            (limits[0].acceleration - 0.125).abs() < 1e-12,
+            "{:?}",
+            limits[0]
+        );
+        assert!((limits[0].jerk - 0.625).abs() < 1e-12, "{:?}", limits[0]);
+        assert!(limits[1..].iter().all(ShapingLimits::is_none), "{limits:?}");
+        p.velocity_acceleration_limit[0] = 0.3;
+        p.velocity_jerk_limit[0] = 3.0;
+        let given = axis_limits(&p)[0];
+        assert_eq!((given.acceleration, given.jerk), (0.3, 3.0));
     }
 
     #[test]

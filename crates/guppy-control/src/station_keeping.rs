@@ -166,6 +166,12 @@ impl StationKeeper {
         &self.target
     }
 
+    /// Each pose PID's integral term (N, N m, body axes): what holding has learned of the
+    /// steady disturbances (current, buoyancy error).
+    pub fn integrals(&self) -> [f64; 6] {
+        std::array::from_fn(|k| self.pids[k].integral())
+    }
+
     /// Each axis's mode.
     pub fn modes(&self) -> &[AxisMode; 6] {
         &self.modes

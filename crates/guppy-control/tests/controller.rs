@@ -106,8 +106,10 @@ fn disabled_gives_zero_everywhere_and_re_enabling_resets_the_state() {
     let mut p = guppy_params();
     p.pid_gains_vel_linear = PidGains::new(0.0, 50.0, 0.0);
     let mut c = controller(&p);
+    // Tracking 0.5 m/s while going 0.7 (a holding axis's velocity integral holds still).
     let mut drifting = at_rest();
-    drifting.odometry.twist[0] = 0.2;
+    drifting.command[0] = 0.5;
+    drifting.odometry.twist[0] = 0.7;
     let mut out = c.tick(&drifting, 0.01);
     for _ in 0..50 {
         out = c.tick(&drifting, 0.01);

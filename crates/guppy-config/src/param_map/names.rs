@@ -4,7 +4,7 @@
 pub use guppy_control::params::names::*;
 
 /// Every parameter the chassis controller reads.
-pub const KNOWN: [&str; 29] = [
+pub const KNOWN: [&str; 32] = [
     MOTOR_POSITIONS,
     MOTOR_COEFFICIENTS,
     MOTOR_LOWER_BOUNDS,
@@ -32,6 +32,9 @@ pub const KNOWN: [&str; 29] = [
     VELOCITY_INTEGRAL_LIMIT,
     POSE_INTEGRAL_LIMIT,
     DERIVATIVE_FILTER_S,
+    VELOCITY_ACCELERATION_LIMIT,
+    VELOCITY_JERK_LIMIT,
+    TOTAL_MASS_INERTIA,
     HOLD_CAPTURE_SPEED,
     HOLD_CAPTURE_TIMEOUT_S,
 ];

@@ -61,6 +61,7 @@ impl ChassisControllerParams {
                 });
             }
         }
+        self.check_total_mass_inertia()?;
         for (name, gains) in self.pid_gains() {
             for (index, value) in gains.to_array().into_iter().enumerate() {
                 if value < 0.0 {
@@ -75,6 +76,23 @@ impl ChassisControllerParams {
             }
         }
         self.check_weights()
+    }
+
+    /// Rigid body plus added mass can be at most twice the heaviest vehicle; the same figure
+    /// bounds the moments of inertia (a 10 t vehicle 1 m across has about 10^4 kg m^2).
+    fn check_total_mass_inertia(&self) -> Result<(), ParamError> {
+        let max = 2.0 * MAX_MASS_KG;
+        match self.total_mass_inertia.iter().position(|&v| v > max) {
+            Some(index) => Err(ParamError::Invalid {
+                name: names::TOTAL_MASS_INERTIA,
+                value: format!("{:?} (index {index})", self.total_mass_inertia[index]),
+                rule: format!(
+                    "rigid body plus added mass or inertia must be at most {max} kg or kg m^2 \
+                     for a small underwater vehicle"
+                ),
+            }),
+            None => Ok(()),
+        }
     }
 
     fn check_motor_geometry(&self) -> Result<(), ParamError> {

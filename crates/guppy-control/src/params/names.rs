@@ -57,6 +57,12 @@ pub const VELOCITY_INTEGRAL_LIMIT: &str = "velocity_integral_limit";
 pub const POSE_INTEGRAL_LIMIT: &str = "pose_integral_limit";
 /// Time constant of the PIDs' derivative filter, s.
 pub const DERIVATIVE_FILTER_S: &str = "derivative_filter_s";
+/// Largest rate of change of the velocity reference per axis (m/s^2, rad/s^2; 0 = derived).
+pub const VELOCITY_ACCELERATION_LIMIT: &str = "velocity_acceleration_limit";
+/// Largest rate of change of that rate per axis (m/s^3, rad/s^3; 0 = derived).
+pub const VELOCITY_JERK_LIMIT: &str = "velocity_jerk_limit";
+/// Total mass and inertia per axis, rigid body plus added mass (kg, kg m^2; 0 = unknown).
+pub const TOTAL_MASS_INERTIA: &str = "total_mass_inertia";
 /// Six speeds under which a released axis captures its hold target (m/s, rad/s).
 pub const HOLD_CAPTURE_SPEED: &str = "hold_capture_speed";
 /// Longest a released axis waits to come to rest before capturing its target, s.

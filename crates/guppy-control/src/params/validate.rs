@@ -153,6 +153,23 @@ impl ChassisControllerParams {
                 &self.hold_capture_speed,
                 "a capture speed is a magnitude (m/s or rad/s) and must be >= 0",
             ),
+            (
+                names::VELOCITY_ACCELERATION_LIMIT,
+                &self.velocity_acceleration_limit,
+                "an acceleration limit is a magnitude (m/s^2 or rad/s^2) and must be >= 0 \
+                 (0 = derived from the largest wrench and total_mass_inertia)",
+            ),
+            (
+                names::VELOCITY_JERK_LIMIT,
+                &self.velocity_jerk_limit,
+                "a jerk limit is a magnitude (m/s^3 or rad/s^3) and must be >= 0 \
+                 (0 = derived from the acceleration limit)",
+            ),
+            (
+                names::TOTAL_MASS_INERTIA,
+                &self.total_mass_inertia,
+                "a mass (kg) or moment of inertia (kg m^2) must be >= 0 (0 = unknown)",
+            ),
         ];
         for (name, values, rule) in vectors {
             finite_list(name, values.as_slice())?;
