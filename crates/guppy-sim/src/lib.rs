@@ -71,6 +71,7 @@ pub mod config;
 pub mod current;
 pub mod dynamics;
 mod error;
+pub mod margins;
 pub mod model;
 pub mod odometry;
 pub mod open_loop;
@@ -83,6 +84,7 @@ pub mod scenario;
 pub mod simulator;
 mod supervision;
 pub mod thrusters;
+pub mod tune;
 pub mod vehicles;
 
 pub use config::{LoadedSimConfig, SIM_NODE_NAME, SimWarning, load_sim_file, parse_sim_str};

@@ -1,18 +1,72 @@
 //! `guppy check`: validate a params file and describe what the vehicle can do with it
 //! ([`guppy_control::analysis`] computes the figures; the CAN bus budget is the node's own,
-//! [`guppy_can::T200Config::bus_load`], board state frames included).
+//! [`guppy_can::T200Config::bus_load`], board state frames included), and the loops' gain
+//! and phase margins per axis on a simulated vehicle's nominal model ([`guppy_sim::margins`]).
 
+use std::fmt::Write as _;
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use guppy_can::BusVerdict;
 use guppy_control::analysis::{Report, thruster_curve_excess};
+use guppy_control::params::ChassisControllerParams;
+use guppy_sim::margins::{AxisMargins, MIN_GAIN_MARGIN_DB, MIN_PHASE_MARGIN_DEG, axis_margins};
+use guppy_sim::{SimConfig, SimVehicle};
 
 use crate::{InputError, vehicles};
 
-/// Runs `guppy check` on the parameters of `node_name` in `path`.
-pub fn run(path: &Path, node_name: &str) -> anyhow::Result<()> {
+/// Which simulated vehicle the margins are computed on.
+#[derive(Clone, Debug)]
+pub enum Plant {
+    /// The built-in vehicle whose mass is the params' `robot_mass`, if one is.
+    ByMass,
+    /// A built-in vehicle.
+    Builtin(SimVehicle),
+    /// A simulated-vehicle file.
+    File(PathBuf),
+}
+
+impl Plant {
+    /// From `--vehicle` and `--model` (at most one given).
+    pub fn new(vehicle: Option<SimVehicle>, model: Option<PathBuf>) -> Self {
+        match (vehicle, model) {
+            (_, Some(path)) => Self::File(path),
+            (Some(vehicle), None) => Self::Builtin(vehicle),
+            (None, None) => Self::ByMass,
+        }
+    }
+
+    /// The model and its name; `None` when no built-in vehicle has this mass.
+    fn load(
+        &self,
+        params: &ChassisControllerParams,
+    ) -> anyhow::Result<Option<(String, SimConfig)>> {
+        let builtin = |v: SimVehicle| -> anyhow::Result<(String, SimConfig)> {
+            Ok((v.sim_file_name().to_owned(), crate::sim_cmd::builtin(v)?))
+        };
+        match self {
+            Self::File(path) => Ok(Some((
+                path.display().to_string(),
+                crate::sim_cmd::load_model(path)?,
+            ))),
+            Self::Builtin(vehicle) => builtin(*vehicle).map(Some),
+            Self::ByMass => {
+                for vehicle in SimVehicle::ALL {
+                    let (name, config) = builtin(vehicle)?;
+                    let mass = config.vehicle.mass_kg;
+                    if (mass - params.robot_mass).abs() <= 1e-6 * mass {
+                        return Ok(Some((format!("{name}, same robot_mass"), config)));
+                    }
+                }
+                Ok(None)
+            }
+        }
+    }
+}
+
+/// Runs `guppy check` on the parameters of `node_name` in `path`, the margins on `plant`.
+pub fn run(path: &Path, node_name: &str, plant: Plant) -> anyhow::Result<()> {
     let source = path.display();
     let loaded = vehicles::load(path, node_name)?;
     let node = guppy_node::config::NodeParams::from_param_map(&loaded.map)
@@ -34,9 +88,26 @@ pub fn run(path: &Path, node_name: &str) -> anyhow::Result<()> {
         tracing::warn!("{source}: CAN bus load above 50 %: {load}");
         warnings += 1;
     }
+    let margins = match plant.load(&loaded.params)? {
+        Some((name, config)) => {
+            let axes = axis_margins(&loaded.params, &config, node.can_tx_hz);
+            let poor = poor_loops(&axes);
+            for what in &poor {
+                tracing::warn!(
+                    "{source}: {what} under {MIN_PHASE_MARGIN_DEG} deg / {MIN_GAIN_MARGIN_DB} dB"
+                );
+            }
+            warnings += poor.len();
+            margins_table(&name, &axes)
+        }
+        None => format!(
+            "Loop margins: no built-in vehicle weighs robot_mass {} kg; give --vehicle or --model",
+            loaded.params.robot_mass
+        ),
+    };
     let report = Report {
         params: &loaded.params,
-        extra: &[budget],
+        extra: &[budget, margins],
     };
     let ok = if warnings == 0 {
         "OK: the parameters are valid.".to_owned()
@@ -59,4 +130,65 @@ pub fn run(path: &Path, node_name: &str) -> anyhow::Result<()> {
         .into());
     }
     Ok(())
+}
+
+const AXES: [&str; 6] = ["x", "y", "z", "roll", "pitch", "yaw"];
+
+/// The loops whose margins are under the design limits, named.
+fn poor_loops(axes: &[AxisMargins; 6]) -> Vec<String> {
+    let mut poor = Vec::new();
+    for (axis, m) in AXES.iter().zip(axes) {
+        for (what, loop_margins) in [("velocity", &m.velocity), ("hold", &m.hold)] {
+            if loop_margins.is_poor() {
+                poor.push(format!(
+                    "{axis} {what} loop margins {:.1} deg / {:.1} dB",
+                    loop_margins.phase_margin_deg, loop_margins.gain_margin_db
+                ));
+            }
+        }
+    }
+    poor
+}
+
+/// One line per axis: the plant, then each loop's phase margin (deg) at its crossover
+/// (rad/s) and gain margin (dB).
+fn margins_table(model: &str, axes: &[AxisMargins; 6]) -> String {
+    let first = &axes[0].plant;
+    let mut text = format!(
+        "Loop margins on the nominal model ({model}), linearised at rest: thruster lag {:.3} s, \
+         dead time {:.1} ms (odometry latency, half of each hold period)\n  \
+         axis   inertia  damping | velocity: PM deg  at rad/s  GM dB | hold: PM deg  at rad/s  GM dB",
+        first.thruster_lag_s,
+        first.dead_time_s * 1e3
+    );
+    let show = |m: &guppy_control::margins::Margins| {
+        format!(
+            "{:>7.1}{} {:>9.2} {:>6.1}{}",
+            m.phase_margin_deg,
+            if m.phase_margin_deg < MIN_PHASE_MARGIN_DEG {
+                "!"
+            } else {
+                " "
+            },
+            m.crossover_rad_s,
+            m.gain_margin_db,
+            if m.gain_margin_db < MIN_GAIN_MARGIN_DB {
+                "!"
+            } else {
+                " "
+            },
+        )
+    };
+    for (axis, m) in AXES.iter().zip(axes) {
+        let _ = write!(
+            text,
+            "\n  {axis:<5} {:>8.3} {:>8.2} |          {}  |      {}",
+            m.plant.inertia,
+            m.plant.damping,
+            show(&m.velocity),
+            show(&m.hold)
+        );
+    }
+    text.push_str("\n  (! = under 45 deg or 6 dB)");
+    text
 }

@@ -43,6 +43,13 @@ enum Command {
         /// Node whose `ros__parameters` to read.
         #[arg(long, default_value = DEFAULT_NODE_NAME)]
         node_name: String,
+        /// Built-in simulated vehicle whose nominal model the loop margins are computed on
+        /// (default: the built-in vehicle of the same robot_mass).
+        #[arg(long, value_parser = crate::vehicles::parse)]
+        vehicle: Option<guppy_sim::SimVehicle>,
+        /// Simulated-vehicle file for the loop margins instead of a built-in one.
+        #[arg(long, value_name = "FILE", conflicts_with = "vehicle")]
+        model: Option<PathBuf>,
     },
     /// Allocate body wrenches from stdin (`Fx Fy Fz Tx Ty Tz` per line) to motor thrusts.
     Alloc {
@@ -189,7 +196,12 @@ pub(crate) fn allocator_for(
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
-        Command::Check { params, node_name } => check::run(&params, &node_name),
+        Command::Check {
+            params,
+            node_name,
+            vehicle,
+            model,
+        } => check::run(&params, &node_name, check::Plant::new(vehicle, model)),
         Command::Alloc {
             params,
             node_name,

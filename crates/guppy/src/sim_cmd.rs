@@ -61,6 +61,10 @@ pub struct Args {
     /// report per metric the worst case and the pass fraction.
     #[arg(long, value_name = "N", conflicts_with_all = ["open_loop", "bench", "record"])]
     robust: Option<u64>,
+    /// With --robust N: search gains for at most EVALS robustness runs of N models
+    /// ([`guppy_sim::tune`]), then print the best parameters found.
+    #[arg(long, value_name = "EVALS", requires = "robust")]
+    tune: Option<usize>,
     /// Also record the runs as a ROS 2 bag in MCAP (odometry, cmd_vel, motor forces, wrenches;
     /// CDR with the message definitions).
     #[arg(long, value_name = "FILE.mcap", conflicts_with_all = ["open_loop", "bench"])]
@@ -146,6 +150,9 @@ fn setup(args: &Args) -> anyhow::Result<Setup> {
 /// fails.
 fn scenarios(args: &Args) -> anyhow::Result<()> {
     let setup = setup(args)?;
+    if let (Some(models), Some(evaluations)) = (args.robust, args.tune) {
+        return crate::robust_cmd::tune(&setup, models, evaluations);
+    }
     if let Some(models) = args.robust {
         return crate::robust_cmd::run(&setup, models, &args.report, args.json);
     }
@@ -226,13 +233,13 @@ impl std::fmt::Display for ThresholdsFailed {
 
 impl std::error::Error for ThresholdsFailed {}
 
-fn builtin(vehicle: SimVehicle) -> anyhow::Result<SimConfig> {
+pub(crate) fn builtin(vehicle: SimVehicle) -> anyhow::Result<SimConfig> {
     Ok(guppy_sim::load_builtin(vehicle)
         .with_context(|| format!("built-in simulated vehicle {}", vehicle.name()))?
         .config)
 }
 
-fn load_model(path: &Path) -> anyhow::Result<SimConfig> {
+pub(crate) fn load_model(path: &Path) -> anyhow::Result<SimConfig> {
     let loaded = load_sim_file(path)?;
     crate::output::warn_each(&path.display().to_string(), &loaded.warnings);
     Ok(loaded.config)
