@@ -72,10 +72,15 @@ pub struct Margins {
     pub gain_margin_db: f64,
 }
 
+/// Under this phase margin a loop is poorly damped (the usual design limit), deg.
+pub const MIN_PHASE_MARGIN_DEG: f64 = 45.0;
+/// Under this gain margin a loop is close to instability (the usual design limit), dB.
+pub const MIN_GAIN_MARGIN_DB: f64 = 6.0;
+
 impl Margins {
-    /// Below the usual design limits (45 deg, 6 dB).
+    /// Below the usual design limits ([`MIN_PHASE_MARGIN_DEG`], [`MIN_GAIN_MARGIN_DB`]).
     pub fn is_poor(&self) -> bool {
-        self.phase_margin_deg < 45.0 || self.gain_margin_db < 6.0
+        self.phase_margin_deg < MIN_PHASE_MARGIN_DEG || self.gain_margin_db < MIN_GAIN_MARGIN_DB
     }
 }
 
@@ -137,9 +142,10 @@ fn open_loop(
 }
 
 /// Margins of the velocity loop (`pose = None`) or of the hold loop (`Some(pose gains)`).
-/// The gain margin is taken at the first phase crossing of -180 deg above the gain crossover
-/// (a hold loop with integral action starts at -180 deg at low frequency, where its gain is
-/// far above 1: that crossing says nothing about stability).
+/// The gain margin is taken at the downward crossing of -180 deg nearest the gain crossover
+/// (in log frequency): above it for a stable loop, below it (a negative margin) for an
+/// unstable one. A hold loop with integral action starts near -180 deg at low frequency,
+/// where its gain is far above 1: that crossing says nothing about stability.
 pub fn margins(
     plant: &AxisPlant,
     velocity: &PidGains,
@@ -152,24 +158,31 @@ pub fn margins(
         crossover_rad_s: f64::NAN,
         gain_margin_db: f64::INFINITY,
     };
-    let mut crossover_at = 0;
-    for (k, pair) in curve.windows(2).enumerate() {
+    for pair in curve.windows(2) {
         let ((w0, g0, p0), (w1, g1, p1)) = (pair[0], pair[1]);
         if (g0 - 1.0) * (g1 - 1.0) <= 0.0 && g0 != g1 {
             let f = (1.0 - g0) / (g1 - g0);
             result.crossover_rad_s = w0 * (w1 / w0).powf(f);
             result.phase_margin_deg = 180.0 + (p0 + f * (p1 - p0)).to_degrees();
-            crossover_at = k;
         }
     }
     let minus_pi = -std::f64::consts::PI;
-    for pair in curve[crossover_at..].windows(2) {
-        let ((_, g0, p0), (_, g1, p1)) = (pair[0], pair[1]);
+    let mut nearest = f64::INFINITY;
+    for pair in curve.windows(2) {
+        let ((w0, g0, p0), (w1, g1, p1)) = (pair[0], pair[1]);
         if p0 > minus_pi && p1 <= minus_pi {
             let f = (minus_pi - p0) / (p1 - p0);
-            let g = (g0.ln() + f * (g1.ln() - g0.ln())).exp();
-            result.gain_margin_db = -20.0 * g.log10();
-            break;
+            let w = w0 * (w1 / w0).powf(f);
+            // No gain crossover at all: the first crossing.
+            let distance = match result.crossover_rad_s {
+                wc if wc.is_nan() => 0.0,
+                wc => (w / wc).ln().abs(),
+            };
+            if distance < nearest {
+                nearest = distance;
+                let g = (g0.ln() + f * (g1.ln() - g0.ln())).exp();
+                result.gain_margin_db = -20.0 * g.log10();
+            }
         }
     }
     result
@@ -228,6 +241,28 @@ mod tests {
         let w180 = std::f64::consts::PI / (2.0 * 0.02);
         let gm = -20.0 * (500.0 / (50.0 * w180)).log10();
         assert!((m.gain_margin_db - gm).abs() < 0.01, "{m:?} vs {gm}");
+    }
+
+    /// Past the stability limit both margins are negative: P on a mass with dead time,
+    /// crossover at Kp / M = 100 rad/s beyond where the phase reaches -180 deg (w tau = 90 deg
+    /// at 78.5 rad/s).
+    #[test]
+    fn an_unstable_loop_has_negative_margins() {
+        let plant = AxisPlant {
+            inertia: 50.0,
+            damping: 0.0,
+            thruster_lag_s: 0.0,
+            dead_time_s: 0.02,
+        };
+        let m = margins(&plant, &gains(5000.0, 0.0, 0.0), None, 0.0);
+        let expected = 90.0 - (100.0f64 * 0.02).to_degrees();
+        assert!((m.phase_margin_deg - expected).abs() < 0.01, "{m:?}");
+        let w180 = std::f64::consts::PI / (2.0 * 0.02);
+        let gm = -20.0 * (5000.0 / (50.0 * w180)).log10();
+        assert!(
+            gm < 0.0 && (m.gain_margin_db - gm).abs() < 0.01,
+            "{m:?} vs {gm}"
+        );
     }
 
     #[test]

@@ -9,11 +9,6 @@ use guppy_control::params::{ChassisControllerParams, PidGains};
 
 use crate::SimConfig;
 
-/// Under these a loop's margins are poor (the usual design limits).
-pub const MIN_PHASE_MARGIN_DEG: f64 = 45.0;
-/// See [`MIN_PHASE_MARGIN_DEG`].
-pub const MIN_GAIN_MARGIN_DB: f64 = 6.0;
-
 /// One axis's plant and the margins of its two loops.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AxisMargins {

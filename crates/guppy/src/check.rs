@@ -10,8 +10,9 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use guppy_can::BusVerdict;
 use guppy_control::analysis::{Report, thruster_curve_excess};
+use guppy_control::margins::{MIN_GAIN_MARGIN_DB, MIN_PHASE_MARGIN_DEG};
 use guppy_control::params::ChassisControllerParams;
-use guppy_sim::margins::{AxisMargins, MIN_GAIN_MARGIN_DB, MIN_PHASE_MARGIN_DEG, axis_margins};
+use guppy_sim::margins::{AxisMargins, axis_margins};
 use guppy_sim::{SimConfig, SimVehicle};
 
 use crate::{InputError, vehicles};
@@ -150,45 +151,38 @@ fn poor_loops(axes: &[AxisMargins; 6]) -> Vec<String> {
     poor
 }
 
-/// One line per axis: the plant, then each loop's phase margin (deg) at its crossover
-/// (rad/s) and gain margin (dB).
+/// One line per axis: the plant, then each loop's phase margin (deg) at its gain crossover
+/// (rad/s) and its gain margin (dB), marked when under the design limits.
 fn margins_table(model: &str, axes: &[AxisMargins; 6]) -> String {
     let first = &axes[0].plant;
     let mut text = format!(
         "Loop margins on the nominal model ({model}), linearised at rest: thruster lag {:.3} s, \
-         dead time {:.1} ms (odometry latency, half of each hold period)\n  \
-         axis   inertia  damping | velocity: PM deg  at rad/s  GM dB | hold: PM deg  at rad/s  GM dB",
+         dead time {:.1} ms (odometry latency plus half of each hold: odometry, control, CAN, \
+         PWM); hold = the pose PID around the velocity PID's P and D:",
         first.thruster_lag_s,
         first.dead_time_s * 1e3
     );
     let show = |m: &guppy_control::margins::Margins| {
+        let mark = if m.is_poor() { " (poor)" } else { "" };
         format!(
-            "{:>7.1}{} {:>9.2} {:>6.1}{}",
-            m.phase_margin_deg,
-            if m.phase_margin_deg < MIN_PHASE_MARGIN_DEG {
-                "!"
-            } else {
-                " "
-            },
-            m.crossover_rad_s,
-            m.gain_margin_db,
-            if m.gain_margin_db < MIN_GAIN_MARGIN_DB {
-                "!"
-            } else {
-                " "
-            },
+            "{:6.1} deg at {:5.2} rad/s, {:5.1} dB{mark}",
+            m.phase_margin_deg, m.crossover_rad_s, m.gain_margin_db
         )
     };
-    for (axis, m) in AXES.iter().zip(axes) {
+    for (k, (axis, m)) in AXES.iter().zip(axes).enumerate() {
+        let (mass, damping) = if k < 3 {
+            ("kg", "N s/m")
+        } else {
+            ("kg m^2", "N m s/rad")
+        };
         let _ = write!(
             text,
-            "\n  {axis:<5} {:>8.3} {:>8.2} |          {}  |      {}",
+            "\n  {axis:<5} {:8.3} {mass:<6} {:7.2} {damping:<9}  velocity {}  hold {}",
             m.plant.inertia,
             m.plant.damping,
             show(&m.velocity),
             show(&m.hold)
         );
     }
-    text.push_str("\n  (! = under 45 deg or 6 dB)");
     text
 }

@@ -182,3 +182,110 @@ fn replay_writes_every_term_and_stops_at_a_bad_line() {
         text(&out.stderr)
     );
 }
+
+/// config/guppy.yaml with `pid_gains_vel_linear` replaced by `gains`, in a temporary file.
+fn guppy_params_with_velocity_gains(gains: &str, tag: &str) -> PathBuf {
+    let text = std::fs::read_to_string(repo_file("config/guppy.yaml")).expect("shipped params");
+    let line = text
+        .lines()
+        .find(|l| l.trim_start().starts_with("pid_gains_vel_linear:"))
+        .expect("the shipped file sets pid_gains_vel_linear");
+    let changed = text.replace(line, &format!("    pid_gains_vel_linear: {gains}"));
+    let path = std::env::temp_dir().join(format!(
+        "guppy-check-margins-{tag}-{}.yaml",
+        std::process::id()
+    ));
+    std::fs::write(&path, changed).expect("write params");
+    path
+}
+
+/// The sway velocity loop under P control, by hand: config/sim/guppy.yaml's sway has no
+/// linear damping, 35 + 21.06 = 56.06 kg, a 0.1 s thruster lag and a dead time of 45.5 ms
+/// (20 ms latency plus half of the 50 Hz odometry, 1 kHz control, 100 Hz CAN and 50 Hz PWM
+/// periods). L = Kp e^(-s tau) / (M s (T s + 1)): |L| = 1 where
+/// M^2 w^2 (1 + T^2 w^2) = Kp^2, the phase margin is 90 deg - atan(T w) - w tau there, and the
+/// gain margin is -20 log10 |L| where atan(T w) + w tau = 90 deg.
+fn sway_margins_by_hand(kp: f64) -> (f64, f64) {
+    let (m, t, tau) = (56.06_f64, 0.1_f64, 0.0455_f64);
+    let w2 = (-1.0 + (1.0 + 4.0 * t * t * kp * kp / (m * m)).sqrt()) / (2.0 * t * t);
+    let wc = w2.sqrt();
+    let pm = 90.0 - (t * wc).atan().to_degrees() - (wc * tau).to_degrees();
+    let (mut lo, mut hi) = (1e-3, 1e3);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if (t * mid).atan() + mid * tau < std::f64::consts::FRAC_PI_2 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let gain = kp / (m * lo * (1.0 + t * t * lo * lo).sqrt());
+    (pm, -20.0 * gain.log10())
+}
+
+/// The printed figure after `what` on the `axis` row ("velocity" or "hold": "PM deg at ... ,
+/// GM dB").
+fn printed_margins(stdout: &str, axis: &str, what: &str) -> (f64, f64) {
+    let row = stdout
+        .lines()
+        .find(|l| l.trim_start().starts_with(&format!("{axis} ")) && l.contains(" velocity "))
+        .unwrap_or_else(|| panic!("no {axis} margins row in\n{stdout}"));
+    let after = row.split(&format!("{what} ")).nth(1).expect("loop figures");
+    let numbers: Vec<f64> = after
+        .split(|c: char| c.is_whitespace() || c == ',')
+        .filter_map(|w| w.parse().ok())
+        .collect();
+    (numbers[0], numbers[2])
+}
+
+#[test]
+fn check_prints_the_loop_margins_and_warns_when_poor() {
+    let gentle = guppy_params_with_velocity_gains("[200.0, 0.0, 0.0]", "gentle");
+    let out = guppy(
+        &[
+            "check",
+            "--params",
+            &gentle.display().to_string(),
+            "--vehicle",
+            "guppy",
+        ],
+        "",
+    );
+    let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
+    assert!(out.status.success(), "{stdout}\n{stderr}");
+    assert!(
+        stdout.contains("Loop margins on the nominal model (config/sim/guppy.yaml)"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("dead time 45.5 ms"), "{stdout}");
+    let (pm, gm) = printed_margins(&stdout, "y", "velocity");
+    let (pm_hand, gm_hand) = sway_margins_by_hand(200.0);
+    assert!(
+        (pm - pm_hand).abs() < 0.1,
+        "sway PM {pm} vs {pm_hand} by hand"
+    );
+    assert!(
+        (gm - gm_hand).abs() < 0.1,
+        "sway GM {gm} vs {gm_hand} by hand"
+    );
+    assert!(!stderr.contains("y velocity loop"), "{stderr}");
+
+    // Ten times the gain: the crossover moves up into the lag and the dead time.
+    let hard = guppy_params_with_velocity_gains("[2000.0, 0.0, 0.0]", "hard");
+    let out = guppy(&["check", "--params", &hard.display().to_string()], "");
+    let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
+    assert!(out.status.success(), "{stdout}\n{stderr}");
+    let (pm, gm) = printed_margins(&stdout, "y", "velocity");
+    let (pm_hand, gm_hand) = sway_margins_by_hand(2000.0);
+    assert!(pm_hand < 45.0, "the case is a poor one: {pm_hand}");
+    assert!(
+        (pm - pm_hand).abs() < 0.1 && (gm - gm_hand).abs() < 0.1,
+        "{pm} {gm}"
+    );
+    assert!(stdout.contains("(poor)"), "{stdout}");
+    assert!(stderr.contains("y velocity loop margins"), "{stderr}");
+    assert!(stderr.contains("under 45 deg / 6 dB"), "{stderr}");
+    for path in [gentle, hard] {
+        let _ = std::fs::remove_file(path);
+    }
+}
