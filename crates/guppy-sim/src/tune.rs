@@ -35,33 +35,45 @@ fn scale_axes(values: &mut nalgebra::Vector6<f64>, axes: std::ops::Range<usize>,
     }
 }
 
-/// The knobs the search turns: each PID gain of the four loops that the shipped files use,
-/// the shaping limits (linear, angular: acceleration and jerk together) and the linear drag
-/// feed-forward.
-pub const KNOBS: [Knob; 13] = [
+/// The knobs the search turns, roughly in the order they matter on the robustness set: the
+/// hold capture speed (a lower one captures the release target nearer where the vehicle
+/// stops), each PID gain of the four loops that the shipped files use, the shaping limits
+/// (linear, angular: acceleration and jerk together) and the linear drag feed-forward.
+pub const KNOBS: [Knob; 14] = [
     Knob {
-        name: "velocity linear P",
-        apply: |p, f| p.pid_gains_vel_linear.p *= f,
+        name: "hold capture speed",
+        apply: |p, f| p.hold_capture_speed *= f,
     },
     Knob {
         name: "velocity linear I",
         apply: |p, f| p.pid_gains_vel_linear.i *= f,
     },
     Knob {
-        name: "velocity linear D",
-        apply: |p, f| p.pid_gains_vel_linear.d *= f,
-    },
-    Knob {
         name: "velocity angular P",
         apply: |p, f| p.pid_gains_vel_angular.p *= f,
+    },
+    Knob {
+        name: "velocity angular D",
+        apply: |p, f| p.pid_gains_vel_angular.d *= f,
     },
     Knob {
         name: "velocity angular I",
         apply: |p, f| p.pid_gains_vel_angular.i *= f,
     },
     Knob {
-        name: "velocity angular D",
-        apply: |p, f| p.pid_gains_vel_angular.d *= f,
+        name: "linear shaping",
+        apply: |p, f| {
+            scale_axes(&mut p.velocity_acceleration_limit, 0..3, f);
+            scale_axes(&mut p.velocity_jerk_limit, 0..3, f);
+        },
+    },
+    Knob {
+        name: "velocity linear P",
+        apply: |p, f| p.pid_gains_vel_linear.p *= f,
+    },
+    Knob {
+        name: "velocity linear D",
+        apply: |p, f| p.pid_gains_vel_linear.d *= f,
     },
     Knob {
         name: "pose linear P",
@@ -78,13 +90,6 @@ pub const KNOBS: [Knob; 13] = [
     Knob {
         name: "pose angular I",
         apply: |p, f| p.pid_gains_pose_angular.i *= f,
-    },
-    Knob {
-        name: "linear shaping",
-        apply: |p, f| {
-            scale_axes(&mut p.velocity_acceleration_limit, 0..3, f);
-            scale_axes(&mut p.velocity_jerk_limit, 0..3, f);
-        },
     },
     Knob {
         name: "angular shaping",

@@ -81,6 +81,11 @@ pub fn tune(setup: &Setup, models: u64, evaluations: usize) -> anyhow::Result<()
         list(best.velocity_jerk_limit.as_slice())
     )?;
     writeln!(out, "drag_areas: {}", list(best.drag_areas.as_slice()))?;
+    writeln!(
+        out,
+        "hold_capture_speed: {}",
+        list(best.hold_capture_speed.as_slice())
+    )?;
     Ok(())
 }
 
