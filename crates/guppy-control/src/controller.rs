@@ -239,6 +239,12 @@ pub struct ChassisController {
     saturation: [Saturation; 6],
     /// Which axes tracked a command last tick.
     was_tracking: [bool; 6],
+    /// Which axes held their pose last tick.
+    was_holding: [bool; 6],
+    /// Per axis, the steady disturbance (N, N m) the pose loop had learned when the axis last
+    /// started tracking: what the velocity integral starts from again at the release, without
+    /// the drag it learned while cruising.
+    carried: [f64; 6],
     disabled: [bool; MAX_MOTORS],
     was_enabled: bool,
 }
@@ -261,6 +267,8 @@ impl ChassisController {
             keeper: StationKeeper::default(),
             saturation: [Saturation::None; 6],
             was_tracking: [false; 6],
+            was_holding: [false; 6],
+            carried: [0.0; 6],
             disabled: [false; MAX_MOTORS],
             was_enabled: false,
         };
@@ -289,6 +297,8 @@ impl ChassisController {
         self.keeper = previous.keeper;
         self.saturation = previous.saturation;
         self.was_tracking = previous.was_tracking;
+        self.was_holding = previous.was_holding;
+        self.carried = previous.carried;
         self.was_enabled = previous.was_enabled;
     }
 
@@ -419,19 +429,7 @@ impl ChassisController {
         let mut acceleration = Vector6::zeros();
         for k in 0..6 {
             let tracking = modes[k] == AxisMode::Tracking;
-            if self.was_tracking[k] && !tracking {
-                // The integral learned the force that holds the commanded speed (mostly drag);
-                // at the release it would push the vehicle on past where it stops.
-                self.velocity_pids[k].reset();
-            }
-            if tracking && !self.was_tracking[k] {
-                // The reference starts where the vehicle is, so shaping adds no jump, and the
-                // force holding learned against the disturbance (a current) stays applied.
-                self.shapers[k].reset_to(twist[k]);
-                let limit = self.velocity_limits[k].integral_limit;
-                self.velocity_pids[k].set_integral(learned[k], limit);
-            }
-            self.was_tracking[k] = tracking;
+            self.hand_over(k, modes[k], twist[k], learned[k]);
             let mut saturation = self.saturation[k];
             if tracking {
                 setpoint[k] = self.shapers[k].update(&self.shaping[k], command[k], dt_s);
@@ -463,6 +461,39 @@ impl ChassisController {
         (setpoint, velocity, acceleration)
     }
 
+    /// The integrals' hand-overs on axis `k` as its mode changes. The steady disturbance (a
+    /// current) stays applied through a whole release cycle: the pose integral becomes the
+    /// velocity integral when the axis starts tracking, the velocity integral restarts from
+    /// that value at the release (what it learned while cruising is mostly drag, which would
+    /// push the vehicle on past where it stops), and it becomes the pose integral when the
+    /// axis captures its target.
+    fn hand_over(&mut self, k: usize, mode: AxisMode, speed: f64, learned: f64) {
+        let tracking = mode == AxisMode::Tracking;
+        let holding = mode == AxisMode::Holding;
+        let limit = self.velocity_limits[k].integral_limit;
+        let pid = &mut self.velocity_pids[k];
+        if tracking && !self.was_tracking[k] {
+            // The reference starts where the vehicle is, so shaping adds no jump. Settling,
+            // the pose loop has learned nothing yet: the disturbance is still the carried one.
+            self.shapers[k].reset_to(speed);
+            if self.was_holding[k] {
+                self.carried[k] = learned;
+            }
+            pid.set_integral(self.carried[k], limit);
+        }
+        if self.was_tracking[k] && !tracking {
+            pid.reset();
+            pid.set_integral(self.carried[k], limit);
+        }
+        if holding && !self.was_holding[k] {
+            let pose_limit = self.keeping.limits[k].integral_limit;
+            self.keeper.set_integral(k, pid.integral(), pose_limit);
+            pid.reset();
+        }
+        self.was_tracking[k] = tracking;
+        self.was_holding[k] = holding;
+    }
+
     /// Thrusts for `wrench`, the anti-windup flags from what the bounds cut, and the throttles
     /// (zero for disabled motors).
     fn allocate(&mut self, wrench: &Vector6<f64>) -> (Allocation, [f64; MAX_MOTORS]) {
@@ -484,6 +515,8 @@ impl ChassisController {
         self.keeper.reset(pose);
         self.saturation = [Saturation::None; 6];
         self.was_tracking = [false; 6];
+        self.was_holding = [false; 6];
+        self.carried = [0.0; 6];
     }
 }
 

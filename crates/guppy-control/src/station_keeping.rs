@@ -172,6 +172,15 @@ impl StationKeeper {
         std::array::from_fn(|k| self.pids[k].integral())
     }
 
+    /// Starts axis `axis`'s pose integral at `value` (N or N m, clamped to `+-limit`): the
+    /// disturbance the velocity loop has been holding, handed over when the axis captures
+    /// its target.
+    pub fn set_integral(&mut self, axis: usize, value: f64, limit: f64) {
+        if let Some(pid) = self.pids.get_mut(axis) {
+            pid.set_integral(value, limit);
+        }
+    }
+
     /// Each axis's mode.
     pub fn modes(&self) -> &[AxisMode; 6] {
         &self.modes

@@ -150,6 +150,48 @@ fn a_release_stops_without_bounce_back() {
     );
 }
 
+/// The same against a steady 10 N push backwards (a current): the force that holds against
+/// it is carried through the release (pose integral -> velocity integral -> back to the pose
+/// integral at the capture), so the vehicle neither drifts back while it settles nor after.
+#[test]
+fn a_release_against_a_current_stops_without_bounce_back() {
+    let mut c = ChassisController::new(&pi_params()).expect("controller");
+    let mut plant = Surge {
+        position: 0.0,
+        speed: 0.0,
+        push: -10.0,
+    };
+    for _ in 0..20000 {
+        plant.step(&mut c, 0.0);
+    }
+    for _ in 0..6000 {
+        plant.step(&mut c, 0.3);
+    }
+    assert!(
+        (plant.speed - 0.3).abs() < 0.005,
+        "cruising: {}",
+        plant.speed
+    );
+    let mut farthest = plant.position;
+    let mut last = plant.step(&mut c, 0.0);
+    for _ in 0..15000 {
+        last = plant.step(&mut c, 0.0);
+        farthest = farthest.max(plant.position);
+    }
+    assert!(last.locked[0], "captured");
+    assert!(plant.speed.abs() < 1e-3, "at rest: {}", plant.speed);
+    assert!(
+        farthest - plant.position < 0.01,
+        "pulled back {}",
+        farthest - plant.position
+    );
+    assert!(
+        (last.wrench[0] - 10.0).abs() < 0.5,
+        "holds against the push: {}",
+        last.wrench
+    );
+}
+
 /// Held against a steady 10 N push (a current), the pose integral learns -10 N; when surge
 /// starts tracking it is handed to the velocity integral, so the first tracking tick still
 /// asks for about -10 N instead of dropping the hold force and being swept away.
