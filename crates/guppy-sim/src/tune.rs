@@ -35,14 +35,62 @@ fn scale_axes(values: &mut nalgebra::Vector6<f64>, axes: std::ops::Range<usize>,
     }
 }
 
-/// The knobs the search turns, roughly in the order they matter on the robustness set: the
-/// hold capture speed (a lower one captures the release target nearer where the vehicle
-/// stops), each PID gain of the four loops that the shipped files use, the shaping limits
-/// (linear, angular: acceleration and jerk together) and the linear drag feed-forward.
+/// The knobs the search turns: each PID gain of the four loops that the shipped files use, the
+/// shaping limits (linear, angular: acceleration and jerk together), the linear drag
+/// feed-forward and the hold capture speed (a lower one captures the release target nearer
+/// where the vehicle stops). The order is that of the remaining failures on the shipped
+/// vehicles' robustness sets: overshoot first (the derivative and integral of the angular
+/// loop, the shaping), then the rest.
 pub const KNOBS: [Knob; 14] = [
     Knob {
-        name: "hold capture speed",
-        apply: |p, f| p.hold_capture_speed *= f,
+        name: "velocity angular D",
+        apply: |p, f| p.pid_gains_vel_angular.d *= f,
+    },
+    Knob {
+        name: "velocity angular I",
+        apply: |p, f| p.pid_gains_vel_angular.i *= f,
+    },
+    Knob {
+        name: "angular shaping",
+        apply: |p, f| {
+            scale_axes(&mut p.velocity_acceleration_limit, 3..6, f);
+            scale_axes(&mut p.velocity_jerk_limit, 3..6, f);
+        },
+    },
+    Knob {
+        name: "linear shaping",
+        apply: |p, f| {
+            scale_axes(&mut p.velocity_acceleration_limit, 0..3, f);
+            scale_axes(&mut p.velocity_jerk_limit, 0..3, f);
+        },
+    },
+    Knob {
+        name: "velocity linear D",
+        apply: |p, f| p.pid_gains_vel_linear.d *= f,
+    },
+    Knob {
+        name: "velocity linear P",
+        apply: |p, f| p.pid_gains_vel_linear.p *= f,
+    },
+    Knob {
+        name: "pose linear P",
+        apply: |p, f| p.pid_gains_pose_linear.p *= f,
+    },
+    Knob {
+        name: "pose angular P",
+        apply: |p, f| p.pid_gains_pose_angular.p *= f,
+    },
+    Knob {
+        name: "pose linear I",
+        apply: |p, f| p.pid_gains_pose_linear.i *= f,
+    },
+    Knob {
+        name: "pose angular I",
+        apply: |p, f| p.pid_gains_pose_angular.i *= f,
+    },
+    Knob {
+        name: "linear drag areas",
+        apply: |p, f| scale_axes(&mut p.drag_areas, 0..3, f),
     },
     Knob {
         name: "velocity linear I",
@@ -53,54 +101,8 @@ pub const KNOBS: [Knob; 14] = [
         apply: |p, f| p.pid_gains_vel_angular.p *= f,
     },
     Knob {
-        name: "velocity angular D",
-        apply: |p, f| p.pid_gains_vel_angular.d *= f,
-    },
-    Knob {
-        name: "velocity angular I",
-        apply: |p, f| p.pid_gains_vel_angular.i *= f,
-    },
-    Knob {
-        name: "linear shaping",
-        apply: |p, f| {
-            scale_axes(&mut p.velocity_acceleration_limit, 0..3, f);
-            scale_axes(&mut p.velocity_jerk_limit, 0..3, f);
-        },
-    },
-    Knob {
-        name: "velocity linear P",
-        apply: |p, f| p.pid_gains_vel_linear.p *= f,
-    },
-    Knob {
-        name: "velocity linear D",
-        apply: |p, f| p.pid_gains_vel_linear.d *= f,
-    },
-    Knob {
-        name: "pose linear P",
-        apply: |p, f| p.pid_gains_pose_linear.p *= f,
-    },
-    Knob {
-        name: "pose linear I",
-        apply: |p, f| p.pid_gains_pose_linear.i *= f,
-    },
-    Knob {
-        name: "pose angular P",
-        apply: |p, f| p.pid_gains_pose_angular.p *= f,
-    },
-    Knob {
-        name: "pose angular I",
-        apply: |p, f| p.pid_gains_pose_angular.i *= f,
-    },
-    Knob {
-        name: "angular shaping",
-        apply: |p, f| {
-            scale_axes(&mut p.velocity_acceleration_limit, 3..6, f);
-            scale_axes(&mut p.velocity_jerk_limit, 3..6, f);
-        },
-    },
-    Knob {
-        name: "linear drag areas",
-        apply: |p, f| scale_axes(&mut p.drag_areas, 0..3, f),
+        name: "hold capture speed",
+        apply: |p, f| p.hold_capture_speed *= f,
     },
 ];
 

@@ -32,7 +32,7 @@ pub fn tune(setup: &Setup, models: u64, evaluations: usize) -> anyhow::Result<()
     let settings = SearchSettings {
         models,
         budget: evaluations,
-        factor: 1.5,
+        factor: 1.25,
         min_factor: 1.05,
     };
     let (best, score) = coordinate_search(&run, &KNOBS, settings, |step| {
