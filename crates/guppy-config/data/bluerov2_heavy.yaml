@@ -50,20 +50,24 @@ control_chassis:
     # config/sim/bluerov2_heavy.yaml (every scenario passes; README). Velocity loops: time
     # constant about (mass + added mass) / P = 20 kg / 120 = 0.17 s; the velocity loop's P
     # damps the pose loops.
-    pid_gains_vel_linear: [120.0, 60.0, 0.0]  # N per m/s
-    pid_gains_vel_angular: [3.0, 1.5, 0.0]    # N m per rad/s
-    pid_gains_pose_linear: [120.0, 24.0, 0.0] # N per m
-    pid_gains_pose_angular: [6.0, 1.5, 0.0]   # N m per rad
+    # Chosen for robustness (every scenario on the nominal model, most models of
+    # `guppy sim --vehicle bluerov2-heavy --robust 100`; docs/simulator.md): Guppy's gains
+    # scaled by the total mass (x0.37 linear, x0.3 angular), then searched with --tune.
+    pid_gains_vel_linear: [110.0, 247.5, 15.0]  # N per m/s
+    pid_gains_vel_angular: [2.4, 3.6, 0.3]      # N m per rad/s
+    pid_gains_pose_linear: [150.0, 75.0, 0.0]   # N per m
+    pid_gains_pose_angular: [5.0, 2.5, 0.0]     # N m per rad
 
     # Per axis x, y, z, roll, pitch, yaw: commanded speed (m/s, rad/s) below which the axis is
     # held by the pose loop.
     pose_lock_deadband: [0.1, 0.1, 0.1, 0.1, 0.1, 0.1]
 
-    # Drag feed-forward 1/2 rho Cd A v|v| on the linear axes: Cd x A at about 70 % of the
-    # paper's quadratic damping (141, 217, 190 N s^2/m^2), on purpose below it; the integral
-    # takes the rest. None on the rotations.
+    # Drag feed-forward 1/2 rho Cd A v|v| on the linear axes: Cd x A at about 35 % of the
+    # paper's quadratic damping (141, 217, 190 N s^2/m^2), on purpose well below it (a vehicle
+    # with half that damping must not be pushed into overshoot); the integral takes the rest.
+    # None on the rotations.
     drag_coefficients: [1.0, 1.0, 1.0, 0.0, 0.0, 0.0]
-    drag_areas: [0.2, 0.3, 0.27, 1.0, 1.0, 1.0]
+    drag_areas: [0.1, 0.15, 0.135, 1.0, 1.0, 1.0]
     drag_effect_matrix: [
       1.0, 0.0, 0.0, 0.0, 0.0, 0.0,
       0.0, 1.0, 0.0, 0.0, 0.0, 0.0,
@@ -95,9 +99,16 @@ control_chassis:
     disabled_motors: []
 
     # PID details: integral limits per axis (N, N m), derivative filter time constant (s).
-    velocity_integral_limit: [30.0, 30.0, 30.0, 5.0, 5.0, 5.0]
-    pose_integral_limit: [30.0, 30.0, 30.0, 5.0, 5.0, 5.0]
+    velocity_integral_limit: [60.0, 60.0, 60.0, 6.0, 6.0, 6.0]
+    pose_integral_limit: [60.0, 60.0, 60.0, 6.0, 6.0, 6.0]
     derivative_filter_s: 0.02
+    # Command shaping (docs/control-law.md): acceleration (m/s^2, rad/s^2) and jerk (m/s^3,
+    # rad/s^3) limits of a tracking axis's velocity reference.
+    velocity_acceleration_limit: [0.4, 0.4, 0.4, 0.8, 0.8, 0.8]
+    velocity_jerk_limit: [2.0, 2.0, 2.0, 4.0, 4.0, 4.0]
+    # Rigid body plus added mass per axis (kg, kg m^2; config/sim/bluerov2_heavy.yaml): the
+    # acceleration feed-forward is this times the shaped reference's rate of change.
+    total_mass_inertia: [19.86, 20.62, 32.18, 0.449, 0.365, 0.592]
     # A released axis captures its hold target where it comes to rest: below these speeds
     # (m/s, rad/s) or after the timeout (s).
     hold_capture_speed: [0.02, 0.02, 0.02, 0.02, 0.02, 0.02]

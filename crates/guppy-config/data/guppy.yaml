@@ -48,27 +48,32 @@ control_chassis:
     # thrusters from fighting, at the price of delivering slightly less than the asked wrench.
     thrust_regularization: 0.1
 
-    # PID gains [P, I, D], tuned in `guppy sim` on config/sim/guppy.yaml (every scenario passes;
-    # README). The team's file had velocity P 20000 / 1000 and pose [300, 0, 12] /
-    # [100, 0, 10], which oscillate against the simulated thruster lag and sensor latency.
-    # Velocity loops: time constant about (mass + added mass) / P = 54 kg / 300 = 0.2 s.
-    # Pose loops: the velocity loop's P is their damping (no D needed).
-    pid_gains_vel_linear: [300.0, 150.0, 0.0]    # N per m/s of body velocity error
-    pid_gains_vel_angular: [8.0, 8.0, 0.0]       # N m per rad/s
-    pid_gains_pose_linear: [300.0, 60.0, 0.0]    # N per m of position error (station keeping)
-    pid_gains_pose_angular: [16.0, 4.0, 0.0]     # N m per rad of attitude error
+    # PID gains [P, I, D], chosen for robustness: every scenario passes on
+    # config/sim/guppy.yaml and on most models of `guppy sim --robust 100` (docs/simulator.md,
+    # the before/after table; searched with `guppy sim --robust 30 --tune`). The team's file had
+    # velocity P 20000 / 1000 and pose [300, 0, 12] / [100, 0, 10], which oscillate against the
+    # simulated thruster lag and sensor latency. Velocity loops: time constant about
+    # (mass + added mass) / P = 54 kg / 300 = 0.2 s; the D term is phase lead against the
+    # thruster lag and the odometry's delay; the integral is strong because the shaped
+    # reference (below) no longer winds it up. Pose loops: the velocity loop's P and D are
+    # their damping. `guppy check` prints the margins.
+    pid_gains_vel_linear: [300.0, 450.0, 40.0]   # N per m/s of body velocity error
+    pid_gains_vel_angular: [8.0, 12.0, 1.0]      # N m per rad/s
+    pid_gains_pose_linear: [400.0, 200.0, 0.0]   # N per m of position error (station keeping)
+    pid_gains_pose_angular: [16.0, 8.0, 0.0]     # N m per rad of attitude error
 
     # Per axis x, y, z, roll, pitch, yaw: a commanded speed below this (m/s, rad/s) holds the
     # axis in place with the pose loop.
     pose_lock_deadband: [0.1, 0.1, 0.1, 0.1, 0.1, 0.1]
 
     # Drag feed-forward 1/2 rho Cd A v|v| on the linear axes. No drag data are published for
-    # the vehicle, so Cd x A is set to about 70 % of the simulated vehicle's (estimated)
-    # quadratic damping, on purpose below it: the integral takes the rest. Measure it on the
-    # real vehicle (drive at a constant speed and read the velocity integral). None on the
-    # rotations.
+    # the vehicle, so Cd x A is set to about 35 % of the simulated vehicle's (estimated)
+    # quadratic damping, on purpose well below it: a feed-forward above the drag pushes a
+    # vehicle with half the estimated damping into overshoot, the integral takes the rest.
+    # Measure it on the real vehicle (drive at a constant speed and read the velocity
+    # integral). None on the rotations.
     drag_coefficients: [1.0, 1.0, 1.0, 0.0, 0.0, 0.0]   # dimensionless, per axis
-    drag_areas: [0.4, 0.6, 0.55, 1.0, 1.0, 1.0]         # m^2 (effective figures for rotation)
+    drag_areas: [0.2, 0.3, 0.275, 1.0, 1.0, 1.0]        # m^2 (effective figures for rotation)
     # Column = axis whose drag causes an effect, row = axis where it appears: identity.
     drag_effect_matrix: [
       1.0, 0.0, 0.0, 0.0, 0.0, 0.0,
@@ -104,9 +109,18 @@ control_chassis:
     disabled_motors: []
 
     # PID details: integral limits per axis (N, N m), derivative filter time constant (s).
-    velocity_integral_limit: [50.0, 50.0, 50.0, 10.0, 10.0, 10.0]
-    pose_integral_limit: [50.0, 50.0, 50.0, 10.0, 10.0, 10.0]
+    velocity_integral_limit: [150.0, 150.0, 150.0, 20.0, 20.0, 20.0]
+    pose_integral_limit: [150.0, 150.0, 150.0, 20.0, 20.0, 20.0]
     derivative_filter_s: 0.02
+    # Command shaping (docs/control-law.md): a tracking axis follows the command through these
+    # acceleration (m/s^2, rad/s^2) and jerk (m/s^3, rad/s^3) limits, about a quarter of what
+    # the largest pure wrench (guppy check) gives the total mass, so the loop keeps authority.
+    velocity_acceleration_limit: [0.4, 0.4, 0.4, 0.8, 0.8, 0.8]
+    velocity_jerk_limit: [2.0, 2.0, 2.0, 4.0, 4.0, 4.0]
+    # Rigid body plus added mass per axis (kg, kg m^2; config/sim/guppy.yaml's mass, inertia
+    # and added-mass estimates): the acceleration feed-forward is this times the shaped
+    # reference's rate of change.
+    total_mass_inertia: [53.8, 56.1, 90.2, 1.54, 1.41, 1.68]
     # A released axis captures its hold target where it comes to rest: below these speeds
     # (m/s, rad/s) or after the timeout (s).
     hold_capture_speed: [0.02, 0.02, 0.02, 0.02, 0.02, 0.02]

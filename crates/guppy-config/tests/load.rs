@@ -99,14 +99,20 @@ fn shipped_guppy_config_loads() {
     assert_eq!(params.motor_upper_bounds, DVector::repeat(8, 64.23356));
     assert_eq!(
         params.pid_gains_vel_linear,
-        PidGains::new(300.0, 150.0, 0.0)
+        PidGains::new(300.0, 450.0, 40.0)
     );
-    assert_eq!(params.pid_gains_vel_angular, PidGains::new(8.0, 8.0, 0.0));
+    assert_eq!(params.pid_gains_vel_angular, PidGains::new(8.0, 12.0, 1.0));
     assert_eq!(
         params.pid_gains_pose_linear,
-        PidGains::new(300.0, 60.0, 0.0)
+        PidGains::new(400.0, 200.0, 0.0)
     );
-    assert_eq!(params.pid_gains_pose_angular, PidGains::new(16.0, 4.0, 0.0));
+    assert_eq!(params.pid_gains_pose_angular, PidGains::new(16.0, 8.0, 0.0));
+    assert_eq!(
+        params.total_mass_inertia,
+        Vector6::new(53.8, 56.1, 90.2, 1.54, 1.41, 1.68)
+    );
+    assert_eq!(params.velocity_acceleration_limit[0], 0.4);
+    assert_eq!(params.velocity_jerk_limit[5], 4.0);
     assert_eq!(params.axis_weight_matrix[(3, 3)], 16.0);
     assert_eq!(params.pose_lock_deadband, Vector6::repeat(0.1));
     assert_eq!(params.robot_mass, 35.0);
@@ -139,8 +145,11 @@ fn shipped_bluerov2_heavy_config_loads() {
     assert_eq!(params.center_of_buoyancy, Vector3::new(0.0, 0.0, 0.01));
     assert_eq!(params.motor_lower_bounds, DVector::repeat(8, -39.0));
     assert_eq!(params.motor_upper_bounds, DVector::repeat(8, 50.0));
-    assert_eq!(params.pid_gains_vel_linear, PidGains::new(120.0, 60.0, 0.0));
-    assert_eq!(params.pid_gains_pose_angular, PidGains::new(6.0, 1.5, 0.0));
+    assert_eq!(
+        params.pid_gains_vel_linear,
+        PidGains::new(110.0, 247.5, 15.0)
+    );
+    assert_eq!(params.pid_gains_pose_angular, PidGains::new(5.0, 2.5, 0.0));
     // m0 front-left horizontal at (0.156, 0.111, -0.085), theta -45.
     let h = std::f64::consts::FRAC_1_SQRT_2;
     assert_column(

@@ -71,8 +71,8 @@ fn motor_position_far_away_is_blamed_on_motor_positions_not_lambda() {
 #[test]
 fn negative_pid_gains_are_refused() {
     let message = error_with(
-        "pid_gains_vel_linear: [300.0, 150.0, 0.0]",
-        "pid_gains_vel_linear: [300.0, -150.0, 0.0]",
+        "pid_gains_vel_linear: [300.0, 450.0, 40.0]",
+        "pid_gains_vel_linear: [300.0, -450.0, 40.0]",
     );
     assert!(message.starts_with("pid_gains_vel_linear[1]"), "{message}");
     assert!(message.contains("PID gains"), "{message}");
