@@ -134,6 +134,16 @@ fn perturbation_json(model: &ModelOutcome) -> Value {
     json!({
         "index": model.index,
         "failed_metrics": model.failures(),
+        "failed": model
+            .results
+            .iter()
+            .flat_map(|r| {
+                r.metrics
+                    .iter()
+                    .filter(|m| !m.passes())
+                    .map(move |m| format!("{} {}", r.kind.name(), m.name))
+            })
+            .collect::<Vec<_>>(),
         "mass_scale": p.mass_scale,
         "added_mass_scale": p.added_mass_scale,
         "inertia_scale": p.inertia_scale,
@@ -170,6 +180,13 @@ fn summary_json(result: &RobustReport, vehicle: &str) -> Value {
         "pass_fraction": result.pass_fraction(),
         "metrics": metrics,
         "worst_models": worst,
+        // Every model's draw and what it failed: what the failures have in common.
+        "failing_models": result
+            .models
+            .iter()
+            .filter(|m| m.failures() > 0)
+            .map(perturbation_json)
+            .collect::<Vec<_>>(),
     })
 }
 

@@ -209,6 +209,12 @@ fn robust_summarises_a_seeded_set_of_models() {
     assert_eq!(metrics[0]["metric"], "pulled_back_m");
     let fraction = metrics[0]["pass_fraction"].as_f64().expect("fraction");
     assert!((0.0..=1.0).contains(&fraction) && (fraction * 4.0).fract() == 0.0);
+    let failing = first["failing_models"].as_array().expect("failing models");
+    let passed = first["pass_fraction"].as_f64().expect("pass fraction") * 4.0;
+    assert_eq!(failing.len() as f64, 4.0 - passed, "every failing model, no other");
+    for model in failing {
+        assert_eq!(model["failed"][0], "release pulled_back_m", "{model}");
+    }
     let worst = first["worst_models"].as_array().expect("worst models");
     assert_eq!(worst.len(), 3);
     for model in worst {
