@@ -211,7 +211,11 @@ fn robust_summarises_a_seeded_set_of_models() {
     assert!((0.0..=1.0).contains(&fraction) && (fraction * 4.0).fract() == 0.0);
     let failing = first["failing_models"].as_array().expect("failing models");
     let passed = first["pass_fraction"].as_f64().expect("pass fraction") * 4.0;
-    assert_eq!(failing.len() as f64, 4.0 - passed, "every failing model, no other");
+    assert_eq!(
+        failing.len() as f64,
+        4.0 - passed,
+        "every failing model, no other"
+    );
     for model in failing {
         assert_eq!(model["failed"][0], "release pulled_back_m", "{model}");
     }
