@@ -1,8 +1,7 @@
 //! `guppy alloc`: allocate wrenches read from stdin, in order, as a control loop would.
 
-use guppy_config::lines::{LineError, Lines, parse_exact};
+use guppy_config::lines::{Lines, parse_wrench};
 use guppy_control::allocation::{Allocation, AllocationStatus, Allocator};
-use nalgebra::Vector6;
 use serde::Serialize;
 use std::io::{BufRead, Write};
 
@@ -62,21 +61,6 @@ fn write_line(out: &mut impl Write, result: &Allocation, format: Format) -> std:
     }
 }
 
-/// One wrench line (see [`guppy_config::lines`]): six numbers `Fx Fy Fz Tx Ty Tz` (N, N m,
-/// body FLU) separated by commas and/or whitespace.
-pub fn parse_wrench(text: &str, line: usize) -> Result<Vector6<f64>, LineError> {
-    parse_exact(text, line, 6, "Fx Fy Fz Tx Ty Tz").map(|v| Vector6::from_column_slice(&v))
-}
-
-/// A line error as the binary reports it: a read failure is exit 1, anything else the
-/// input's fault (exit 2). `what` names the input (`stdin`).
-pub fn line_error(error: LineError, what: &str) -> anyhow::Error {
-    match error {
-        LineError::Read { .. } => anyhow::anyhow!("{what} {error}"),
-        _ => crate::InputError(format!("{what} {error}")).into(),
-    }
-}
-
 /// Runs the allocation loop: every earlier line's answer is written (and flushed) before a
 /// malformed line's error is returned.
 pub fn run(
@@ -90,7 +74,9 @@ pub fn run(
             Ok(wrench) => wrench,
             Err(error) => {
                 out.flush()?;
-                return Err(line_error(error, "stdin"));
+                // The LineError's kind decides the exit status (a read failure is not the
+                // input's fault).
+                return Err(anyhow::Error::new(error).context("stdin"));
             }
         };
         let result = allocator.solve(&wrench);

@@ -44,13 +44,11 @@ impl Plant {
         params: &ChassisControllerParams,
     ) -> anyhow::Result<Option<(String, SimConfig)>> {
         let builtin = |v: SimVehicle| -> anyhow::Result<(String, SimConfig)> {
-            Ok((v.sim_file_name().to_owned(), crate::sim_cmd::builtin(v)?))
+            let (_, config) = crate::sim_cmd::vehicle_config(None, Some(v))?;
+            Ok((v.sim_file_name().to_owned(), config))
         };
         match self {
-            Self::File(path) => Ok(Some((
-                path.display().to_string(),
-                crate::sim_cmd::load_model(path)?,
-            ))),
+            Self::File(path) => crate::sim_cmd::vehicle_config(Some(path), None).map(Some),
             Self::Builtin(vehicle) => builtin(*vehicle).map(Some),
             Self::ByMass => {
                 for vehicle in SimVehicle::ALL {

@@ -2,7 +2,7 @@
 
 use anyhow::Context;
 use guppy_config::{DEFAULT_NODE_NAME, LoadedParams, load_params_file};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 pub use guppy_config::Vehicle;
 
@@ -62,4 +62,46 @@ pub fn loop_settings(
             ..can
         },
     })
+}
+
+/// The parameter sets a command runs on, each with its name: a params file, one built-in
+/// vehicle, or all of them.
+pub fn param_sets(
+    params: Option<PathBuf>,
+    vehicle: Option<Vehicle>,
+) -> anyhow::Result<Vec<(String, guppy_control::params::ChassisControllerParams)>> {
+    if let Some(path) = params {
+        let loaded = load(&path, DEFAULT_NODE_NAME)?;
+        return Ok(vec![(path.display().to_string(), loaded.params)]);
+    }
+    let chosen = vehicle.map_or(Vehicle::ALL.to_vec(), |v| vec![v]);
+    chosen
+        .into_iter()
+        .map(|v| {
+            let loaded = v
+                .params()
+                .with_context(|| format!("built-in vehicle {}", v.name()))?;
+            Ok((v.name().to_string(), loaded.params))
+        })
+        .collect()
+}
+
+/// The vehicles a bench command runs on.
+#[derive(clap::Args)]
+pub struct Vehicles {
+    /// Params file; default: the built-in vehicles.
+    #[arg(long, value_name = "FILE", conflicts_with = "vehicle")]
+    params: Option<PathBuf>,
+    /// Built-in vehicle: guppy or bluerov2-heavy.
+    #[arg(long, value_parser = parse)]
+    vehicle: Option<Vehicle>,
+}
+
+impl Vehicles {
+    /// The parameter sets chosen (see [`param_sets`]).
+    pub fn param_sets(
+        self,
+    ) -> anyhow::Result<Vec<(String, guppy_control::params::ChassisControllerParams)>> {
+        param_sets(self.params, self.vehicle)
+    }
 }
