@@ -75,6 +75,7 @@ pub mod dynamics;
 mod error;
 pub mod excite;
 pub mod identify;
+pub mod margins;
 pub mod model;
 pub mod odometry;
 pub mod open_loop;
@@ -87,6 +88,7 @@ pub mod scenario;
 pub mod simulator;
 mod supervision;
 pub mod thrusters;
+pub mod tune;
 pub mod vehicles;
 
 pub use config::{LoadedSimConfig, SIM_NODE_NAME, SimWarning, load_sim_file, parse_sim_str};
