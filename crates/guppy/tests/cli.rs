@@ -199,13 +199,14 @@ fn excite_dry_run_prints_the_sequence_from_the_params_file() {
     );
     let stderr = text(&out.stderr);
     assert!(out.status.success(), "{stderr}");
-    // Surge: half of 80 % of sqrt(2 x 160.677 / (1000 x 1.0 x 0.4)) = 0.359 m/s; yaw 0.3 rad/s.
+    // Surge: 40 % of the terminal speed sqrt(2 x 160.677 / (1000 x 1.0 x 0.2)) = 0.507 m/s,
+    // capped at 0.4 m/s; yaw 0.3 rad/s.
     // Per axis 3 s rest, 4 x (4 s step + 3 s rest), a 20 s chirp and a 3 s rest: 54 s.
     for expected in [
         "excitation: 108.0 s",
-        "surge    4.0 s  step +0.179",
-        "surge    4.0 s  step -0.359",
-        "surge   20.0 s  chirp 0.359, 0.2 to 1.5 Hz",
+        "surge    4.0 s  step +0.200",
+        "surge    4.0 s  step -0.400",
+        "surge   20.0 s  chirp 0.400, 0.2 to 1.5 Hz",
         "yaw      4.0 s  step +0.300",
     ] {
         assert!(stderr.contains(expected), "{expected:?} in\n{stderr}");
