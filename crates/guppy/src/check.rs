@@ -3,7 +3,6 @@
 //! [`guppy_can::T200Config::bus_load`], board state frames included), and the loops' gain
 //! and phase margins per axis on a simulated vehicle's nominal model ([`guppy_sim::margins`]).
 
-use std::fmt::Write as _;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -12,7 +11,7 @@ use guppy_can::BusVerdict;
 use guppy_control::analysis::{Report, thruster_curve_excess};
 use guppy_control::margins::{MIN_GAIN_MARGIN_DB, MIN_PHASE_MARGIN_DEG};
 use guppy_control::params::ChassisControllerParams;
-use guppy_sim::margins::{AxisMargins, axis_margins};
+use guppy_sim::margins::{axis_margins, margins_table, poor_loops};
 use guppy_sim::{SimConfig, SimVehicle};
 
 use crate::{InputError, vehicles};
@@ -129,58 +128,4 @@ pub fn run(path: &Path, node_name: &str, plant: Plant) -> anyhow::Result<()> {
         .into());
     }
     Ok(())
-}
-
-const AXES: [&str; 6] = ["x", "y", "z", "roll", "pitch", "yaw"];
-
-/// The loops whose margins are under the design limits, named.
-fn poor_loops(axes: &[AxisMargins; 6]) -> Vec<String> {
-    let mut poor = Vec::new();
-    for (axis, m) in AXES.iter().zip(axes) {
-        for (what, loop_margins) in [("velocity", &m.velocity), ("hold", &m.hold)] {
-            if loop_margins.is_poor() {
-                poor.push(format!(
-                    "{axis} {what} loop margins {:.1} deg / {:.1} dB",
-                    loop_margins.phase_margin_deg, loop_margins.gain_margin_db
-                ));
-            }
-        }
-    }
-    poor
-}
-
-/// One line per axis: the plant, then each loop's phase margin (deg) at its gain crossover
-/// (rad/s) and its gain margin (dB), marked when under the design limits.
-fn margins_table(model: &str, axes: &[AxisMargins; 6]) -> String {
-    let first = &axes[0].plant;
-    let mut text = format!(
-        "Loop margins on the nominal model ({model}), linearised at rest: thruster lag {:.3} s, \
-         dead time {:.1} ms (odometry latency plus half of each hold: odometry, control, CAN, \
-         PWM); hold = the pose PID around the velocity PID's P and D:",
-        first.thruster_lag_s,
-        first.dead_time_s * 1e3
-    );
-    let show = |m: &guppy_control::margins::Margins| {
-        let mark = if m.is_poor() { " (poor)" } else { "" };
-        format!(
-            "{:6.1} deg at {:5.2} rad/s, {:5.1} dB{mark}",
-            m.phase_margin_deg, m.crossover_rad_s, m.gain_margin_db
-        )
-    };
-    for (k, (axis, m)) in AXES.iter().zip(axes).enumerate() {
-        let (mass, damping) = if k < 3 {
-            ("kg", "N s/m")
-        } else {
-            ("kg m^2", "N m s/rad")
-        };
-        let _ = write!(
-            text,
-            "\n  {axis:<5} {:8.3} {mass:<6} {:7.2} {damping:<9}  velocity {}  hold {}",
-            m.plant.inertia,
-            m.plant.damping,
-            show(&m.velocity),
-            show(&m.hold)
-        );
-    }
-    text
 }
