@@ -189,6 +189,60 @@ pub struct Step {
     /// Whether they became the best so far.
     pub accepted: bool,
 }
+impl std::fmt::Display for Step {
+    /// One line per evaluation: number, knob, factor, nominal verdict, pass fraction,
+    /// shortfall, and a mark when it became the best.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{:>3} {:<20} x{:<6.3} nominal {} {:>5.1} % shortfall {:>8.3}{}",
+            self.evaluation,
+            self.knob.unwrap_or("start"),
+            self.factor,
+            if self.score.nominal_passes {
+                "pass"
+            } else {
+                "FAIL"
+            },
+            self.score.pass_fraction() * 100.0,
+            self.score.shortfall,
+            if self.accepted { "  <- best" } else { "" }
+        )
+    }
+}
+
+/// The parameters the search changes, as params-file lines (`name: [v, ...]`), after a
+/// comment line with the search's result on `models` models.
+pub fn tuned_lines(best: &ChassisControllerParams, score: &Score, models: u64) -> String {
+    let list = |v: &[f64]| {
+        let items: Vec<String> = v.iter().map(|x| format!("{x:.4}")).collect();
+        format!("[{}]", items.join(", "))
+    };
+    let verdict = if score.nominal_passes {
+        "passes"
+    } else {
+        "FAILS"
+    };
+    let mut lines = vec![format!(
+        "# best of the search: nominal {verdict}, {:.1} % of {models} models pass every scenario",
+        score.pass_fraction() * 100.0
+    )];
+    for (name, gains) in best.pid_gains() {
+        lines.push(format!("{name}: {}", list(&gains.to_array())));
+    }
+    for (name, values) in [
+        (
+            "velocity_acceleration_limit",
+            &best.velocity_acceleration_limit,
+        ),
+        ("velocity_jerk_limit", &best.velocity_jerk_limit),
+        ("drag_areas", &best.drag_areas),
+        ("hold_capture_speed", &best.hold_capture_speed),
+    ] {
+        lines.push(format!("{name}: {}", list(values.as_slice())));
+    }
+    lines.join("\n") + "\n"
+}
 
 /// The search's settings.
 #[derive(Clone, Copy, Debug)]

@@ -8,100 +8,50 @@ use std::path::Path;
 
 use anyhow::Context;
 use guppy_sim::robust::{self, RobustRun, Spread};
-use guppy_sim::tune::{KNOBS, SearchSettings, coordinate_search};
+use guppy_sim::tune::{KNOBS, SearchSettings, coordinate_search, tuned_lines};
 
 use crate::scenarios_cmd::Setup;
 
 /// `--tune`: the coordinate search on `models` models, each evaluation on stderr, the best
 /// parameters' tuned values on stdout as params-file lines.
 pub fn tune(setup: &Setup, models: u64, evaluations: usize) -> anyhow::Result<()> {
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let run = RobustRun {
-        params: &setup.params,
-        nominal: &setup.sim_config,
-        settings: &setup.settings,
-        kinds: &setup.kinds,
-        spread: Spread::default(),
-        seed: setup.sim_config.seed,
-        threads,
-    };
     let settings = SearchSettings {
         models,
         budget: evaluations,
         factor: 1.25,
         min_factor: 1.05,
     };
-    let (best, score) = coordinate_search(&run, &KNOBS, settings, |step| {
-        eprintln!(
-            "{:>3} {:<20} x{:<6.3} nominal {} {:>5.1} % shortfall {:>8.3}{}",
-            step.evaluation,
-            step.knob.unwrap_or("start"),
-            step.factor,
-            if step.score.nominal_passes {
-                "pass"
-            } else {
-                "FAIL"
-            },
-            step.score.pass_fraction() * 100.0,
-            step.score.shortfall,
-            if step.accepted { "  <- best" } else { "" }
-        );
+    let (best, score) = coordinate_search(&robust_run(setup), &KNOBS, settings, |step| {
+        eprintln!("{step}")
     })
     .context("gain search")?;
     let mut out = std::io::stdout().lock();
-    writeln!(
-        out,
-        "# best of the search: nominal {}, {:.1} % of {models} models pass every scenario",
-        if score.nominal_passes {
-            "passes"
-        } else {
-            "FAILS"
-        },
-        score.pass_fraction() * 100.0
-    )?;
-    let list = |v: &[f64]| {
-        let items: Vec<String> = v.iter().map(|x| format!("{x:.4}")).collect();
-        format!("[{}]", items.join(", "))
-    };
-    for (name, gains) in best.pid_gains() {
-        writeln!(out, "{name}: {}", list(&gains.to_array()))?;
-    }
-    writeln!(
-        out,
-        "velocity_acceleration_limit: {}",
-        list(best.velocity_acceleration_limit.as_slice())
-    )?;
-    writeln!(
-        out,
-        "velocity_jerk_limit: {}",
-        list(best.velocity_jerk_limit.as_slice())
-    )?;
-    writeln!(out, "drag_areas: {}", list(best.drag_areas.as_slice()))?;
-    writeln!(
-        out,
-        "hold_capture_speed: {}",
-        list(best.hold_capture_speed.as_slice())
-    )?;
+    write!(out, "{}", tuned_lines(&best, &score, models))?;
     Ok(())
 }
 
-/// Runs the set, prints the summary (or JSON), writes the worst models' reports.
-pub fn run(setup: &Setup, models: u64, report: &Path, as_json: bool) -> anyhow::Result<()> {
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let run = RobustRun {
+/// The set around the setup's vehicle, on every core.
+fn robust_run(setup: &Setup) -> RobustRun<'_> {
+    RobustRun {
         params: &setup.params,
         nominal: &setup.sim_config,
         settings: &setup.settings,
         kinds: &setup.kinds,
         spread: Spread::default(),
         seed: setup.sim_config.seed,
-        threads,
-    };
+        threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
+    }
+}
+
+/// Runs the set, prints the summary (or JSON), writes the worst models' reports.
+pub fn run(setup: &Setup, models: u64, report: &Path, as_json: bool) -> anyhow::Result<()> {
+    let run = robust_run(setup);
     if !as_json {
         eprintln!(
             "running {} scenarios on {models} models around {} ({threads} threads)",
             setup.kinds.len(),
-            setup.vehicle_name
+            setup.vehicle_name,
+            threads = run.threads
         );
     }
     let result = run.run(models).context("robustness run")?;
