@@ -21,6 +21,8 @@
 //! - [`bench`]: the control-loop jitter benchmark and the DDS latency probe.
 //! - [`excite`]: `guppy excite`, an identification run's bounded `/cmd_vel` sequence.
 //! - [`clock`]: `CLOCK_MONOTONIC`, absolute sleeps, `--realtime`.
+//! - [`wake`], [`outputs_ready`]: new input wakes the control thread; its outputs wake the
+//!   publisher.
 //!
 //! Frames and units as everywhere in guppy-control: world `odom` ENU, body `base_link` FLU,
 //! SI units, quaternions (x, y, z, w) on the wire.
@@ -34,6 +36,7 @@ mod error;
 pub mod excite;
 pub mod log_limit;
 pub mod node;
+pub mod outputs_ready;
 pub mod param_bridge;
 pub mod ros_env;
 pub mod shared;

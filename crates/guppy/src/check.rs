@@ -1,18 +1,70 @@
 //! `guppy check`: validate a params file and describe what the vehicle can do with it
 //! ([`guppy_control::analysis`] computes the figures; the CAN bus budget is the node's own,
-//! [`guppy_can::T200Config::bus_load`], board state frames included).
+//! [`guppy_can::T200Config::bus_load`], board state frames included), and the loops' gain
+//! and phase margins per axis on a simulated vehicle's nominal model ([`guppy_sim::margins`]).
 
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use guppy_can::BusVerdict;
 use guppy_control::analysis::{Report, thruster_curve_excess};
+use guppy_control::margins::{MIN_GAIN_MARGIN_DB, MIN_PHASE_MARGIN_DEG};
+use guppy_control::params::ChassisControllerParams;
+use guppy_sim::margins::{axis_margins, margins_table, poor_loops};
+use guppy_sim::{SimConfig, SimVehicle};
 
 use crate::{InputError, vehicles};
 
-/// Runs `guppy check` on the parameters of `node_name` in `path`.
-pub fn run(path: &Path, node_name: &str) -> anyhow::Result<()> {
+/// Which simulated vehicle the margins are computed on.
+#[derive(Clone, Debug)]
+pub enum Plant {
+    /// The built-in vehicle whose mass is the params' `robot_mass`, if one is.
+    ByMass,
+    /// A built-in vehicle.
+    Builtin(SimVehicle),
+    /// A simulated-vehicle file.
+    File(PathBuf),
+}
+
+impl Plant {
+    /// From `--vehicle` and `--model` (at most one given).
+    pub fn new(vehicle: Option<SimVehicle>, model: Option<PathBuf>) -> Self {
+        match (vehicle, model) {
+            (_, Some(path)) => Self::File(path),
+            (Some(vehicle), None) => Self::Builtin(vehicle),
+            (None, None) => Self::ByMass,
+        }
+    }
+
+    /// The model and its name; `None` when no built-in vehicle has this mass.
+    fn load(
+        &self,
+        params: &ChassisControllerParams,
+    ) -> anyhow::Result<Option<(String, SimConfig)>> {
+        let builtin = |v: SimVehicle| -> anyhow::Result<(String, SimConfig)> {
+            let (_, config) = crate::sim_cmd::vehicle_config(None, Some(v))?;
+            Ok((v.sim_file_name().to_owned(), config))
+        };
+        match self {
+            Self::File(path) => crate::sim_cmd::vehicle_config(Some(path), None).map(Some),
+            Self::Builtin(vehicle) => builtin(*vehicle).map(Some),
+            Self::ByMass => {
+                for vehicle in SimVehicle::ALL {
+                    let (name, config) = builtin(vehicle)?;
+                    let mass = config.vehicle.mass_kg;
+                    if (mass - params.robot_mass).abs() <= 1e-6 * mass {
+                        return Ok(Some((format!("{name}, same robot_mass"), config)));
+                    }
+                }
+                Ok(None)
+            }
+        }
+    }
+}
+
+/// Runs `guppy check` on the parameters of `node_name` in `path`, the margins on `plant`.
+pub fn run(path: &Path, node_name: &str, plant: Plant) -> anyhow::Result<()> {
     let source = path.display();
     let loaded = vehicles::load(path, node_name)?;
     let node = guppy_node::config::NodeParams::from_param_map(&loaded.map)
@@ -34,9 +86,26 @@ pub fn run(path: &Path, node_name: &str) -> anyhow::Result<()> {
         tracing::warn!("{source}: CAN bus load above 50 %: {load}");
         warnings += 1;
     }
+    let margins = match plant.load(&loaded.params)? {
+        Some((name, config)) => {
+            let axes = axis_margins(&loaded.params, &config, node.can_tx_hz);
+            let poor = poor_loops(&axes);
+            for what in &poor {
+                tracing::warn!(
+                    "{source}: {what} under {MIN_PHASE_MARGIN_DEG} deg / {MIN_GAIN_MARGIN_DB} dB"
+                );
+            }
+            warnings += poor.len();
+            margins_table(&name, &axes)
+        }
+        None => format!(
+            "Loop margins: no built-in vehicle weighs robot_mass {} kg; give --vehicle or --model",
+            loaded.params.robot_mass
+        ),
+    };
     let report = Report {
         params: &loaded.params,
-        extra: &[budget],
+        extra: &[budget, margins],
     };
     let ok = if warnings == 0 {
         "OK: the parameters are valid.".to_owned()

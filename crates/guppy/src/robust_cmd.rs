@@ -1,32 +1,57 @@
 //! `guppy sim --robust N`: the scenarios on N perturbed models ([`guppy_sim::robust`]); per
 //! metric the worst case and the pass fraction, the worst models listed and their runs written
 //! as the usual report (one directory per model under DIR), exit 1 unless every model passes.
+//! With `--tune EVALS`, a gain search on the set instead ([`guppy_sim::tune`]).
 
 use std::io::Write;
 use std::path::Path;
 
 use anyhow::Context;
 use guppy_sim::robust::{self, RobustRun, Spread};
+use guppy_sim::tune::{KNOBS, SearchSettings, coordinate_search, tuned_lines};
 
 use crate::scenarios_cmd::Setup;
 
-/// Runs the set, prints the summary (or JSON), writes the worst models' reports.
-pub fn run(setup: &Setup, models: u64, report: &Path, as_json: bool) -> anyhow::Result<()> {
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let run = RobustRun {
+/// `--tune`: the coordinate search on `models` models, each evaluation on stderr, the best
+/// parameters' tuned values on stdout as params-file lines.
+pub fn tune(setup: &Setup, models: u64, evaluations: usize) -> anyhow::Result<()> {
+    let settings = SearchSettings {
+        models,
+        budget: evaluations,
+        factor: 1.25,
+        min_factor: 1.05,
+    };
+    let (best, score) = coordinate_search(&robust_run(setup), &KNOBS, settings, |step| {
+        eprintln!("{step}")
+    })
+    .context("gain search")?;
+    let mut out = std::io::stdout().lock();
+    write!(out, "{}", tuned_lines(&best, &score, models))?;
+    Ok(())
+}
+
+/// The set around the setup's vehicle, on every core.
+fn robust_run(setup: &Setup) -> RobustRun<'_> {
+    RobustRun {
         params: &setup.params,
         nominal: &setup.sim_config,
         settings: &setup.settings,
         kinds: &setup.kinds,
         spread: Spread::default(),
         seed: setup.sim_config.seed,
-        threads,
-    };
+        threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
+    }
+}
+
+/// Runs the set, prints the summary (or JSON), writes the worst models' reports.
+pub fn run(setup: &Setup, models: u64, report: &Path, as_json: bool) -> anyhow::Result<()> {
+    let run = robust_run(setup);
     if !as_json {
         eprintln!(
             "running {} scenarios on {models} models around {} ({threads} threads)",
             setup.kinds.len(),
-            setup.vehicle_name
+            setup.vehicle_name,
+            threads = run.threads
         );
     }
     let result = run.run(models).context("robustness run")?;
