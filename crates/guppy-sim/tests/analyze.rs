@@ -166,9 +166,9 @@ fn hold_step_saturation_and_gaps_are_found() {
 
 #[test]
 fn a_recording_without_odometry_is_an_error() {
-    let mut recording = recording();
-    recording.topics.remove(ODOM);
-    let error = analyze(&recording, ODOM, &settings()).expect_err("no odometry");
+    let mut without = recording();
+    without.topics.remove(ODOM);
+    let error = analyze(&without, ODOM, &settings()).expect_err("no odometry");
     assert!(matches!(error, AnalyzeError::NoOdometry { .. }), "{error}");
     let mut few = settings();
     few.lower.truncate(1);
