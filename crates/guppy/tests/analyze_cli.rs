@@ -31,6 +31,7 @@ fn path(dir: &Path, name: &str) -> String {
 fn noiseless(sim_file: &str) -> String {
     let text = std::fs::read_to_string(repo_file(sim_file)).expect("vehicle file");
     let mut out = String::new();
+    let mut replaced_lines = 0;
     for line in text.lines() {
         let key = line.trim_start().split(':').next().unwrap_or("");
         let indent = &line[..line.len() - line.trim_start().len()];
@@ -42,10 +43,12 @@ fn noiseless(sim_file: &str) -> String {
             "position_drift_sigma_m" => format!("{indent}{key}: 0.0"),
             _ => line.to_owned(),
         };
+        replaced_lines += usize::from(replaced != line);
         out.push_str(&replaced);
         out.push('\n');
     }
-    assert_eq!(out.matches("[0.0, 0.0, 0.0]").count(), 4, "{out}");
+    // Four noise vectors and the drift.
+    assert_eq!(replaced_lines, 5, "{out}");
     out
 }
 
