@@ -15,6 +15,8 @@
 //! - **saturation**: the `/sim/motor_forces/m_i` rows with a motor within
 //!   [`SATURATION_TOLERANCE`] of the span of its bound (the params' motor bounds).
 //! - **odometry gaps**: consecutive odometry stamps further apart than 1.5 median periods.
+//! - **state changes**: the node's `/state` (`guppy_msgs/msg/State`), if recorded: its first
+//!   value and every change.
 //!
 //! The metrics are those of the recorded odometry (what the vehicle believed), not the truth:
 //! its noise adds to the hold errors and to the overshoot, and a drift of the odometry the
@@ -35,6 +37,9 @@ mod segments;
 
 pub use output::AnalyzedSection;
 pub use segments::{AXIS_NAMES, HoldSegment, StepSegment};
+
+/// The node's vehicle state topic.
+pub const STATE_TOPIC: &str = "/state";
 
 /// Shortest step analysed (s): the steady-state error is the mean of the step's last 3 s.
 pub const MIN_STEP_S: f64 = 4.0;
@@ -121,6 +126,15 @@ pub struct Gap {
     pub length_s: f64,
 }
 
+/// A vehicle state in force from a time on.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StateChange {
+    /// When it was logged (s).
+    pub t: f64,
+    /// Its name (`HOLDING`, `DISABLED`, ...), or `unknown (N)` for a code the node never sends.
+    pub state: String,
+}
+
 /// The analysis of one recording.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Analysis {
@@ -141,6 +155,8 @@ pub struct Analysis {
     pub saturation: Option<Saturation>,
     /// Odometry gaps.
     pub gaps: Vec<Gap>,
+    /// The recorded `/state`: its first value and every change (empty if not recorded).
+    pub states: Vec<StateChange>,
     /// Messages not used, one line per topic and reason.
     pub unused: Vec<String>,
     /// Where the file ended early, if it did.
@@ -376,6 +392,7 @@ pub fn analyze(
     Ok(Analysis {
         start_ns: start_of(recording, odom_topic),
         gaps: gaps(&series.odometry, period),
+        states: state_changes(recording, start_of(recording, odom_topic)),
         odometry_period_s: period,
         odometry: series.odometry,
         holds,
@@ -387,6 +404,28 @@ pub fn analyze(
         settings_source: settings.source.clone(),
         trace,
     })
+}
+
+fn state_changes(recording: &Recording, start_ns: u64) -> Vec<StateChange> {
+    let mut out: Vec<(f64, u8)> = Vec::new();
+    let mut states: Vec<(u64, u8)> = recording
+        .state(STATE_TOPIC)
+        .iter()
+        .map(|m| (m.log_time_ns, m.message.state))
+        .collect();
+    states.sort_by_key(|(t, _)| *t);
+    for (t, code) in states {
+        if out.last().is_none_or(|(_, last)| *last != code) {
+            out.push((seconds(t, start_ns), code));
+        }
+    }
+    out.into_iter()
+        .map(|(t, code)| StateChange {
+            t,
+            state: VehicleState::from_u8(code)
+                .map_or_else(|| format!("unknown ({code})"), |s| s.name().to_owned()),
+        })
+        .collect()
 }
 
 /// The median interval between odometry stamps (s); 0.02 with fewer than two samples.
@@ -451,6 +490,7 @@ impl Analysis {
             Metric::reported("hold_segments", self.holds.len() as f64),
             Metric::reported("short_hold_segments", self.short_holds as f64),
             Metric::reported("steps", self.steps.len() as f64),
+            Metric::reported("state_changes", self.states.len().saturating_sub(1) as f64),
         ];
         if let Some(s) = self.saturation {
             metrics.push(Metric::reported("motor_force_rows", s.rows as f64));

@@ -4,7 +4,8 @@
 //!
 //! Decoded types (by the channel's schema name, `pkg/msg/Type`, message encoding `cdr`):
 //! `nav_msgs/msg/Odometry`, `std_msgs/msg/Float32`, `geometry_msgs/msg/Twist`,
-//! `geometry_msgs/msg/WrenchStamped`, `geometry_msgs/msg/PoseStamped`. CDR little or big endian
+//! `geometry_msgs/msg/WrenchStamped`, `geometry_msgs/msg/PoseStamped`, `guppy_msgs/msg/State`.
+//! CDR little or big endian
 //! (the 4-byte encapsulation header says which). Every other message (another type, another
 //! encoding, a payload that does not decode, a message on a channel never declared) is counted
 //! and named per topic in [`Recording::skipped`], never an error.
@@ -27,6 +28,7 @@ use std::path::Path;
 
 use byteorder::{BigEndian, LittleEndian};
 use guppy_msgs::geometry_msgs::{PoseStamped, Twist, WrenchStamped};
+use guppy_msgs::guppy_msgs::State as VehicleStateMsg;
 use guppy_msgs::nav_msgs::Odometry;
 use guppy_msgs::std_msgs::Float32;
 use mcap::records::Record;
@@ -106,6 +108,8 @@ pub enum TopicData {
     WrenchStamped(Vec<Stamped<WrenchStamped>>),
     /// `geometry_msgs/msg/PoseStamped`.
     PoseStamped(Vec<Stamped<PoseStamped>>),
+    /// `guppy_msgs/msg/State` (the node's `/state`).
+    State(Vec<Stamped<VehicleStateMsg>>),
 }
 
 impl TopicData {
@@ -117,6 +121,7 @@ impl TopicData {
             Self::Twist(v) => v.len(),
             Self::WrenchStamped(v) => v.len(),
             Self::PoseStamped(v) => v.len(),
+            Self::State(v) => v.len(),
         }
     }
 
@@ -193,6 +198,14 @@ impl Recording {
         }
     }
 
+    /// The vehicle states on `topic`.
+    pub fn state(&self, topic: &str) -> &[Stamped<VehicleStateMsg>] {
+        match self.topics.get(topic) {
+            Some(TopicData::State(v)) => v,
+            _ => &[],
+        }
+    }
+
     /// One line per skipped topic: `topic (type): N messages: reason`.
     pub fn skipped_lines(&self) -> Vec<String> {
         self.skipped
@@ -215,6 +228,7 @@ enum Kind {
     Twist,
     WrenchStamped,
     PoseStamped,
+    State,
 }
 
 impl Kind {
@@ -227,6 +241,7 @@ impl Kind {
             "geometry_msgs/Twist" => Some(Self::Twist),
             "geometry_msgs/WrenchStamped" => Some(Self::WrenchStamped),
             "geometry_msgs/PoseStamped" => Some(Self::PoseStamped),
+            "guppy_msgs/State" => Some(Self::State),
             _ => None,
         }
     }
@@ -510,6 +525,7 @@ enum Decoded {
     Twist(Stamped<Twist>),
     WrenchStamped(Stamped<WrenchStamped>),
     PoseStamped(Stamped<PoseStamped>),
+    State(Stamped<VehicleStateMsg>),
 }
 
 fn decode(kind: Kind, log_time_ns: u64, data: &[u8]) -> Result<Decoded, String> {
@@ -525,6 +541,7 @@ fn decode(kind: Kind, log_time_ns: u64, data: &[u8]) -> Result<Decoded, String> 
         Kind::Twist => Decoded::Twist(at(log_time_ns, data)?),
         Kind::WrenchStamped => Decoded::WrenchStamped(at(log_time_ns, data)?),
         Kind::PoseStamped => Decoded::PoseStamped(at(log_time_ns, data)?),
+        Kind::State => Decoded::State(at(log_time_ns, data)?),
     })
 }
 
@@ -562,6 +579,7 @@ fn push(
             Decoded::Twist(_) => TopicData::Twist(Vec::new()),
             Decoded::WrenchStamped(_) => TopicData::WrenchStamped(Vec::new()),
             Decoded::PoseStamped(_) => TopicData::PoseStamped(Vec::new()),
+            Decoded::State(_) => TopicData::State(Vec::new()),
         });
     match (data, message) {
         (TopicData::Odometry(v), Decoded::Odometry(m)) => v.push(m),
@@ -569,6 +587,7 @@ fn push(
         (TopicData::Twist(v), Decoded::Twist(m)) => v.push(m),
         (TopicData::WrenchStamped(v), Decoded::WrenchStamped(m)) => v.push(m),
         (TopicData::PoseStamped(v), Decoded::PoseStamped(m)) => v.push(m),
+        (TopicData::State(v), Decoded::State(m)) => v.push(m),
         _ => return Err("a second channel of another type on this topic".to_owned()),
     }
     Ok(())

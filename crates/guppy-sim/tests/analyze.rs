@@ -176,3 +176,57 @@ fn a_recording_without_odometry_is_an_error() {
     let error = analyze(&recording(), ODOM, &few).expect_err("motor count");
     assert!(error.to_string().contains("m_1"), "{error}");
 }
+
+/// `recording()` with a `/state` topic (codes 1, 1, 6 and 9) from an MCAP file,
+/// read back by the bag reader.
+fn with_states() -> Recording {
+    let mut buffer = std::io::Cursor::new(Vec::new());
+    {
+        let options = mcap::WriteOptions::new()
+            .profile("ros2")
+            .compression_threads(0);
+        let mut writer = options.create(&mut buffer).expect("writer");
+        let schema = writer
+            .add_schema("guppy_msgs/msg/State", "ros2msg", b"uint8 state")
+            .expect("schema");
+        let channel = writer
+            .add_channel(schema, "/state", "cdr", &std::collections::BTreeMap::new())
+            .expect("channel");
+        for (i, code) in [1u8, 1, 6, 9].into_iter().enumerate() {
+            let t = 1_000_000_000 * (i as u64 + 1);
+            let header = mcap::records::MessageHeader {
+                channel_id: channel,
+                sequence: i as u32,
+                log_time: t,
+                publish_time: t,
+            };
+            let payload = guppy_sim::record::cdr(&guppy_msgs::guppy_msgs::State { state: code })
+                .expect("cdr");
+            writer
+                .write_to_known_channel(&header, &payload)
+                .expect("message");
+        }
+        writer.finish().expect("finish");
+    }
+    let states = guppy_sim::bag::parse_recording(buffer.get_ref(), "states").expect("reads");
+    let mut recording = recording();
+    recording.topics.extend(states.topics);
+    recording
+}
+
+#[test]
+fn state_changes_are_listed() {
+    let analysis = analyze(&with_states(), ODOM, &settings()).expect("analyses");
+    let names: Vec<&str> = analysis.states.iter().map(|s| s.state.as_str()).collect();
+    let name = |code| {
+        guppy_control::VehicleState::from_u8(code)
+            .expect("a state")
+            .name()
+    };
+    assert_eq!(names, [name(1), name(6), "unknown (9)"]);
+    assert!(
+        (analysis.states[1].t - 2.98).abs() < 1e-9,
+        "{:?}",
+        analysis.states
+    );
+}

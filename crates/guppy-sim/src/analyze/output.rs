@@ -157,6 +157,11 @@ impl Analysis {
                 })
             })
             .collect();
+        let states: Vec<Value> = self
+            .states
+            .iter()
+            .map(|s| json!({"t_s": json_number(s.t), "state": s.state}))
+            .collect();
         let gaps: Vec<Value> = self
             .gaps
             .iter()
@@ -168,6 +173,7 @@ impl Analysis {
             "start_ns": self.start_ns,
             "sections": list,
             "odometry_gaps": gaps,
+            "states": states,
             "unused": self.unused,
             "damage": self.damage,
         })
@@ -204,6 +210,9 @@ impl Analysis {
             ("steps".to_owned(), self.steps.len().to_string()),
             ("odometry gaps".to_owned(), self.gaps.len().to_string()),
         ];
+        for s in &self.states {
+            facts.push(("state".to_owned(), format!("{} from {:.2} s", s.state, s.t)));
+        }
         for line in &self.unused {
             facts.push(("not used".to_owned(), line.clone()));
         }
@@ -226,6 +235,9 @@ impl Analysis {
     ) -> std::io::Result<()> {
         let views: Vec<Section> = sections.iter().map(|s| section_of(s, "")).collect();
         report::print_section_table(out, &views)?;
+        for s in &self.states {
+            writeln!(out, "state {} from {:.2} s", s.state, s.t)?;
+        }
         for line in &self.unused {
             writeln!(out, "not used: {line}")?;
         }
