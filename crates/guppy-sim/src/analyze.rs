@@ -270,6 +270,50 @@ fn wrench_topic(name: &str) -> String {
     format!("/{}/{name}", topics::DEFAULT_NODE_NAME)
 }
 
+/// Time-ordered (s from `start_ns`) values of one topic's messages, those `value` refuses
+/// counted as unused with `reason`.
+fn series_from<M, V>(
+    messages: &[Stamped<M>],
+    topic: &str,
+    start_ns: u64,
+    unused: &mut Unused,
+    reason: &'static str,
+    value: impl Fn(&M) -> Option<V>,
+) -> Vec<(f64, V)> {
+    let mut out = Vec::with_capacity(messages.len());
+    for m in messages {
+        match value(&m.message) {
+            Some(v) => out.push((seconds(m.log_time_ns, start_ns), v)),
+            None => unused.add(topic, reason),
+        }
+    }
+    // Log times of a rosbag are in receive order, nearly always time order: make it so.
+    out.sort_by(|a, b| a.0.total_cmp(&b.0));
+    out
+}
+
+fn finite_twist(t: &guppy_msgs::geometry_msgs::Twist) -> Option<Vector6<f64>> {
+    Some(Vector6::from(t)).filter(finite6)
+}
+
+fn finite_wrench(m: &guppy_msgs::geometry_msgs::WrenchStamped) -> Option<Vector6<f64>> {
+    let w = &m.wrench;
+    Some(Vector6::new(
+        w.force.x, w.force.y, w.force.z, w.torque.x, w.torque.y, w.torque.z,
+    ))
+    .filter(finite6)
+}
+
+fn finite_pose(m: &guppy_msgs::geometry_msgs::PoseStamped) -> Option<Pose> {
+    let p = &m.pose;
+    let position = Vector3::new(p.position.x, p.position.y, p.position.z);
+    let orientation = unit_quaternion(&p.orientation)?;
+    position.iter().all(|x| x.is_finite()).then_some(Pose {
+        position,
+        orientation,
+    })
+}
+
 fn series_of(
     recording: &Recording,
     odom_topic: &str,
@@ -277,79 +321,57 @@ fn series_of(
     unused: &mut Unused,
 ) -> Series {
     let start_ns = start_of(recording, odom_topic);
-    let odometry = odometry_series(recording, odom_topic, start_ns, unused);
-    let mut cmd = Vec::new();
-    for m in recording.twist(topics::CMD_VEL_TOPIC) {
-        let v = Vector6::from(&m.message);
-        if finite6(&v) {
-            cmd.push((seconds(m.log_time_ns, start_ns), v));
-        } else {
-            unused.add(topics::CMD_VEL_TOPIC, "non-finite values");
-        }
-    }
+    let cmd_topic = topics::CMD_VEL_TOPIC;
+    let cmd = recording.twist(cmd_topic);
     let target_topic = hold_target_topic();
-    let mut targets = Vec::new();
-    for m in recording.pose_stamped(&target_topic) {
-        let p = &m.message.pose;
-        let position = Vector3::new(p.position.x, p.position.y, p.position.z);
-        match unit_quaternion(&p.orientation) {
-            Some(orientation) if position.iter().all(|x| x.is_finite()) => targets.push((
-                seconds(m.log_time_ns, start_ns),
-                Pose {
-                    position,
-                    orientation,
-                },
-            )),
-            _ => unused.add(&target_topic, "non-finite values or a zero quaternion"),
-        }
-    }
+    let targets = recording.pose_stamped(&target_topic);
     let motors = (0..motors)
         .map(|i| {
             let topic = format!("{}{i}", topics::MOTOR_FORCE_PREFIX);
-            let mut forces = Vec::new();
-            for m in recording.float32(&topic) {
-                if m.message.data.is_finite() {
-                    forces.push((seconds(m.log_time_ns, start_ns), f64::from(m.message.data)));
-                } else {
-                    unused.add(&topic, "non-finite value");
-                }
-            }
-            forces
+            let forces = recording.float32(&topic);
+            let finite = |f: &guppy_msgs::std_msgs::Float32| {
+                Some(f64::from(f.data)).filter(|v| v.is_finite())
+            };
+            series_from(forces, &topic, start_ns, unused, "non-finite value", finite)
         })
         .collect();
-    let wrenches = |name: &str, unused: &mut Unused| {
+    let mut wrenches = |name: &str| {
         let topic = wrench_topic(name);
-        let mut out = Vec::new();
-        for m in recording.wrench_stamped(&topic) {
-            let w = &m.message.wrench;
-            let v = Vector6::new(
-                w.force.x, w.force.y, w.force.z, w.torque.x, w.torque.y, w.torque.z,
-            );
-            if finite6(&v) {
-                out.push((seconds(m.log_time_ns, start_ns), v));
-            } else {
-                unused.add(&topic, "non-finite values");
-            }
-        }
-        out
+        let messages = recording.wrench_stamped(&topic);
+        series_from(
+            messages,
+            &topic,
+            start_ns,
+            unused,
+            "non-finite values",
+            finite_wrench,
+        )
     };
-    let mut series = Series {
-        desired: wrenches(topics::WRENCH_DESIRED_TOPIC, unused),
-        achieved: wrenches(topics::WRENCH_ACHIEVED_TOPIC, unused),
-        odometry,
-        cmd,
-        targets,
+    let desired = wrenches(topics::WRENCH_DESIRED_TOPIC);
+    let achieved = wrenches(topics::WRENCH_ACHIEVED_TOPIC);
+    let zero_quaternion = "non-finite values or a zero quaternion";
+    Series {
+        odometry: odometry_series(recording, odom_topic, start_ns, unused),
+        cmd: series_from(
+            cmd,
+            cmd_topic,
+            start_ns,
+            unused,
+            "non-finite values",
+            finite_twist,
+        ),
+        targets: series_from(
+            targets,
+            &target_topic,
+            start_ns,
+            unused,
+            zero_quaternion,
+            finite_pose,
+        ),
         motors,
-    };
-    // Log times of a rosbag are in receive order, nearly always time order: make it so.
-    series.cmd.sort_by(|a, b| a.0.total_cmp(&b.0));
-    series.targets.sort_by(|a, b| a.0.total_cmp(&b.0));
-    series.desired.sort_by(|a, b| a.0.total_cmp(&b.0));
-    series.achieved.sort_by(|a, b| a.0.total_cmp(&b.0));
-    for forces in &mut series.motors {
-        forces.sort_by(|a, b| a.0.total_cmp(&b.0));
+        desired,
+        achieved,
     }
-    series
 }
 
 /// The highest motor index with a force topic in the recording.

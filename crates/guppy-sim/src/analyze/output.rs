@@ -59,73 +59,81 @@ impl Analysis {
             traces: vec![self.trace.clone()],
         }];
         for (i, hold) in self.holds.iter().enumerate() {
-            let mut metrics = vec![
-                Metric::reported("start_s", hold.start_s),
-                Metric::reported("duration_s", hold.end_s - hold.start_s),
-            ];
-            let (rms, max, attitude) = hold.errors;
-            let names = [
-                "rms_position_error_m",
-                "max_position_error_m",
-                "rms_attitude_error_deg",
-            ];
-            for ((name, value), threshold) in names
-                .into_iter()
-                .zip([rms, max, attitude])
-                .zip(HOLD_THRESHOLDS)
-            {
-                metrics.push(Metric::judged(name, value, threshold));
-            }
-            let p = hold.target.position;
-            out.push(AnalyzedSection {
-                name: format!("hold-{}", i + 1),
-                description: format!(
-                    "hold on ({:.3}, {:.3}, {:.3}) m from {:.2} s to {:.2} s, measured from {} s \
-                     after its start ({} samples)",
-                    p.x,
-                    p.y,
-                    p.z,
-                    hold.start_s,
-                    hold.end_s,
-                    super::HOLD_SETTLE_S,
-                    hold.samples,
-                ),
-                span_s: (hold.start_s, hold.end_s),
-                metrics,
-                traces: vec![window(
-                    &self.trace,
-                    hold.start_s - PLOT_MARGIN_S,
-                    hold.end_s + PLOT_MARGIN_S,
-                    "hold",
-                )],
-            });
+            out.push(self.hold_section(i, hold));
         }
         for (i, step) in self.steps.iter().enumerate() {
-            let mut metrics = vec![
-                Metric::reported("start_s", step.start_s),
-                Metric::reported("value", step.value),
-            ];
-            metrics.extend(step_metric_list(step.axis_name(), step.metrics));
-            out.push(AnalyzedSection {
-                name: format!("step-{}-{}", i + 1, step.axis_name()),
-                description: format!(
-                    "{} step to {} from rest, {:.2} s to {:.2} s",
-                    step.axis_name(),
-                    step.value,
-                    step.start_s,
-                    step.end_s
-                ),
-                span_s: (step.start_s, step.end_s),
-                metrics,
-                traces: vec![window(
-                    &self.trace,
-                    step.start_s - PLOT_MARGIN_S,
-                    step.end_s + PLOT_MARGIN_S,
-                    "step",
-                )],
-            });
+            out.push(self.step_section(i, step));
         }
         out
+    }
+
+    fn hold_section(&self, i: usize, hold: &super::HoldSegment) -> AnalyzedSection {
+        let mut metrics = vec![
+            Metric::reported("start_s", hold.start_s),
+            Metric::reported("duration_s", hold.end_s - hold.start_s),
+        ];
+        let (rms, max, attitude) = hold.errors;
+        let names = [
+            "rms_position_error_m",
+            "max_position_error_m",
+            "rms_attitude_error_deg",
+        ];
+        for ((name, value), threshold) in names
+            .into_iter()
+            .zip([rms, max, attitude])
+            .zip(HOLD_THRESHOLDS)
+        {
+            metrics.push(Metric::judged(name, value, threshold));
+        }
+        let p = hold.target.position;
+        AnalyzedSection {
+            name: format!("hold-{}", i + 1),
+            description: format!(
+                "hold on ({:.3}, {:.3}, {:.3}) m from {:.2} s to {:.2} s, measured from {} s \
+             after its start ({} samples)",
+                p.x,
+                p.y,
+                p.z,
+                hold.start_s,
+                hold.end_s,
+                super::HOLD_SETTLE_S,
+                hold.samples,
+            ),
+            span_s: (hold.start_s, hold.end_s),
+            metrics,
+            traces: vec![window(
+                &self.trace,
+                hold.start_s - PLOT_MARGIN_S,
+                hold.end_s + PLOT_MARGIN_S,
+                "hold",
+            )],
+        }
+    }
+
+    fn step_section(&self, i: usize, step: &super::StepSegment) -> AnalyzedSection {
+        let mut metrics = vec![
+            Metric::reported("start_s", step.start_s),
+            Metric::reported("value", step.value),
+        ];
+        metrics.extend(step_metric_list(step.axis_name(), step.metrics));
+        AnalyzedSection {
+            name: format!("step-{}-{}", i + 1, step.axis_name()),
+            description: format!(
+                "{} step to {} from rest, {:.2} s to {:.2} s",
+                step.axis_name(),
+                step.value,
+                step.start_s,
+                step.end_s
+            ),
+            span_s: (step.start_s, step.end_s),
+            metrics,
+            traces: vec![window(
+                &self.trace,
+                step.start_s - PLOT_MARGIN_S,
+                step.end_s + PLOT_MARGIN_S,
+                "step",
+            )],
+        }
     }
 
     /// `{"pass", "params", "start_ns", "sections": [{"name", "description", "start_s",
