@@ -501,7 +501,9 @@ def flip_latency(publish, observe, samples, settle=0.15):
 
 def test_latency_figures(domain):
     """Odometry -> /sim/motor_forces/m_0 and /cmd_vel -> wrench_desired, median / p90 / p99
-    over sign flips of the input (reported, not asserted: it includes the publish period)."""
+    over sign flips of the input (reported, not asserted: it includes the publish period).
+    Command shaping is off in this node: a shaped reference ramps through a sign flip by design
+    (about 1.5 s at 0.4 m/s^2), which is the control law, not the message's delay."""
     peer = Peer(domain)
     subscribe_forces(peer)
     desired = "/control_chassis/wrench_desired"
@@ -509,7 +511,10 @@ def test_latency_figures(domain):
     cmd = peer.node.create_publisher(Twist, "/cmd_vel", 10)
     feed = OdometryFeed(peer)
     feed.start()
-    node = GuppyNode("latency", domain)
+    node = GuppyNode("latency", domain,
+                     "--param", "velocity_acceleration_limit=[0, 0, 0, 0, 0, 0]",
+                     "--param", "velocity_jerk_limit=[0, 0, 0, 0, 0, 0]",
+                     "--param", "total_mass_inertia=[0, 0, 0, 0, 0, 0]")
     try:
         check(wait_until(lambda: thrusting(peer), 30.0), "no thrust")
         # Motor 0's force sign for a forward surge speed (the controller brakes it).

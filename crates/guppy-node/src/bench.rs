@@ -5,7 +5,10 @@
 //!   waking the loop, HOLDING), so every tick runs the whole control law.
 //! - [`bench_latency`]: starts the node as a child process and runs [`probe_latency`]: the DDS
 //!   round trips of a running node, odometry in -> motor force out and `/cmd_vel` in ->
-//!   `wrench_desired` out, measured by a separate participant on the same host.
+//!   `wrench_desired` out, measured by a separate participant on the same host. The child
+//!   runs with command shaping off ([`UNSHAPED`]): a shaped reference ramps through a sign
+//!   flip by design (0.4 m/s^2 takes 1.5 s from +0.3 to -0.3 m/s), which is the control
+//!   law's choice, not the delay from a message to the tick that uses it.
 //! - [`write_loop_header`], [`write_loop_row`], [`write_loop_footer`]: the loop benchmark's
 //!   table.
 
@@ -494,7 +497,18 @@ impl Drop for ChildNode {
     }
 }
 
-/// Starts the node of `bench` (with `--no-can`) as a child process, probes both latency paths
+/// The overrides that turn command shaping and the acceleration feed-forward off in the
+/// latency probe's node (after the caller's own arguments, so they win).
+pub const UNSHAPED: [&str; 6] = [
+    "--param",
+    "velocity_acceleration_limit=[0, 0, 0, 0, 0, 0]",
+    "--param",
+    "velocity_jerk_limit=[0, 0, 0, 0, 0, 0]",
+    "--param",
+    "total_mass_inertia=[0, 0, 0, 0, 0, 0]",
+];
+
+/// Starts the node of `bench` (with `--no-can`, shaping off: [`UNSHAPED`]) as a child process, probes both latency paths
 /// (flips 50 ms apart plus jitter) and stops it. Progress goes to `on_progress`.
 pub fn bench_latency(
     env: &RosEnv,
@@ -502,7 +516,11 @@ pub fn bench_latency(
     on_progress: impl Fn(&str),
 ) -> Result<LatencyResults, NodeError> {
     let mut command = Command::new(&bench.exe);
-    command.arg("node").arg("--no-can").args(&bench.node_args);
+    command
+        .arg("node")
+        .arg("--no-can")
+        .args(&bench.node_args)
+        .args(UNSHAPED);
     on_progress(&format!("starting the node: {command:?}"));
     let _child = ChildNode(
         command
