@@ -17,6 +17,13 @@
 //! before 0 and from its end on. [`ExcitationLimits::for_vehicle`] and
 //! [`ExcitationSettings::for_vehicle`] derive limits and defaults from a params file.
 //!
+//! The controller's command shaping ([`crate::shaping`]) would cut the sequence: with Guppy's
+//! shipped 0.4 m/s^2 and 2 m/s^3 a 0.4 m/s chirp passes under a third of its amplitude above
+//! 0.5 Hz, and the run excites the vehicle too little to identify it (docs/identify.md). So
+//! the run is played through [`identification_params`]: the same params with the shaping
+//! limits raised to what the thrusters can do; the excite scenario does that itself and
+//! `guppy excite` prints the `ros2 param set` lines that do it on the node.
+//!
 //! It lives here, in the pure core, because both the simulator's `excite` scenario and the
 //! ROS command that drives the real vehicle play it: one sequence, no copy.
 
@@ -24,6 +31,7 @@ use nalgebra::Vector6;
 
 use crate::analysis::{Direction, pure_axis_extreme};
 use crate::params::ChassisControllerParams;
+use crate::shaping;
 
 /// The axes' names as the excitation speaks of them, in twist order.
 pub const AXIS_LABELS: [&str; 6] = ["surge", "sway", "heave", "roll", "pitch", "yaw"];
@@ -336,6 +344,25 @@ impl ExcitationSettings {
         self.axes = axes;
         Ok(())
     }
+}
+
+/// The params an identification run is played through: `params` with each axis's
+/// `velocity_acceleration_limit` raised to [`shaping::derived_maximum`] (the whole of its
+/// largest pure wrench over `total_mass_inertia`, m/s^2 or rad/s^2; a higher given limit is
+/// kept) and `velocity_jerk_limit` 0 (derived: that acceleration reached in
+/// [`shaping::DERIVED_RAMP_S`]). An axis without a total mass has no maximum to raise to: both
+/// limits become 0, which leaves it unshaped. Nothing else changes (gains, feed-forwards,
+/// total masses): the vehicle still tracks through the same loop, but the chirps reach it
+/// instead of being cut to the shipped limits' triangle waves.
+pub fn identification_params(params: &ChassisControllerParams) -> ChassisControllerParams {
+    let mut run = params.clone();
+    let maximum = shaping::derived_maximum(params);
+    for (k, &most) in maximum.iter().enumerate() {
+        let given = params.velocity_acceleration_limit[k];
+        run.velocity_acceleration_limit[k] = if most > 0.0 { most.max(given) } else { 0.0 };
+        run.velocity_jerk_limit[k] = 0.0;
+    }
+    run
 }
 
 /// The index of an axis by its [`AXIS_LABELS`] name.

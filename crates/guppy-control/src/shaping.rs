@@ -50,6 +50,21 @@ pub fn axis_limits(params: &ChassisControllerParams) -> [ShapingLimits; 6] {
     })
 }
 
+/// Per axis the whole of the largest pure wrench over `total_mass_inertia` (m/s^2, rad/s^2):
+/// the most the thrusters can accelerate the vehicle along the axis, nothing left for drag,
+/// 1 / [`DERIVED_WRENCH_FRACTION`] times the derived default; 0 where no total mass is given
+/// or no pure wrench exists. Allocates (a small linear program per axis).
+pub fn derived_maximum(params: &ChassisControllerParams) -> [f64; 6] {
+    std::array::from_fn(|axis| {
+        let total = params.total_mass_inertia[axis];
+        if total > 0.0 {
+            largest_wrench(params, axis) / total
+        } else {
+            0.0
+        }
+    })
+}
+
 /// The smaller magnitude of the largest positive and negative pure wrench along `axis` (N or
 /// N m; 0 when the motors cannot produce one).
 fn largest_wrench(params: &ChassisControllerParams, axis: usize) -> f64 {

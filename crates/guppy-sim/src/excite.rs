@@ -2,7 +2,10 @@
 //! closed loop as every other scenario. The vehicle holds its start pose, then plays the
 //! vehicle's default [`Excitation`] (derived from its params: steps and a chirp on each axis in
 //! turn) as a cmd_vel publisher at [`CMD_VEL_HZ`] would (each command held until the next), then
-//! holds at a zero command and is DISABLED, as the operator ends the run.
+//! holds at a zero command and is DISABLED, as the operator ends the run. The loop runs
+//! with [`identification_params`] (the shaping limits raised to the thrusters' maximum, as
+//! `guppy excite` tells the operator to set them on the node): the shipped limits would cut
+//! the chirps far below their amplitude.
 //!
 //! Metrics: how far the vehicle strayed from its start (position and tilt, judged against the
 //! excitation's own excursion limits with room for the vehicle coasting after each step), the
@@ -14,6 +17,7 @@
 use guppy_control::VehicleState;
 use guppy_control::excitation::{
     AXIS_LABELS, Excitation, ExcitationLimits, ExcitationSettings, SegmentKind,
+    identification_params,
 };
 use nalgebra::{UnitQuaternion, Vector3, Vector6};
 
@@ -55,7 +59,9 @@ struct Played {
 
 pub(crate) fn excite(setup: &Setup) -> Result<Outcome, SimError> {
     let (excitation, limits) = default_excitation(setup.params)?;
-    let mut cl = setup.start()?;
+    // As the team runs it on the node: shaping raised for the run, or it cuts the chirps.
+    let run_params = identification_params(setup.params);
+    let mut cl = setup.start_in(&run_params, setup.config)?;
     hold_when_driving(&mut cl, global(pose(Vector3::zeros(), 0.0, 0.0, 0.0)))?;
     cl.run_until(SETTLE_S, |_, _| {})?;
     let start_s = cl.time_s();
