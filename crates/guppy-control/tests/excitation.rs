@@ -4,7 +4,10 @@ mod common;
 
 use guppy_control::excitation::{
     AXIS_LABELS, Excitation, ExcitationError, ExcitationLimits, ExcitationSettings, SegmentKind,
+    identification_params,
 };
+use guppy_control::params::ChassisControllerParams;
+use guppy_control::shaping::{Shaper, axis_limits};
 use nalgebra::Vector6;
 
 fn guppy() -> (ExcitationSettings, ExcitationLimits) {
@@ -218,4 +221,70 @@ fn without_a_chirp_only_steps_play() {
             .all(|s| matches!(s.kind, SegmentKind::Step { .. }))
     );
     assert_eq!(excitation.segments().len(), 6 * 4);
+}
+
+/// Per axis with a chirp: RMS of the shaped reference over RMS of the command (a 20 Hz
+/// publisher's held commands through the controller's 1 kHz shaper) in each fifth of the chirp.
+fn chirp_passed(params: &ChassisControllerParams) -> Vec<[f64; 5]> {
+    let limits = ExcitationLimits::for_vehicle(params);
+    let settings = ExcitationSettings::for_vehicle(&limits);
+    let excitation = Excitation::new(&settings, &limits).expect("valid");
+    let shaping = axis_limits(params);
+    let dt = 1e-3;
+    let mut out = Vec::new();
+    for k in 0..6 {
+        let mut shaper = Shaper::default();
+        let mut sums = [(0.0f64, 0.0f64); 5];
+        for i in 0..(excitation.duration_s() / dt) as usize {
+            let t = i as f64 * dt;
+            let command = excitation.command((t * 20.0).floor() / 20.0)[k];
+            let reference = shaper.update(&shaping[k], command, dt);
+            if let Some(s) = excitation.segment_at(t)
+                && s.axis == k
+                && matches!(s.kind, SegmentKind::Chirp { .. })
+            {
+                let fifth = ((5.0 * (t - s.start_s) / s.duration_s) as usize).min(4);
+                sums[fifth].0 += command * command;
+                sums[fifth].1 += reference * reference;
+            }
+        }
+        out.push(sums.map(|(c, r)| (r / c).sqrt()));
+    }
+    out
+}
+
+/// The cause of docs/identify.md's shaping section, measured: the shipped limits cut Guppy's
+/// linear chirps to under 40 % above 0.46 Hz; the identification run's limits pass every
+/// fifth of every chirp at 80 % or more.
+#[test]
+fn the_identification_run_raises_the_shaping_the_chirps_would_be_cut_by() {
+    // config/guppy.yaml's shaping and total masses.
+    let mut shipped = common::guppy_params();
+    shipped.velocity_acceleration_limit = Vector6::new(0.4, 0.4, 0.4, 0.8, 0.8, 0.8);
+    shipped.velocity_jerk_limit = Vector6::new(2.0, 2.0, 2.0, 4.0, 4.0, 4.0);
+    shipped.total_mass_inertia = Vector6::new(53.8, 56.1, 90.2, 1.54, 1.41, 1.68);
+    let cut = chirp_passed(&shipped);
+    for (k, fifths) in cut.iter().enumerate().take(3) {
+        assert!(
+            fifths[1..].iter().all(|&r| r < 0.4),
+            "{}: {fifths:?}",
+            AXIS_LABELS[k]
+        );
+    }
+    let run = identification_params(&shipped);
+    for (k, fifths) in chirp_passed(&run).iter().enumerate() {
+        assert!(
+            fifths.iter().all(|&r| r >= 0.8),
+            "{}: {fifths:?}",
+            AXIS_LABELS[k]
+        );
+    }
+    // Only the shaping changes, and only upwards.
+    for k in 0..6 {
+        assert!(run.velocity_acceleration_limit[k] >= shipped.velocity_acceleration_limit[k]);
+    }
+    let mut same = run.clone();
+    same.velocity_acceleration_limit = shipped.velocity_acceleration_limit;
+    same.velocity_jerk_limit = shipped.velocity_jerk_limit;
+    assert_eq!(same, shipped);
 }

@@ -1,7 +1,8 @@
 //! `guppy excite --params FILE [--axes LIST] [--amplitude LIST] [--step-s S] [--rest-s S]
 //! [--chirp-s S] [--duration S]`: the identification run's `/cmd_vel` sequence over ROS 2
 //! ([`guppy_node::excite`]), its limits and defaults derived from the params file
-//! ([`guppy_control::excitation`]). Enter, SIGINT or SIGTERM stops it with zero commands.
+//! ([`guppy_control::excitation`]). Enter, SIGINT or SIGTERM stops it with zero commands. It
+//! prints the `ros2 param set` lines that raise the node's command shaping for the run.
 
 use std::io::BufRead;
 use std::path::PathBuf;
@@ -10,7 +11,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use guppy_control::excitation::{
     AXIS_LABELS, Excitation, ExcitationLimits, ExcitationSettings, SegmentKind, axis_index,
+    identification_params,
 };
+use guppy_control::params::{ChassisControllerParams, names};
 use guppy_node::excite::{ExciteOptions, run_excite};
 use guppy_node::ros_env::RosEnv;
 
@@ -62,7 +65,7 @@ pub struct ExciteArgs {
 }
 
 /// The excitation the arguments ask for, within the params file's limits.
-fn excitation(args: &ExciteArgs) -> anyhow::Result<Excitation> {
+fn excitation(args: &ExciteArgs) -> anyhow::Result<(Excitation, ChassisControllerParams)> {
     let config = guppy_node::config::load_config(
         &args.params,
         &args.params_node,
@@ -86,7 +89,8 @@ fn excitation(args: &ExciteArgs) -> anyhow::Result<Excitation> {
     if let Some(chirp) = args.chirp_s {
         settings.chirp_s = chirp;
     }
-    Excitation::new(&settings, &limits).map_err(|e| input(e).into())
+    let excitation = Excitation::new(&settings, &limits).map_err(input)?;
+    Ok((excitation, config.controller))
 }
 
 fn input(error: impl std::fmt::Display) -> InputError {
@@ -147,10 +151,37 @@ fn describe(excitation: &Excitation) -> String {
     text
 }
 
+/// The `ros2 param set` lines that raise the node's command shaping for the run
+/// ([`identification_params`]) and those that put the file's limits back afterwards.
+fn shaping_lines(params: &ChassisControllerParams) -> String {
+    let run = identification_params(params);
+    let list = |v: &nalgebra::Vector6<f64>| {
+        let items: Vec<String> = v.iter().map(|x| format!("{:.3}", x)).collect();
+        format!("\"[{}]\"", items.join(", "))
+    };
+    let set = |p: &ChassisControllerParams| {
+        format!(
+            "  ros2 param set /control_chassis {} {}\n  ros2 param set /control_chassis {} {}\n",
+            names::VELOCITY_ACCELERATION_LIMIT,
+            list(&p.velocity_acceleration_limit),
+            names::VELOCITY_JERK_LIMIT,
+            list(&p.velocity_jerk_limit)
+        )
+    };
+    format!(
+        "command shaping: the file's limits would cut the chirps far below their amplitude \
+         (docs/identify.md); for the run raise them to the thrusters' maximum on the node:\n{}\
+         and afterwards put them back:\n{}",
+        set(&run),
+        set(params)
+    )
+}
+
 /// Runs `guppy excite`.
 pub fn run_excite_cmd(args: ExciteArgs) -> anyhow::Result<()> {
-    let excitation = excitation(&args)?;
+    let (excitation, params) = excitation(&args)?;
     eprint!("{}", describe(&excitation));
+    eprint!("{}", shaping_lines(&params));
     if args.dry_run {
         return Ok(());
     }

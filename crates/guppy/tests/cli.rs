@@ -208,6 +208,9 @@ fn excite_dry_run_prints_the_sequence_from_the_params_file() {
         "surge    4.0 s  step -0.400",
         "surge   20.0 s  chirp 0.400, 0.2 to 1.5 Hz",
         "yaw      4.0 s  step +0.300",
+        // The run's shaping: Guppy's largest pure surge force over its 53.8 kg total mass.
+        "ros2 param set /control_chassis velocity_acceleration_limit \"[2.987, ",
+        "ros2 param set /control_chassis velocity_jerk_limit \"[2.000, 2.000, 2.000, 4.000,",
     ] {
         assert!(stderr.contains(expected), "{expected:?} in\n{stderr}");
     }
