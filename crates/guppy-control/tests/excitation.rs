@@ -232,13 +232,13 @@ fn chirp_passed(params: &ChassisControllerParams) -> Vec<[f64; 5]> {
     let shaping = axis_limits(params);
     let dt = 1e-3;
     let mut out = Vec::new();
-    for k in 0..6 {
+    for (k, axis_shaping) in shaping.iter().enumerate() {
         let mut shaper = Shaper::default();
         let mut sums = [(0.0f64, 0.0f64); 5];
         for i in 0..(excitation.duration_s() / dt) as usize {
             let t = i as f64 * dt;
             let command = excitation.command((t * 20.0).floor() / 20.0)[k];
-            let reference = shaper.update(&shaping[k], command, dt);
+            let reference = shaper.update(axis_shaping, command, dt);
             if let Some(s) = excitation.segment_at(t)
                 && s.axis == k
                 && matches!(s.kind, SegmentKind::Chirp { .. })
