@@ -369,6 +369,20 @@ impl Setup<'_> {
 
 pub(crate) type Outcome = (Vec<Metric>, Vec<Trace>);
 
+/// The hold scenario's thresholds: RMS and max position error (m), RMS attitude error (deg).
+pub const HOLD_THRESHOLDS: [Threshold; 3] = [
+    Threshold::AtMost(0.03),
+    Threshold::AtMost(0.10),
+    Threshold::AtMost(1.0),
+];
+
+/// The steps scenario's thresholds: rise time (s), overshoot (%), steady-state error (%).
+pub const STEP_THRESHOLDS: [Threshold; 3] = [
+    Threshold::AtMost(3.0),
+    Threshold::AtMost(10.0),
+    Threshold::AtMost(2.0),
+];
+
 /// Longest wait for the loop to drive at the start of a scenario (s).
 const START_TIMEOUT_S: f64 = 2.0;
 
@@ -404,16 +418,34 @@ pub(crate) fn cross_current(config: &SimConfig) -> SimConfig {
 /// Station keeping errors of a held run from `from_s` on: RMS and max position error (m), RMS
 /// attitude error (deg), against the fixed hold pose `target`.
 pub(crate) fn hold_errors(trace: &Trace, target: &Pose, from_s: f64) -> (f64, f64, f64) {
-    let held = trace.samples.iter().filter(|s| s.t >= from_s);
-    let position = held.clone().map(|s| (s.position - target.position).norm());
-    let attitude = held.map(|s| {
-        let truth = UnitQuaternion::from_euler_angles(
-            s.rpy_deg.x.to_radians(),
-            s.rpy_deg.y.to_radians(),
-            s.rpy_deg.z.to_radians(),
-        );
-        attitude_error_deg(&truth, &target.orientation)
-    });
+    let held: Vec<(Vector3<f64>, UnitQuaternion<f64>)> = trace
+        .samples
+        .iter()
+        .filter(|s| s.t >= from_s)
+        .map(|s| {
+            let truth = UnitQuaternion::from_euler_angles(
+                s.rpy_deg.x.to_radians(),
+                s.rpy_deg.y.to_radians(),
+                s.rpy_deg.z.to_radians(),
+            );
+            (s.position, truth)
+        })
+        .collect();
+    pose_errors(&held, target)
+}
+
+/// Station keeping errors of `poses` (world position m, attitude world <- body) against the
+/// fixed hold pose `target`: RMS and max position error (m), RMS attitude error (deg); NaN
+/// when there are no poses. The hold scenarios' definition, also used by
+/// [`crate::analyze`] on recorded odometry.
+pub fn pose_errors(
+    poses: &[(Vector3<f64>, UnitQuaternion<f64>)],
+    target: &Pose,
+) -> (f64, f64, f64) {
+    let position = poses.iter().map(|(p, _)| (p - target.position).norm());
+    let attitude = poses
+        .iter()
+        .map(|(_, q)| attitude_error_deg(q, &target.orientation));
     (rms(position.clone()), max(position), rms(attitude))
 }
 
@@ -425,27 +457,14 @@ fn hold(setup: &Setup) -> Result<Outcome, SimError> {
     let trace = cl.into_trace("hold");
     let (rms_position, max_position, rms_attitude) = hold_errors(&trace, &target, SETTLE_S);
     let metrics = vec![
-        Metric::judged(
-            "rms_position_error_m",
-            rms_position,
-            Threshold::AtMost(0.03),
-        ),
-        Metric::judged(
-            "max_position_error_m",
-            max_position,
-            Threshold::AtMost(0.10),
-        ),
-        Metric::judged(
-            "rms_attitude_error_deg",
-            rms_attitude,
-            Threshold::AtMost(1.0),
-        ),
+        Metric::judged("rms_position_error_m", rms_position, HOLD_THRESHOLDS[0]),
+        Metric::judged("max_position_error_m", max_position, HOLD_THRESHOLDS[1]),
+        Metric::judged("rms_attitude_error_deg", rms_attitude, HOLD_THRESHOLDS[2]),
     ];
     Ok((metrics, vec![trace]))
 }
 
-/// One velocity step: rise time 10-90 % (s), overshoot (% of the step), steady-state error
-/// (% of the step, mean over the step's last 3 s).
+/// One velocity step of a run's trace on body axis `axis` (see [`step_metrics`]).
 fn step_response(
     trace: &Trace,
     axis: usize,
@@ -453,11 +472,24 @@ fn step_response(
     end_s: f64,
     target: f64,
 ) -> (f64, f64, f64) {
-    let samples: Vec<(f64, f64)> = trace
-        .samples
-        .iter()
-        .filter(|s| s.t >= start_s && s.t < end_s)
-        .map(|s| (s.t - start_s, s.twist[axis] / target))
+    let samples = trace.samples.iter().map(|s| (s.t, s.twist[axis]));
+    step_metrics(samples, start_s, end_s, target)
+}
+
+/// One velocity step from rest to `target` (m/s or rad/s, not 0) commanded from `start_s` to
+/// `end_s` (s), from `samples` of (time s, velocity on the stepped axis): rise time 10-90 %
+/// (s; infinite when 90 % is never reached), overshoot (% of the step), steady-state error (%
+/// of the step, mean over the step's last 3 s). The steps scenario's definition, also used by
+/// [`crate::analyze`] on recorded odometry.
+pub fn step_metrics(
+    samples: impl Iterator<Item = (f64, f64)>,
+    start_s: f64,
+    end_s: f64,
+    target: f64,
+) -> (f64, f64, f64) {
+    let samples: Vec<(f64, f64)> = samples
+        .filter(|(t, _)| *t >= start_s && *t < end_s)
+        .map(|(t, v)| (t - start_s, v / target))
         .collect();
     let crossing = |level: f64| samples.iter().find(|(_, v)| *v >= level).map(|(t, _)| *t);
     let rise = match (crossing(0.1), crossing(0.9)) {
@@ -472,6 +504,24 @@ fn step_response(
         .collect();
     let mean = tail.iter().sum::<f64>() / tail.len().max(1) as f64;
     (rise, overshoot, (mean - 1.0).abs() * 100.0)
+}
+
+/// A step's three metrics named `<axis>_rise_time_s`, `<axis>_overshoot_pct` and
+/// `<axis>_steady_state_error_pct`, judged by [`STEP_THRESHOLDS`].
+pub fn step_metric_list(axis: &str, (rise, overshoot, error): (f64, f64, f64)) -> [Metric; 3] {
+    [
+        Metric::judged(format!("{axis}_rise_time_s"), rise, STEP_THRESHOLDS[0]),
+        Metric::judged(
+            format!("{axis}_overshoot_pct"),
+            overshoot,
+            STEP_THRESHOLDS[1],
+        ),
+        Metric::judged(
+            format!("{axis}_steady_state_error_pct"),
+            error,
+            STEP_THRESHOLDS[2],
+        ),
+    ]
 }
 
 fn steps(setup: &Setup) -> Result<Outcome, SimError> {
@@ -498,21 +548,7 @@ fn steps(setup: &Setup) -> Result<Outcome, SimError> {
     let mut metrics = Vec::new();
     for (name, axis, value, start, end) in windows {
         let (rise, overshoot, error) = step_response(&trace, axis, start, end, value);
-        metrics.push(Metric::judged(
-            format!("{name}_rise_time_s"),
-            rise,
-            Threshold::AtMost(3.0),
-        ));
-        metrics.push(Metric::judged(
-            format!("{name}_overshoot_pct"),
-            overshoot,
-            Threshold::AtMost(10.0),
-        ));
-        metrics.push(Metric::judged(
-            format!("{name}_steady_state_error_pct"),
-            error,
-            Threshold::AtMost(2.0),
-        ));
+        metrics.extend(step_metric_list(name, (rise, overshoot, error)));
     }
     Ok((metrics, vec![trace]))
 }
