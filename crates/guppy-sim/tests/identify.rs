@@ -137,6 +137,14 @@ fn close(
     }
 }
 
+/// A coefficient that is 0 in the vehicle file has no relative error; it is recovered when
+/// the fit cannot be told from 0 (within two of its sigmas). BlueROV2-Heavy's roll linear
+/// damping needs this: its roll is lightly damped and slow (RMS 0.03-0.05 rad/s in the run),
+/// so 0.023 +- 0.033 N m s/rad is all the record says.
+fn consistent_with_zero(truth: f64, fit: f64, sigma: f64) -> bool {
+    truth == 0.0 && fit.abs() <= 2.0 * sigma
+}
+
 fn run(vehicle: Vehicle, sim_vehicle: SimVehicle) {
     let params = params(vehicle);
     let truth = load_builtin(sim_vehicle).expect("builtin").config;
@@ -168,8 +176,9 @@ fn run(vehicle: Vehicle, sim_vehicle: SimVehicle) {
         let angular =
             ["_p", "_q", "_r"].iter().any(|a| name.ends_with(a)) || name == "center_of_buoyancy_z";
         let tolerance = if angular { 0.2 } else { 0.1 };
-        let ok =
-            f.source == Source::Fitted && close(&name, f.value, value, tolerance, &truth, &speed);
+        let ok = f.source == Source::Fitted
+            && (close(&name, f.value, value, tolerance, &truth, &speed)
+                || consistent_with_zero(value, f.value, f.sigma));
         println!(
             "{name}: true {value:.4} fit {:.4} +- {:.4} ({:+.1} %) {}",
             f.value,
