@@ -73,6 +73,14 @@ pub enum ExcitationError {
         /// What was given.
         name: String,
     },
+    /// An amplitude that is not a number.
+    #[error("amplitude {item}: {text:?} is not a number (m/s or rad/s)")]
+    NotANumber {
+        /// The whole item given (`0.2` or `surge=0.2`).
+        item: String,
+        /// The part that should have been a number.
+        text: String,
+    },
     /// An amplitude out of range.
     #[error("{axis} amplitude {value} {unit}: {rule}")]
     Amplitude {
@@ -326,6 +334,32 @@ impl ExcitationSettings {
             chirp_start_hz: DEFAULT_CHIRP.1,
             chirp_end_hz: DEFAULT_CHIRP.2,
         }
+    }
+
+    /// Sets amplitudes from `items`: a number for every axis, or `AXIS=NUMBER` for one (m/s or
+    /// rad/s; checked against the limits by [`Excitation::new`]).
+    pub fn set_amplitudes(&mut self, items: &[&str]) -> Result<(), ExcitationError> {
+        for item in items {
+            let item = item.trim();
+            let (axes, text) = match item.split_once('=') {
+                Some((name, value)) => {
+                    let k =
+                        axis_index(name.trim()).ok_or_else(|| ExcitationError::UnknownAxis {
+                            name: name.trim().to_owned(),
+                        })?;
+                    (k..k + 1, value.trim())
+                }
+                None => (0..6, item),
+            };
+            let value: f64 = text.parse().map_err(|_| ExcitationError::NotANumber {
+                item: item.to_owned(),
+                text: text.to_owned(),
+            })?;
+            for k in axes {
+                self.amplitude[k] = value;
+            }
+        }
+        Ok(())
     }
 
     /// Selects only the named axes (`surge`, ..., `yaw`; `all` for every one).
@@ -671,4 +705,33 @@ fn plan(settings: &ExcitationSettings) -> (Vec<Segment>, f64) {
         .last()
         .map_or(0.0, |s| (s.start_s + s.duration_s + 1.0).max(t));
     (segments, end)
+}
+
+impl std::fmt::Display for Excitation {
+    /// Its length and nominal excursion, then one line per segment (start, axis, length,
+    /// step level or chirp amplitude and band).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(
+            f,
+            "excitation: {:.1} s; nominal excursion per axis (m, m, m, rad, rad, rad): {:?}",
+            self.duration_s(),
+            self.excursion().map(|e| (e * 1000.0).round() / 1000.0)
+        )?;
+        for segment in self.segments() {
+            let what = match segment.kind {
+                SegmentKind::Step { level } => format!("step {level:+.3}"),
+                SegmentKind::Chirp {
+                    amplitude,
+                    start_hz,
+                    end_hz,
+                } => format!("chirp {amplitude:.3}, {start_hz} to {end_hz} Hz"),
+            };
+            writeln!(
+                f,
+                "  {:7.1} s  {:5}  {:5.1} s  {what}",
+                segment.start_s, AXIS_LABELS[segment.axis], segment.duration_s
+            )?;
+        }
+        Ok(())
+    }
 }

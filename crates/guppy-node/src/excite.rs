@@ -15,7 +15,8 @@ use std::time::{Duration, Instant};
 use async_io::Timer;
 use futures::future::Either;
 use futures::{FutureExt, pin_mut};
-use guppy_control::excitation::Excitation;
+use guppy_control::excitation::{Excitation, identification_params};
+use guppy_control::params::{ChassisControllerParams, names};
 use guppy_msgs::geometry_msgs::Twist;
 use nalgebra::Vector6;
 use ros2_client::{NodeName, NodeOptions, Publisher};
@@ -173,4 +174,30 @@ async fn send_zeros(publisher: &Publisher<Twist>, period: Duration, summary: &mu
         }
         Timer::after(period).await;
     }
+}
+
+/// The `ros2 param set` lines that raise the node's command shaping for an identification run
+/// ([`identification_params`]) and those that put `params`' limits back afterwards.
+pub fn shaping_lines(params: &ChassisControllerParams) -> String {
+    let run = identification_params(params);
+    let list = |v: &Vector6<f64>| {
+        let items: Vec<String> = v.iter().map(|x| format!("{x:.3}")).collect();
+        format!("\"[{}]\"", items.join(", "))
+    };
+    let set = |p: &ChassisControllerParams| {
+        format!(
+            "  ros2 param set /control_chassis {} {}\n  ros2 param set /control_chassis {} {}\n",
+            names::VELOCITY_ACCELERATION_LIMIT,
+            list(&p.velocity_acceleration_limit),
+            names::VELOCITY_JERK_LIMIT,
+            list(&p.velocity_jerk_limit)
+        )
+    };
+    format!(
+        "command shaping: the file's limits would cut the chirps far below their amplitude \
+         (docs/identify.md); for the run raise them to the thrusters' maximum on the node:\n{}\
+         and afterwards put them back:\n{}",
+        set(&run),
+        set(params)
+    )
 }

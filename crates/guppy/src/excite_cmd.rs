@@ -9,12 +9,9 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use guppy_control::excitation::{
-    AXIS_LABELS, Excitation, ExcitationLimits, ExcitationSettings, SegmentKind, axis_index,
-    identification_params,
-};
-use guppy_control::params::{ChassisControllerParams, names};
-use guppy_node::excite::{ExciteOptions, run_excite};
+use guppy_control::excitation::{Excitation, ExcitationLimits, ExcitationSettings};
+use guppy_control::params::ChassisControllerParams;
+use guppy_node::excite::{ExciteOptions, run_excite, shaping_lines};
 use guppy_node::ros_env::RosEnv;
 
 use crate::InputError;
@@ -79,7 +76,8 @@ fn excitation(args: &ExciteArgs) -> anyhow::Result<(Excitation, ChassisControlle
         let names: Vec<&str> = args.axes.iter().map(|a| a.trim()).collect();
         settings.select_axes(&names).map_err(input)?;
     }
-    apply_amplitudes(&mut settings, &args.amplitude)?;
+    let items: Vec<&str> = args.amplitude.iter().map(String::as_str).collect();
+    settings.set_amplitudes(&items).map_err(input)?;
     if let Some(step) = args.step_s {
         settings.step_s = [step; 6];
     }
@@ -97,91 +95,10 @@ fn input(error: impl std::fmt::Display) -> InputError {
     InputError(format!("excitation: {error}"))
 }
 
-/// `--amplitude`: one number for every axis, or AXIS=VALUE pairs.
-fn apply_amplitudes(settings: &mut ExcitationSettings, items: &[String]) -> anyhow::Result<()> {
-    for item in items {
-        let item = item.trim();
-        let (axes, text): (Vec<usize>, &str) = match item.split_once('=') {
-            Some((name, value)) => {
-                let k = axis_index(name.trim()).ok_or_else(|| {
-                    InputError(format!(
-                        "--amplitude {item}: unknown axis {name:?} (one of {})",
-                        AXIS_LABELS.join(", ")
-                    ))
-                })?;
-                (vec![k], value.trim())
-            }
-            None => ((0..6).collect(), item),
-        };
-        let value: f64 = text.parse().map_err(|_| {
-            InputError(format!(
-                "--amplitude {item}: {text:?} is not a number (m/s or rad/s)"
-            ))
-        })?;
-        for k in axes {
-            settings.amplitude[k] = value;
-        }
-    }
-    Ok(())
-}
-
-/// A one-line-per-segment account of the sequence, for stderr.
-fn describe(excitation: &Excitation) -> String {
-    let mut text = format!(
-        "excitation: {:.1} s; nominal excursion per axis (m, m, m, rad, rad, rad): {:?}\n",
-        excitation.duration_s(),
-        excitation
-            .excursion()
-            .map(|e| (e * 1000.0).round() / 1000.0)
-    );
-    for segment in excitation.segments() {
-        let what = match segment.kind {
-            SegmentKind::Step { level } => format!("step {level:+.3}"),
-            SegmentKind::Chirp {
-                amplitude,
-                start_hz,
-                end_hz,
-            } => format!("chirp {amplitude:.3}, {start_hz} to {end_hz} Hz"),
-        };
-        text.push_str(&format!(
-            "  {:7.1} s  {:5}  {:5.1} s  {what}\n",
-            segment.start_s, AXIS_LABELS[segment.axis], segment.duration_s
-        ));
-    }
-    text
-}
-
-/// The `ros2 param set` lines that raise the node's command shaping for the run
-/// ([`identification_params`]) and those that put the file's limits back afterwards.
-fn shaping_lines(params: &ChassisControllerParams) -> String {
-    let run = identification_params(params);
-    let list = |v: &nalgebra::Vector6<f64>| {
-        let items: Vec<String> = v.iter().map(|x| format!("{:.3}", x)).collect();
-        format!("\"[{}]\"", items.join(", "))
-    };
-    let set = |p: &ChassisControllerParams| {
-        format!(
-            "  ros2 param set /control_chassis {} {}\n  ros2 param set /control_chassis {} {}\n",
-            names::VELOCITY_ACCELERATION_LIMIT,
-            list(&p.velocity_acceleration_limit),
-            names::VELOCITY_JERK_LIMIT,
-            list(&p.velocity_jerk_limit)
-        )
-    };
-    format!(
-        "command shaping: the file's limits would cut the chirps far below their amplitude \
-         (docs/identify.md); for the run raise them to the thrusters' maximum on the node:\n{}\
-         and afterwards put them back:\n{}",
-        set(&run),
-        set(params)
-    )
-}
-
 /// Runs `guppy excite`.
 pub fn run_excite_cmd(args: ExciteArgs) -> anyhow::Result<()> {
     let (excitation, params) = excitation(&args)?;
-    eprint!("{}", describe(&excitation));
-    eprint!("{}", shaping_lines(&params));
+    eprint!("{excitation}{}", shaping_lines(&params));
     if args.dry_run {
         return Ok(());
     }
