@@ -195,6 +195,16 @@ fn read_params(map: &ParamMap) -> Result<ChassisControllerParams, ParamReadError
     params.supply_voltage = read::double(map, names::SUPPLY_VOLTAGE, DEFAULT_SUPPLY_VOLTAGE)?;
     params.thruster_model = read::thruster_model(map)?;
     params.disabled_motors = read::motor_indices(map, names::DISABLED_MOTORS, motors)?;
+    read_loop_settings(map, &mut params)?;
+    Ok(params)
+}
+
+/// The settings added beyond the seed's struct: PID limits, command shaping, hold capture.
+fn read_loop_settings(
+    map: &ParamMap,
+    params: &mut ChassisControllerParams,
+) -> Result<(), ParamReadError> {
+    let per_axis = "one value per axis Fx, Fy, Fz, Tx, Ty, Tz";
     params.velocity_integral_limit = read::vector6(
         map,
         names::VELOCITY_INTEGRAL_LIMIT,
@@ -230,7 +240,7 @@ fn read_params(map: &ParamMap) -> Result<ChassisControllerParams, ParamReadError
         names::HOLD_CAPTURE_TIMEOUT_S,
         DEFAULT_HOLD_CAPTURE_TIMEOUT_S,
     )?;
-    Ok(params)
+    Ok(())
 }
 
 /// The motor geometry as read: the coefficient matrix, the poses if given, and which

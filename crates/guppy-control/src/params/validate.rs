@@ -197,6 +197,11 @@ impl ChassisControllerParams {
         for (name, value, rule) in scalars {
             non_negative(name, None, value, rule)?;
         }
+        self.check_thruster_and_faults()
+    }
+
+    /// The T200 curve exists at the supply voltage; every disabled motor exists.
+    fn check_thruster_and_faults(&self) -> Result<(), ParamError> {
         if self.thruster_model == ThrusterModel::T200
             && let Err(error) = T200Curve::at_voltage(self.supply_voltage)
         {
