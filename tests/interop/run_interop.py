@@ -444,8 +444,9 @@ def test_excite_plays_the_sequence_and_zeros_on_sigint(domain):
 
     try:
         # Guppy's default surge amplitude (config/guppy.yaml): 0.4 sqrt(2 F / (rho Cd A)) with
-        # F = 160.677 N, Cd A = 0.4 m^2: 0.3585 m/s; the +a step starts 3.5 s in.
-        amplitude = 0.4 * math.sqrt(2 * 160.677 / 400.0)
+        # F = 160.677 N, Cd A = 0.2 m^2 (0.507 m/s), capped at 0.4 m/s; the +a step starts
+        # 3.5 s in.
+        amplitude = min(0.4 * math.sqrt(2 * 160.677 / 200.0), 0.4)
         reached = wait_until(lambda: read() or any(m.linear.x > 0.9 * amplitude for _, m in got),
                              30.0, poll=0.02)
         check(reached, f"no +{amplitude:.3f} m/s surge in 30 s ({len(got)} commands)")
