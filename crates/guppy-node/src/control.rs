@@ -337,12 +337,12 @@ impl<T: ThrusterOutput> ControlLoop<T> {
     /// allocate either.
     pub fn run(&mut self, timing: LoopTiming, mut on_tick: impl FnMut(u64, u64)) -> LoopOutputs {
         let mut deadline = mono_ns() + self.period_ns();
-        // Anything notified since the channel was made counts, even before this loop started.
-        let mut seen = 0;
         let mut last_tick = 0;
+        // The wait is against the sequence the last tick used (0 at first, so anything
+        // notified since the channel was made counts): an input a grid tick already took
+        // does not wake a second tick.
         while !self.ends.stop.load(Ordering::Acquire) {
-            if self.wait(deadline, timing, seen) == Woken::Input {
-                seen = self.ends.wake.sequence();
+            if self.wait(deadline, timing, self.used_sequence) == Woken::Input {
                 sleep_until_ns(last_tick + MIN_TICK_GAP_NS);
                 last_tick = mono_ns();
                 self.counters.input_ticks += 1;
