@@ -244,41 +244,39 @@ impl RobustRun<'_> {
 
     /// `models` models, in parallel; the first error stops the run.
     pub fn run(&self, models: u64) -> Result<RobustReport, SimError> {
-        let next = AtomicUsize::new(0);
-        let done: Mutex<Vec<ModelOutcome>> = Mutex::new(Vec::new());
-        let failed: Mutex<Option<SimError>> = Mutex::new(None);
-        std::thread::scope(|scope| {
-            for _ in 0..self.threads.max(1) {
-                scope.spawn(|| self.work(models, &next, &done, &failed));
-            }
-        });
-        if let Some(error) = failed.into_inner().unwrap_or_else(|e| e.into_inner()) {
-            return Err(error);
-        }
-        let mut models = done.into_inner().unwrap_or_else(|e| e.into_inner());
-        models.sort_by_key(|m| m.index);
-        let metrics = summarise(&models);
+        let models = parallel_map(models as usize, self.threads, |index| {
+            let mut outcome = self.run_model(index as u64)?;
+            outcome.results.iter_mut().for_each(|r| r.traces.clear());
+            Ok(outcome)
+        })?;
+        let runs: Vec<&[ScenarioResult]> = models.iter().map(|m| m.results.as_slice()).collect();
+        let metrics = summarise(&runs);
         Ok(RobustReport { models, metrics })
     }
+}
 
-    fn work(
-        &self,
-        models: u64,
-        next: &AtomicUsize,
-        done: &Mutex<Vec<ModelOutcome>>,
-        failed: &Mutex<Option<SimError>>,
-    ) {
+/// `job(0)` .. `job(count - 1)` on `threads` worker threads (at least 1), each taking the next
+/// index when it is free; the results in index order. The first error stops the workers from
+/// taking more and is returned.
+pub fn parallel_map<T: Send>(
+    count: usize,
+    threads: usize,
+    job: impl Fn(usize) -> Result<T, SimError> + Sync,
+) -> Result<Vec<T>, SimError> {
+    let next = AtomicUsize::new(0);
+    let done: Mutex<Vec<(usize, T)>> = Mutex::new(Vec::with_capacity(count));
+    let failed: Mutex<Option<SimError>> = Mutex::new(None);
+    let work = || {
         loop {
-            let index = next.fetch_add(1, Ordering::Relaxed) as u64;
+            let index = next.fetch_add(1, Ordering::Relaxed);
             let stop = failed.lock().map_or(true, |f| f.is_some());
-            if index >= models || stop {
+            if index >= count || stop {
                 return;
             }
-            match self.run_model(index) {
-                Ok(mut outcome) => {
-                    outcome.results.iter_mut().for_each(|r| r.traces.clear());
+            match job(index) {
+                Ok(value) => {
                     if let Ok(mut done) = done.lock() {
-                        done.push(outcome);
+                        done.push((index, value));
                     }
                 }
                 Err(error) => {
@@ -289,7 +287,18 @@ impl RobustRun<'_> {
                 }
             }
         }
+    };
+    std::thread::scope(|scope| {
+        for _ in 0..threads.max(1) {
+            scope.spawn(&work);
+        }
+    });
+    if let Some(error) = failed.into_inner().unwrap_or_else(|e| e.into_inner()) {
+        return Err(error);
     }
+    let mut done = done.into_inner().unwrap_or_else(|e| e.into_inner());
+    done.sort_by_key(|(index, _)| *index);
+    Ok(done.into_iter().map(|(_, value)| value).collect())
 }
 
 /// How far `value` is on the failing side of `threshold` (larger is worse).
@@ -304,17 +313,19 @@ fn badness(threshold: Threshold, value: f64) -> f64 {
     }
 }
 
-fn summarise(models: &[ModelOutcome]) -> Vec<MetricSummary> {
-    let Some(first) = models.first() else {
+/// Per judged metric of `runs` (each run: the same scenarios in the same order, as on every
+/// model of a set or every seed of one model), the worst value and the fraction passing.
+pub fn summarise(runs: &[&[ScenarioResult]]) -> Vec<MetricSummary> {
+    let Some(first) = runs.first() else {
         return Vec::new();
     };
     let mut summaries = Vec::new();
-    for (k, result) in first.results.iter().enumerate() {
+    for (k, result) in first.iter().enumerate() {
         for (j, metric) in result.metrics.iter().enumerate() {
             let Some(threshold) = metric.threshold else {
                 continue;
             };
-            let values: Vec<&Metric> = models.iter().map(|m| &m.results[k].metrics[j]).collect();
+            let values: Vec<&Metric> = runs.iter().map(|r| &r[k].metrics[j]).collect();
             let worst = values
                 .iter()
                 .map(|m| m.value)
@@ -326,7 +337,7 @@ fn summarise(models: &[ModelOutcome]) -> Vec<MetricSummary> {
                 metric: metric.name.clone(),
                 threshold,
                 worst,
-                pass_fraction: passed as f64 / models.len() as f64,
+                pass_fraction: passed as f64 / runs.len() as f64,
             });
         }
     }

@@ -1,121 +1,40 @@
-//! Gain search with the robustness set as the objective: a multiplicative coordinate search
-//! over a few knobs of the controller's parameters (each scales a group of gains or limits),
-//! judged on the nominal model and on the models of a [`RobustRun`]. The objective ranks, in
-//! order: every scenario passing on the nominal model, the number of models passing every
-//! scenario, then the summed shortfall of the failing metrics (each relative to its threshold,
-//! at most 1), so that a change that brings failing models closer to passing counts.
+//! Gain search: a multiplicative coordinate search over the [`KNOBS`] (each scales a group of
+//! the controller's parameters), on one of two objectives ([`Objective`]):
 //!
-//! Seeded and deterministic like the set itself; what it costs is one robustness run per
-//! evaluation. `guppy sim --robust N --tune EVALS` drives it.
+//! - [`Objective::Robust`] (`guppy sim --robust N --tune EVALS`): the nominal model and the
+//!   models of a [`RobustRun`]; it ranks, in order, every scenario passing on the nominal
+//!   model, the number of models passing every scenario, then the summed shortfall of the
+//!   failing metrics (each relative to its threshold, at most 1), so that a change that brings
+//!   failing models closer to passing counts.
+//! - [`Objective::Seeds`] (`guppy tune`): one model over several seeds ([`SeedsRun`]); it ranks
+//!   every scenario passing on every seed, the number of seeds on which every metric passes
+//!   with the margin ([`seeds::with_margin`]), then the summed [`seeds::margin_shortfall`].
+//!
+//! Seeded and deterministic like the runs themselves; one evaluation costs one run of the
+//! objective.
+
+mod knobs;
+pub mod seeds;
 
 use guppy_control::params::ChassisControllerParams;
 
 use crate::SimError;
 use crate::robust::RobustRun;
-use crate::scenario::{self, Metric, Threshold};
+use crate::scenario::{self, Metric, ScenarioResult, Threshold};
 
-/// One knob: a name and how a factor applies to the parameters.
-#[derive(Clone, Copy)]
-pub struct Knob {
-    /// What it scales (printed).
-    pub name: &'static str,
-    /// Multiplies the knob's parameters by the factor.
-    pub apply: fn(&mut ChassisControllerParams, f64),
-}
-
-impl std::fmt::Debug for Knob {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name)
-    }
-}
-
-fn scale_axes(values: &mut nalgebra::Vector6<f64>, axes: std::ops::Range<usize>, factor: f64) {
-    for k in axes {
-        values[k] *= factor;
-    }
-}
-
-/// The knobs the search turns: each PID gain of the four loops that the shipped files use, the
-/// shaping limits (linear, angular: acceleration and jerk together), the linear drag
-/// feed-forward and the hold capture speed (a lower one captures the release target nearer
-/// where the vehicle stops). The order is that of the remaining failures on the shipped
-/// vehicles' robustness sets: overshoot first (the derivative and integral of the angular
-/// loop, the shaping), then the rest.
-pub const KNOBS: [Knob; 14] = [
-    Knob {
-        name: "velocity angular D",
-        apply: |p, f| p.pid_gains_vel_angular.d *= f,
-    },
-    Knob {
-        name: "velocity angular I",
-        apply: |p, f| p.pid_gains_vel_angular.i *= f,
-    },
-    Knob {
-        name: "angular shaping",
-        apply: |p, f| {
-            scale_axes(&mut p.velocity_acceleration_limit, 3..6, f);
-            scale_axes(&mut p.velocity_jerk_limit, 3..6, f);
-        },
-    },
-    Knob {
-        name: "linear shaping",
-        apply: |p, f| {
-            scale_axes(&mut p.velocity_acceleration_limit, 0..3, f);
-            scale_axes(&mut p.velocity_jerk_limit, 0..3, f);
-        },
-    },
-    Knob {
-        name: "velocity linear D",
-        apply: |p, f| p.pid_gains_vel_linear.d *= f,
-    },
-    Knob {
-        name: "velocity linear P",
-        apply: |p, f| p.pid_gains_vel_linear.p *= f,
-    },
-    Knob {
-        name: "pose linear P",
-        apply: |p, f| p.pid_gains_pose_linear.p *= f,
-    },
-    Knob {
-        name: "pose angular P",
-        apply: |p, f| p.pid_gains_pose_angular.p *= f,
-    },
-    Knob {
-        name: "pose linear I",
-        apply: |p, f| p.pid_gains_pose_linear.i *= f,
-    },
-    Knob {
-        name: "pose angular I",
-        apply: |p, f| p.pid_gains_pose_angular.i *= f,
-    },
-    Knob {
-        name: "linear drag areas",
-        apply: |p, f| scale_axes(&mut p.drag_areas, 0..3, f),
-    },
-    Knob {
-        name: "velocity linear I",
-        apply: |p, f| p.pid_gains_vel_linear.i *= f,
-    },
-    Knob {
-        name: "velocity angular P",
-        apply: |p, f| p.pid_gains_vel_angular.p *= f,
-    },
-    Knob {
-        name: "hold capture speed",
-        apply: |p, f| p.hold_capture_speed *= f,
-    },
-];
+pub use knobs::{KNOBS, Knob, Scaling};
+pub use seeds::SeedsRun;
 
 /// How good a parameter set is; see the module documentation for the order.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Score {
-    /// Every scenario passes on the nominal model.
+    /// Every scenario passes on the nominal model (robust), or on every seed (seeds).
     pub nominal_passes: bool,
-    /// Models passing every scenario.
+    /// Cases passing every scenario: models of the set (robust), or seeds with the margin.
     pub passed: usize,
-    /// Models in the set.
+    /// Cases: models in the set, or seeds.
     pub models: usize,
-    /// Summed relative shortfall of the failing metrics over the set and the nominal model.
+    /// Summed shortfall of the failing metrics (see the module documentation).
     pub shortfall: f64,
 }
 
@@ -127,7 +46,7 @@ impl Score {
                 && self.shortfall < other.shortfall)
     }
 
-    /// Fraction of the set passing every scenario.
+    /// Fraction of the cases passing every scenario.
     pub fn pass_fraction(&self) -> f64 {
         self.passed as f64 / self.models.max(1) as f64
     }
@@ -175,6 +94,66 @@ pub fn score(run: &RobustRun, models: u64) -> Result<Score, SimError> {
     })
 }
 
+/// The score of per-seed results `runs` with `margin` (see the module documentation).
+pub fn seeds_score(runs: &[Vec<ScenarioResult>], margin: f64) -> Score {
+    let metrics = |run: &Vec<ScenarioResult>| -> Vec<Metric> {
+        run.iter().flat_map(|r| r.metrics.iter().cloned()).collect()
+    };
+    let mut score = Score {
+        nominal_passes: true,
+        passed: 0,
+        models: runs.len(),
+        shortfall: 0.0,
+    };
+    for run in runs {
+        let metrics = metrics(run);
+        score.nominal_passes &= metrics.iter().all(Metric::passes);
+        score.passed += usize::from(
+            metrics
+                .iter()
+                .all(|m| seeds::passes_with_margin(m, margin)),
+        );
+        score.shortfall += metrics
+            .iter()
+            .map(|m| seeds::margin_shortfall(m, margin))
+            .sum::<f64>();
+    }
+    score
+}
+
+/// What the search optimises.
+#[derive(Clone, Copy, Debug)]
+pub enum Objective<'a> {
+    /// The nominal model and `models` models of the set (its `params` are replaced by each
+    /// evaluation's).
+    Robust {
+        /// The set.
+        run: RobustRun<'a>,
+        /// Models per evaluation.
+        models: u64,
+    },
+    /// One model over several seeds, with a margin.
+    Seeds(SeedsRun<'a>),
+}
+
+impl Objective<'_> {
+    /// The score of `params`.
+    pub fn score(&self, params: &ChassisControllerParams) -> Result<Score, SimError> {
+        match self {
+            Self::Robust { run, models } => score(&RobustRun { params, ..*run }, *models),
+            Self::Seeds(run) => Ok(seeds_score(&run.run(params)?, run.margin)),
+        }
+    }
+
+    /// What a case is, for the printed lines: "models" or "seeds".
+    fn cases(&self) -> &'static str {
+        match self {
+            Self::Robust { .. } => "models",
+            Self::Seeds(_) => "seeds",
+        }
+    }
+}
+
 /// One evaluation of the search.
 #[derive(Clone, Debug)]
 pub struct Step {
@@ -188,14 +167,22 @@ pub struct Step {
     pub score: Score,
     /// Whether they became the best so far.
     pub accepted: bool,
+    /// "models" or "seeds".
+    pub cases: &'static str,
 }
+
 impl std::fmt::Display for Step {
-    /// One line per evaluation: number, knob, factor, nominal verdict, pass fraction,
-    /// shortfall, and a mark when it became the best.
+    /// One line per evaluation: number, knob, factor, nominal (robust) or all-seeds (seeds)
+    /// verdict, fraction of the cases passing, shortfall, and a mark when it became the best.
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let first = if self.cases == "seeds" {
+            "all seeds"
+        } else {
+            "nominal"
+        };
         write!(
             f,
-            "{:>3} {:<20} x{:<6.3} nominal {} {:>5.1} % shortfall {:>8.3}{}",
+            "{:>3} {:<24} x{:<6.3} {first} {} {:>5.1} % of {} shortfall {:>8.3}{}",
             self.evaluation,
             self.knob.unwrap_or("start"),
             self.factor,
@@ -205,6 +192,7 @@ impl std::fmt::Display for Step {
                 "FAIL"
             },
             self.score.pass_fraction() * 100.0,
+            self.cases,
             self.score.shortfall,
             if self.accepted { "  <- best" } else { "" }
         )
@@ -238,6 +226,8 @@ pub fn tuned_lines(best: &ChassisControllerParams, score: &Score, models: u64) -
         ("velocity_jerk_limit", &best.velocity_jerk_limit),
         ("drag_areas", &best.drag_areas),
         ("hold_capture_speed", &best.hold_capture_speed),
+        ("velocity_integral_limit", &best.velocity_integral_limit),
+        ("pose_integral_limit", &best.pose_integral_limit),
     ] {
         lines.push(format!("{name}: {}", list(values.as_slice())));
     }
@@ -247,77 +237,104 @@ pub fn tuned_lines(best: &ChassisControllerParams, score: &Score, models: u64) -
 /// The search's settings.
 #[derive(Clone, Copy, Debug)]
 pub struct SearchSettings {
-    /// Models per evaluation.
-    pub models: u64,
     /// Evaluations at most, the starting point included.
     pub budget: usize,
     /// First factor tried on each knob (and its inverse), > 1.
     pub factor: f64,
     /// The search stops when the factor has shrunk below this (> 1).
     pub min_factor: f64,
+    /// After a turn is accepted, turn the same knob the same way again while that keeps
+    /// improving (a gain far off travels by factor^n in n evaluations), before the next knob.
+    pub follow: bool,
 }
 
-/// Coordinate search from `run.params`: each knob in turn times `factor`, then divided by
-/// it, keeping what beats the best so far; after a sweep without improvement the factor
-/// becomes its square root. Stops at the budget or the smallest factor. `on_step` sees every
-/// evaluation. Returns the best parameters and their score.
+/// The search's state: the best so far and the evaluations spent.
+struct Search<'a, F> {
+    objective: &'a Objective<'a>,
+    best: ChassisControllerParams,
+    best_score: Score,
+    evaluation: usize,
+    budget: usize,
+    on_step: F,
+}
+
+impl<F: FnMut(&Step)> Search<'_, F> {
+    /// Tries `knob` by `factor` on the best; true if it became the best. A turn that changes
+    /// nothing or is not valid costs no evaluation.
+    fn try_turn(&mut self, knob: &Knob, factor: f64) -> Result<bool, SimError> {
+        let Some(trial) = knob.apply(&self.best, factor) else {
+            return Ok(false);
+        };
+        let trial_score = self.objective.score(&trial)?;
+        self.evaluation += 1;
+        let accepted = trial_score.beats(&self.best_score);
+        (self.on_step)(&Step {
+            evaluation: self.evaluation,
+            knob: Some(knob.name),
+            factor,
+            score: trial_score,
+            accepted,
+            cases: self.objective.cases(),
+        });
+        if accepted {
+            (self.best, self.best_score) = (trial, trial_score);
+        }
+        Ok(accepted)
+    }
+
+    fn spent(&self) -> bool {
+        self.evaluation >= self.budget
+    }
+}
+
+/// Coordinate search from `start`: each knob in turn times `factor`, then divided by it,
+/// keeping what beats the best so far (and, with `follow`, repeating an accepted turn while it
+/// improves); after a sweep without improvement the factor becomes its square root. Stops at
+/// the budget or the smallest factor. `on_step` sees every evaluation. Returns the best
+/// parameters and their score.
 pub fn coordinate_search(
-    run: &RobustRun,
+    objective: &Objective,
+    start: &ChassisControllerParams,
     knobs: &[Knob],
     settings: SearchSettings,
     mut on_step: impl FnMut(&Step),
 ) -> Result<(ChassisControllerParams, Score), SimError> {
-    let mut best = run.params.clone();
-    let mut best_score = score(run, settings.models)?;
-    let mut evaluation = 1;
+    let best_score = objective.score(start)?;
     on_step(&Step {
-        evaluation,
+        evaluation: 1,
         knob: None,
         factor: 1.0,
         score: best_score,
         accepted: true,
+        cases: objective.cases(),
     });
+    let mut search = Search {
+        objective,
+        best: start.clone(),
+        best_score,
+        evaluation: 1,
+        budget: settings.budget,
+        on_step,
+    };
     let mut factor = settings.factor;
-    while evaluation < settings.budget && factor >= settings.min_factor {
+    while !search.spent() && factor >= settings.min_factor {
         let mut improved = false;
         for knob in knobs {
             for f in [factor, 1.0 / factor] {
-                if evaluation >= settings.budget {
-                    break;
-                }
-                let mut trial = best.clone();
-                (knob.apply)(&mut trial, f);
-                if trial.validate().is_err() {
+                if search.spent() || !search.try_turn(knob, f)? {
                     continue;
                 }
-                let trial_score = score(
-                    &RobustRun {
-                        params: &trial,
-                        ..*run
-                    },
-                    settings.models,
-                )?;
-                evaluation += 1;
-                let accepted = trial_score.beats(&best_score);
-                on_step(&Step {
-                    evaluation,
-                    knob: Some(knob.name),
-                    factor: f,
-                    score: trial_score,
-                    accepted,
-                });
-                if accepted {
-                    (best, best_score, improved) = (trial, trial_score, true);
-                    // The other direction cannot be better too, take the next knob.
-                    break;
-                }
+                improved = true;
+                while settings.follow && !search.spent() && search.try_turn(knob, f)? {}
+                // The other direction cannot be better too, take the next knob.
+                break;
             }
         }
         if !improved {
             factor = factor.sqrt();
         }
     }
-    Ok((best, best_score))
+    Ok((search.best, search.best_score))
 }
 
 #[cfg(test)]

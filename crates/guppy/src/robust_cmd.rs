@@ -8,7 +8,7 @@ use std::path::Path;
 
 use anyhow::Context;
 use guppy_sim::robust::{self, RobustRun, Spread};
-use guppy_sim::tune::{KNOBS, SearchSettings, coordinate_search, tuned_lines};
+use guppy_sim::tune::{KNOBS, Objective, SearchSettings, coordinate_search, tuned_lines};
 
 use crate::scenarios_cmd::Setup;
 
@@ -16,12 +16,16 @@ use crate::scenarios_cmd::Setup;
 /// parameters' tuned values on stdout as params-file lines.
 pub fn tune(setup: &Setup, models: u64, evaluations: usize) -> anyhow::Result<()> {
     let settings = SearchSettings {
-        models,
         budget: evaluations,
         factor: 1.25,
         min_factor: 1.05,
+        follow: false,
     };
-    let (best, score) = coordinate_search(&robust_run(setup), &KNOBS, settings, |step| {
+    let objective = Objective::Robust {
+        run: robust_run(setup),
+        models,
+    };
+    let (best, score) = coordinate_search(&objective, &setup.params, KNOBS, settings, |step| {
         eprintln!("{step}")
     })
     .context("gain search")?;
