@@ -34,7 +34,8 @@
 //! The built-in vehicles' files are embedded here, in one registry: [`Vehicle`].
 //!
 //! The line-oriented inputs are here too: [`lines`] (the one line reader and number parser)
-//! and [`replay`] (`guppy replay`'s JSON lines in and out).
+//! and [`replay`] (`guppy replay`'s JSON lines in and out); [`rewrite`] replaces parameters'
+//! values in a params file line by line, keeping the rest (`guppy tune`).
 //!
 //! No logging: warnings come back in [`LoadedParams::warnings`] for the caller to report.
 
@@ -45,6 +46,7 @@ pub mod lines;
 mod node;
 pub mod param_map;
 pub mod replay;
+pub mod rewrite;
 pub mod vehicles;
 
 use std::path::Path;
