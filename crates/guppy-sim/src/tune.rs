@@ -234,6 +234,41 @@ pub fn tuned_lines(best: &ChassisControllerParams, score: &Score, models: u64) -
     lines.join("\n") + "\n"
 }
 
+/// `x` to `digits` (at least 1) significant digits; `x` itself if it is 0 or not finite.
+pub fn round_significant(x: f64, digits: usize) -> f64 {
+    if x == 0.0 || !x.is_finite() {
+        return x;
+    }
+    format!("{:.*e}", digits.max(1) - 1, x).parse().unwrap_or(x)
+}
+
+/// `best` with every parameter entry that differs from `start`'s rounded to 4 significant
+/// digits, so that a params file reads `312.5` rather than `312.50000000000006`; `best` itself
+/// if the rounded set is not valid.
+pub fn rounded(start: &ChassisControllerParams, best: &ChassisControllerParams) -> ChassisControllerParams {
+    use guppy_config::{ParamMapExt, ParamValue};
+    let before = start.to_param_map();
+    let mut map = best.to_param_map();
+    let changed: Vec<(String, Vec<f64>)> = map
+        .iter()
+        .filter(|(name, value)| before.get(name) != Some(value))
+        .filter_map(|(name, value)| {
+            let old = before.get(name).and_then(ParamValue::as_f64_list)?;
+            let new = value.as_f64_list()?;
+            let values = new
+                .iter()
+                .zip(old.iter().chain(std::iter::repeat(&f64::NAN)))
+                .map(|(&n, &o)| if n == o { n } else { round_significant(n, 4) })
+                .collect();
+            Some((name.to_owned(), values))
+        })
+        .collect();
+    for (name, values) in changed {
+        map.insert(name, values);
+    }
+    ChassisControllerParams::from_param_map(&map).map_or_else(|_| best.clone(), |(p, _)| p)
+}
+
 /// The search's settings.
 #[derive(Clone, Copy, Debug)]
 pub struct SearchSettings {
@@ -243,8 +278,9 @@ pub struct SearchSettings {
     pub factor: f64,
     /// The search stops when the factor has shrunk below this (> 1).
     pub min_factor: f64,
-    /// After a turn is accepted, turn the same knob the same way again while that keeps
-    /// improving (a gain far off travels by factor^n in n evaluations), before the next knob.
+    /// Try both directions of each knob, keep the better, and turn it the same way again while
+    /// that keeps improving (a gain far off travels by factor^n in n + 1 evaluations); without
+    /// it, the first direction that improves is kept and the search goes on to the next knob.
     pub follow: bool,
 }
 
@@ -259,38 +295,95 @@ struct Search<'a, F> {
 }
 
 impl<F: FnMut(&Step)> Search<'_, F> {
-    /// Tries `knob` by `factor` on the best; true if it became the best. A turn that changes
-    /// nothing or is not valid costs no evaluation.
-    fn try_turn(&mut self, knob: &Knob, factor: f64) -> Result<bool, SimError> {
+    /// Evaluates `knob` turned by `factor` on the best: the trial and its score, or `None` if
+    /// the turn changes nothing or is not valid (which costs no evaluation).
+    fn evaluate(
+        &mut self,
+        knob: &Knob,
+        factor: f64,
+    ) -> Result<Option<(ChassisControllerParams, Score)>, SimError> {
         let Some(trial) = knob.apply(&self.best, factor) else {
-            return Ok(false);
+            return Ok(None);
         };
-        let trial_score = self.objective.score(&trial)?;
+        let score = self.objective.score(&trial)?;
         self.evaluation += 1;
-        let accepted = trial_score.beats(&self.best_score);
         (self.on_step)(&Step {
             evaluation: self.evaluation,
             knob: Some(knob.name),
             factor,
-            score: trial_score,
-            accepted,
+            score,
+            accepted: score.beats(&self.best_score),
             cases: self.objective.cases(),
         });
-        if accepted {
-            (self.best, self.best_score) = (trial, trial_score);
-        }
-        Ok(accepted)
+        Ok(Some((trial, score)))
     }
 
+    /// Makes `trial` the best if it beats it; whether it did.
+    fn accept(&mut self, trial: Option<(ChassisControllerParams, Score)>) -> bool {
+        match trial {
+            Some((params, score)) if score.beats(&self.best_score) => {
+                (self.best, self.best_score) = (params, score);
+                true
+            }
+            _ => false,
+        }
+    }
+
+    /// Whether the budget is spent or nothing can beat the best any more (every case passes
+    /// and nothing falls short).
     fn spent(&self) -> bool {
-        self.evaluation >= self.budget
+        let perfect = self.best_score.nominal_passes
+            && self.best_score.passed == self.best_score.models
+            && self.best_score.shortfall == 0.0;
+        self.evaluation >= self.budget || perfect
+    }
+
+    /// One knob at `factor`: up, else down, keeping the first that beats the best. With
+    /// `follow`, both are tried and the better kept, then repeated while it improves. Whether
+    /// the best changed.
+    fn turn(&mut self, knob: &Knob, factor: f64, follow: bool) -> Result<bool, SimError> {
+        if self.spent() {
+            return Ok(false);
+        }
+        let up = self.evaluate(knob, factor)?;
+        if !follow && self.accept(up.clone()) {
+            return Ok(true);
+        }
+        let down = if self.spent() {
+            None
+        } else {
+            self.evaluate(knob, 1.0 / factor)?
+        };
+        if !follow {
+            return Ok(self.accept(down));
+        }
+        let up_better = match (&up, &down) {
+            (Some((_, u)), Some((_, d))) => !d.beats(u),
+            (u, _) => u.is_some(),
+        };
+        let (chosen, f) = if up_better {
+            (up, factor)
+        } else {
+            (down, 1.0 / factor)
+        };
+        if !self.accept(chosen) {
+            return Ok(false);
+        }
+        while !self.spent() {
+            let next = self.evaluate(knob, f)?;
+            if !self.accept(next) {
+                break;
+            }
+        }
+        Ok(true)
     }
 }
 
 /// Coordinate search from `start`: each knob in turn times `factor`, then divided by it,
-/// keeping what beats the best so far (and, with `follow`, repeating an accepted turn while it
+/// keeping what beats the best so far (with `follow`, the better of the two, repeated while it
 /// improves); after a sweep without improvement the factor becomes its square root. Stops at
-/// the budget or the smallest factor. `on_step` sees every evaluation. Returns the best
+/// the budget, the smallest factor, or a score nothing can beat (every case passing, no
+/// shortfall). `on_step` sees every evaluation. Returns the best
 /// parameters and their score.
 pub fn coordinate_search(
     objective: &Objective,
@@ -320,15 +413,7 @@ pub fn coordinate_search(
     while !search.spent() && factor >= settings.min_factor {
         let mut improved = false;
         for knob in knobs {
-            for f in [factor, 1.0 / factor] {
-                if search.spent() || !search.try_turn(knob, f)? {
-                    continue;
-                }
-                improved = true;
-                while settings.follow && !search.spent() && search.try_turn(knob, f)? {}
-                // The other direction cannot be better too, take the next knob.
-                break;
-            }
+            improved |= search.turn(knob, factor, settings.follow)?;
         }
         if !improved {
             factor = factor.sqrt();

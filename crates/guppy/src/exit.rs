@@ -26,6 +26,7 @@ fn input_at_fault(cause: &(dyn std::error::Error + 'static)) -> bool {
         || cause.is::<guppy_sim::bag::BagError>()
         || cause.is::<guppy_sim::identify::IdentifyError>()
         || cause.is::<guppy_sim::analyze::AnalyzeError>()
+        || cause.is::<guppy_config::rewrite::RewriteError>()
     {
         return true;
     }

@@ -19,6 +19,7 @@ mod scenarios_cmd;
 mod sim_cmd;
 mod sim_node_cmd;
 mod t200_cmd;
+mod tune_cmd;
 mod vehicles;
 
 use anyhow::Context;
@@ -92,6 +93,9 @@ enum Command {
     /// Fit the simulator's vehicle model to a recording (odometry and allocated thrusts):
     /// per axis mass, damping; buoyancy; thruster lag. Writes a `guppy sim --model` file.
     Identify(identify_cmd::Args),
+    /// Search the gains so that every scenario passes with margin on a simulated vehicle over
+    /// several seeds; writes the params file with only the tuned lines changed.
+    Tune(tune_cmd::Args),
     /// The control_chassis ROS 2 node (DDS, real-time control thread, CAN); also its loop
     /// and latency benchmarks.
     Node(node_cmd::NodeArgs),
@@ -189,6 +193,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Sim(args) => sim_cmd::run(args),
         Command::Analyze(args) => analyze_cmd::run(args),
         Command::Identify(args) => identify_cmd::run(args),
+        Command::Tune(args) => tune_cmd::run(args),
         Command::Node(args) => node_cmd::run_node_cmd(args),
         Command::SimNode(args) => sim_node_cmd::run_sim_node_cmd(args),
         Command::Excite(args) => excite_cmd::run_excite_cmd(args),

@@ -41,6 +41,7 @@ pub struct Knob {
 const P: Range<usize> = 0..1;
 const I: Range<usize> = 1..2;
 const D: Range<usize> = 2..3;
+const PID: Range<usize> = 0..3;
 /// Entries of a per-axis list x, y, z, roll, pitch, yaw.
 const LINEAR: Range<usize> = 0..3;
 const ANGULAR: Range<usize> = 3..6;
@@ -73,14 +74,19 @@ const fn term(name: &'static str, parameter: &'static [(&'static str, Range<usiz
 }
 
 
-/// The knobs the search turns, in the order of a sweep: each PID gain of the four loops, the
+/// The knobs the search turns, in the order of a sweep: the velocity loops' and the pose loops'
+/// gains each scaled together (gains far off, the team's velocity P of 20000 against a few
+/// hundred, come down in a few evaluations without first upsetting the balance of P, I and D
+/// or of linear against angular), each PID gain of the four loops, the
 /// shaping limits (linear, angular: acceleration and jerk together), the linear drag
 /// feed-forward, the hold capture speed (a lower one captures the release target nearer where
-/// the vehicle stops) and the integral limits. The first fourteen are in the order of the
+/// the vehicle stops) and the integral limits. The fourteen after the loop knobs are in the order of the
 /// remaining failures on the shipped vehicles' robustness sets: overshoot first (the
 /// derivative and integral of the angular loop, the shaping), then the rest. A new knob is one
 /// more row.
 pub const KNOBS: &[Knob] = &[
+    factor("velocity loops", &[(VEL_LIN, PID), (VEL_ANG, PID)]),
+    factor("pose loops", &[(POSE_LIN, PID), (POSE_ANG, PID)]),
     term("velocity angular D", &[(VEL_ANG, D)]),
     term("velocity angular I", &[(VEL_ANG, I)]),
     factor("angular shaping", &[(ACCEL, ANGULAR), (JERK, ANGULAR)]),

@@ -9,7 +9,7 @@
 
 use guppy_control::params::ChassisControllerParams;
 
-use crate::robust::parallel_map;
+use crate::robust::{MetricSummary, parallel_map, summarise};
 use crate::scenario::{self, LoopSettings, Metric, ScenarioKind, ScenarioResult, Threshold};
 use crate::{SimConfig, SimError};
 
@@ -109,6 +109,64 @@ impl SeedsRun<'_> {
         }
         Ok(per_seed)
     }
+}
+
+/// `threshold` with its limits to 4 significant digits, for printing.
+fn rounded_threshold(threshold: Threshold) -> Threshold {
+    let r = |x| super::round_significant(x, 4);
+    match threshold {
+        Threshold::AtMost(l) => Threshold::AtMost(r(l)),
+        Threshold::AtLeast(l) => Threshold::AtLeast(r(l)),
+        Threshold::Between(a, b) => Threshold::Between(r(a), r(b)),
+    }
+}
+
+/// How a metric's worst value over the seeds fares: with the margin, only the plain threshold,
+/// or not at all.
+fn verdict(threshold: Threshold, value: f64, margin: f64) -> &'static str {
+    if with_margin(threshold, margin).passes(value) {
+        "ok"
+    } else if threshold.passes(value) {
+        "thin"
+    } else {
+        "FAIL"
+    }
+}
+
+/// The before/after table: per judged metric its scenario, name, threshold, the threshold with
+/// the margin, and the worst value over the seeds before and after, each with its verdict
+/// (`ok` within the margin, `thin` within the threshold only, `FAIL`).
+pub fn write_comparison(
+    out: &mut impl std::io::Write,
+    before: &[Vec<ScenarioResult>],
+    after: &[Vec<ScenarioResult>],
+    margin: f64,
+) -> std::io::Result<()> {
+    let slices = |runs: &[Vec<ScenarioResult>]| -> Vec<MetricSummary> {
+        let runs: Vec<&[ScenarioResult]> = runs.iter().map(Vec::as_slice).collect();
+        summarise(&runs)
+    };
+    let (before, after) = (slices(before), slices(after));
+    writeln!(
+        out,
+        "{:<13} {:<34} {:>13} {:>13} {:>11} {:<4} {:>11} {:<4}",
+        "scenario", "metric", "threshold", "with margin", "before", "", "after", ""
+    )?;
+    for (b, a) in before.iter().zip(&after) {
+        writeln!(
+            out,
+            "{:<13} {:<34} {:>13} {:>13} {:>11.4} {:<4} {:>11.4} {:<4}",
+            b.scenario.name(),
+            b.metric,
+            b.threshold.to_string(),
+            rounded_threshold(with_margin(b.threshold, margin)).to_string(),
+            b.worst,
+            verdict(b.threshold, b.worst, margin),
+            a.worst,
+            verdict(a.threshold, a.worst, margin),
+        )?;
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -1,0 +1,192 @@
+//! `guppy tune (--model MODEL.yaml | --vehicle V) --params FILE --out TUNED.yaml [--seeds K]
+//! [--budget EVALS]`: the gain search of [`guppy_sim::tune`] on one model over K seeds, every
+//! scenario judged with a margin ([`guppy_sim::tune::seeds`]); each evaluation on stderr, the
+//! before/after table on stdout, FILE with only the tuned lines rewritten as TUNED.yaml
+//! ([`guppy_config::rewrite`]). Exit status 1 if the tuned gains still fail a scenario.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::Context;
+use guppy_config::DEFAULT_NODE_NAME;
+use guppy_control::params::ChassisControllerParams;
+use guppy_sim::SimVehicle;
+use guppy_sim::scenario::ScenarioKind;
+use guppy_sim::tune::seeds::{self, DEFAULT_MARGIN, SeedsRun};
+use guppy_sim::tune::{KNOBS, Objective, SearchSettings, coordinate_search, rounded, seeds_score};
+
+use crate::InputError;
+
+/// Evaluations by default: about 10 minutes for Guppy with 3 seeds on two cores
+/// (docs/performance.md), within the 15 the issue allows.
+pub const DEFAULT_BUDGET: usize = 300;
+/// The first factor of the search: 20000 reaches 312 in three turns.
+const START_FACTOR: f64 = 4.0;
+/// The search stops when the factor has shrunk below this.
+const MIN_FACTOR: f64 = 1.05;
+/// The most seeds accepted (each costs a run of every scenario per evaluation).
+const MAX_SEEDS: u64 = 100;
+
+/// Options of `guppy tune`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Simulated-vehicle file to tune on (`guppy identify`'s output, or any `guppy sim
+    /// --model` file); default the built-in vehicle of --vehicle.
+    #[arg(long, value_name = "MODEL.yaml")]
+    model: Option<PathBuf>,
+    /// Built-in simulated vehicle to tune on instead: guppy (default) or bluerov2-heavy.
+    #[arg(long, value_parser = crate::vehicles::parse, conflicts_with = "model")]
+    vehicle: Option<SimVehicle>,
+    /// Params file whose gains the search starts from (and whose node settings it runs with).
+    #[arg(long, value_name = "FILE")]
+    params: PathBuf,
+    /// Node whose `ros__parameters` to read and rewrite.
+    #[arg(long, default_value = DEFAULT_NODE_NAME)]
+    node_name: String,
+    /// Where to write FILE with the tuned values (must not be FILE itself).
+    #[arg(long, value_name = "TUNED.yaml")]
+    out: PathBuf,
+    /// Seeds (sensor noise, current variation) every evaluation runs the scenarios on.
+    #[arg(long, value_name = "K", default_value_t = 3)]
+    seeds: u64,
+    /// First seed (the others follow it); default the model's own seed.
+    #[arg(long, value_name = "S")]
+    seed: Option<u64>,
+    /// Evaluations at most (one is every scenario on every seed), the start included.
+    #[arg(long, value_name = "EVALS", default_value_t = DEFAULT_BUDGET)]
+    budget: usize,
+    /// Each judged metric must be within this fraction of its threshold (0 to 1).
+    #[arg(long, value_name = "M", default_value_t = DEFAULT_MARGIN)]
+    margin: f64,
+}
+
+fn check_args(args: &Args) -> Result<(), InputError> {
+    if !(1..=MAX_SEEDS).contains(&args.seeds) {
+        return Err(InputError(format!(
+            "--seeds {}: must be 1 to {MAX_SEEDS}",
+            args.seeds
+        )));
+    }
+    if args.budget == 0 {
+        return Err(InputError("--budget 0: must be at least 1".to_owned()));
+    }
+    if !(args.margin > 0.0 && args.margin <= 1.0) {
+        return Err(InputError(format!(
+            "--margin {}: must be in (0, 1]",
+            args.margin
+        )));
+    }
+    if same_file(&args.params, &args.out) {
+        return Err(InputError(format!(
+            "--out {}: is the params file itself; write the tuned file elsewhere",
+            args.out.display()
+        )));
+    }
+    Ok(())
+}
+
+/// Whether `a` and `b` name one file (an `out` that does not exist yet is another file).
+fn same_file(a: &Path, b: &Path) -> bool {
+    match (a.canonicalize(), b.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => a == b,
+    }
+}
+
+/// Runs `guppy tune`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    check_args(&args)?;
+    let started = Instant::now();
+    let text = guppy_config::read_yaml_file(&args.params)?;
+    let start = crate::vehicles::load(&args.params, &args.node_name)?.params;
+    let node = crate::vehicles::load_node_params(&args.params, &args.node_name)?;
+    let settings = crate::vehicles::loop_settings(&node, start.motor_count())?;
+    let (vehicle_name, model) =
+        crate::sim_cmd::vehicle_config(args.model.as_deref(), args.vehicle)?;
+    let first = args.seed.unwrap_or(model.seed);
+    let seed_list: Vec<u64> = (0..args.seeds).map(|k| first.wrapping_add(k)).collect();
+    let run = SeedsRun {
+        model: &model,
+        settings: &settings,
+        kinds: &ScenarioKind::ALL,
+        seeds: &seed_list,
+        margin: args.margin,
+        threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    eprintln!(
+        "tuning {} on {vehicle_name}: {} scenarios x {} seeds ({first}..) per evaluation, \
+         margin {}, at most {} evaluations, {} threads",
+        args.params.display(),
+        run.kinds.len(),
+        args.seeds,
+        args.margin,
+        args.budget,
+        run.threads
+    );
+    let tuned = search(&run, &start, args.budget)?;
+    let before = run.run(&start).context("the scenarios with the start gains")?;
+    let after = run.run(&tuned).context("the scenarios with the tuned gains")?;
+    let mut out = std::io::stdout().lock();
+    seeds::write_comparison(&mut out, &before, &after, args.margin)?;
+    write_tuned(&args, &text, &tuned, &mut out)?;
+    let score = seeds_score(&after, args.margin);
+    writeln!(
+        out,
+        "tuned: every scenario passes on {} of {} seeds, with the margin on {}; {:.0} s",
+        if score.nominal_passes { args.seeds } else { 0 },
+        args.seeds,
+        score.passed,
+        started.elapsed().as_secs_f64()
+    )?;
+    if !score.nominal_passes {
+        // Exit status 1: the search, not the input, fell short.
+        anyhow::bail!("the tuned gains still fail a threshold (see the table)");
+    }
+    Ok(())
+}
+
+/// The coordinate search from `start` (each evaluation on stderr), rounded for the file.
+fn search(
+    run: &SeedsRun,
+    start: &ChassisControllerParams,
+    budget: usize,
+) -> anyhow::Result<ChassisControllerParams> {
+    let settings = SearchSettings {
+        budget,
+        factor: START_FACTOR,
+        min_factor: MIN_FACTOR,
+        follow: true,
+    };
+    let objective = Objective::Seeds(*run);
+    let (best, _) = coordinate_search(&objective, start, KNOBS, settings, |step| {
+        eprintln!("{step}")
+    })
+    .context("gain search")?;
+    Ok(rounded(start, &best))
+}
+
+/// Writes the params text with the tuned lines rewritten to `--out`, and says which.
+fn write_tuned(
+    args: &Args,
+    text: &str,
+    tuned: &ChassisControllerParams,
+    out: &mut impl Write,
+) -> anyhow::Result<()> {
+    let source = args.params.display().to_string();
+    let rewritten = guppy_config::rewrite::rewrite_params(text, &args.node_name, &source, tuned)?;
+    std::fs::write(&args.out, &rewritten.text)
+        .with_context(|| format!("cannot write {}", args.out.display()))?;
+    let lines: Vec<String> = rewritten
+        .lines
+        .iter()
+        .map(|(name, line)| format!("{name} (line {line})"))
+        .collect();
+    let changed = if lines.is_empty() {
+        "nothing changed".to_owned()
+    } else {
+        lines.join(", ")
+    };
+    writeln!(out, "wrote {}: {changed}", args.out.display())?;
+    Ok(())
+}
