@@ -13,7 +13,8 @@ the schema text embedded in the file), and checks that:
 - the values make sense: odometry finite with unit quaternions, frame ids odom / base_link,
   8 motor topics whose Float32 thrusts lie within the params file's bounds (and reach them in
   `saturation`), wrenches in base_link, the hold target in odom with a unit quaternion and at
-  most one per sample (one per sample, after the first, in `hold`), log times ordered;
+  most one per sample (one per sample, after the first, in `hold`), /state a known code (at
+  least one message), log times ordered;
 - the motor forces are the report's CSV thrusts of the same run (to float32 precision) and
   /cmd_vel is its command.
 
@@ -48,6 +49,7 @@ EXPECTED = {
     "/control_chassis/wrench_desired": "geometry_msgs/msg/WrenchStamped",
     "/control_chassis/wrench_achieved": "geometry_msgs/msg/WrenchStamped",
     "/control_chassis/hold_target": "geometry_msgs/msg/PoseStamped",
+    "/state": "guppy_msgs/msg/State",
     **{f"/sim/motor_forces/m_{i}": "std_msgs/msg/Float32" for i in range(MOTORS)},
 }
 
@@ -128,7 +130,8 @@ def compare(ours, theirs, path=""):
         return
     fields = getattr(theirs, "__dataclass_fields__", None) or {}
     for name in fields:
-        if name == "__msgtype__":
+        # Constants (State's STARTUP=0, ...) are rosbags class fields, not on the wire.
+        if name == "__msgtype__" or name.isupper():
             continue
         compare(getattr(ours, name), getattr(theirs, name), f"{path}.{name}")
 
@@ -206,6 +209,8 @@ def check_file(path: Path, report: Path, scenario: str, lower, upper) -> list[st
                       "hold_target unit quaternion")
                 stamp = decoded.header.stamp.sec * 1_000_000_000 + decoded.header.stamp.nanosec
                 check(stamp == message.log_time, f"hold_target stamp {stamp} vs log {message.log_time}")
+            elif channel.topic == "/state":
+                check(decoded.state in range(7), f"/state {decoded.state}")
             else:
                 check(decoded.header.frame_id == "base_link", f"{channel.topic} frame_id")
                 w = decoded.wrench
@@ -219,8 +224,9 @@ def check_file(path: Path, report: Path, scenario: str, lower, upper) -> list[st
         samples = counts["/cmd_vel"]
         check(samples > 0, "no /cmd_vel messages")
         for topic, count in counts.items():
-            if topic not in ("/odometry/filtered", "/control_chassis/hold_target"):
+            if topic not in ("/odometry/filtered", "/control_chassis/hold_target", "/state"):
                 check(count == samples, f"{topic}: {count} messages vs {samples} on /cmd_vel")
+        check(counts["/state"] >= 1, "no /state message")
         held = counts["/control_chassis/hold_target"]
         check(held <= samples, f"{held} hold targets for {samples} samples")
         if scenario == "hold":

@@ -16,3 +16,5 @@ pub const MOTOR_FORCE_PREFIX: &str = "/sim/motor_forces/m_";
 /// The node's hold target topic, relative to its name (geometry_msgs/PoseStamped, `odom`: the
 /// world pose station keeping holds, published only while a hold target is in force).
 pub const HOLD_TARGET_TOPIC: &str = "hold_target";
+/// The vehicle state topic (guppy_msgs/State), published by the state manager, read by the node.
+pub const STATE_TOPIC: &str = "/state";

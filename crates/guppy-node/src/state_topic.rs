@@ -17,7 +17,7 @@ use ros2_client::dds::rustdds::{GUID, QosPolicies};
 use crate::ros_env::{latched_qos, latest_qos};
 
 /// The vehicle state topic (ROS name).
-pub const STATE_TOPIC: &str = "/state";
+pub const STATE_TOPIC: &str = guppy_msgs::topics::STATE_TOPIC;
 
 /// How many publishers [`StateDedup`] remembers: far more than the one state manager a
 /// vehicle has; past it the memory starts afresh (a duplicate may then pass once, which

@@ -39,7 +39,7 @@ pub use output::AnalyzedSection;
 pub use segments::{AXIS_NAMES, HoldSegment, StepSegment};
 
 /// The node's vehicle state topic.
-pub const STATE_TOPIC: &str = "/state";
+pub const STATE_TOPIC: &str = guppy_msgs::topics::STATE_TOPIC;
 
 /// Shortest step analysed (s): the steady-state error is the mean of the step's last 3 s.
 pub const MIN_STEP_S: f64 = 4.0;

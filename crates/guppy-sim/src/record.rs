@@ -23,7 +23,9 @@
 //!     the allocated thrusts;
 //!   - `/control_chassis/hold_target` (`geometry_msgs/msg/PoseStamped`, `odom`): the hold
 //!     target, only in the samples where one is in force (the controller drives and an axis
-//!     holds), as the node publishes it (the node at `sim_publish_hz`).
+//!     holds), as the node publishes it (the node at `sim_publish_hz`);
+//!   - `/state` (`guppy_msgs/msg/State`): the vehicle state in force, as the state manager
+//!     publishes it: at each run's first sample and at the first sample after every change.
 //!
 //! Time: log time, publish time and header stamps are simulated time in ns. The runs (each
 //! scenario, and each run of a scenario with several) follow one another on one timeline in
@@ -42,6 +44,7 @@ use byteorder::LittleEndian;
 use guppy_msgs::RosMessage;
 use guppy_msgs::builtin_interfaces::Time;
 use guppy_msgs::geometry_msgs::{Pose, PoseStamped, Twist, WrenchStamped};
+use guppy_msgs::guppy_msgs::State;
 use guppy_msgs::nav_msgs::Odometry;
 use guppy_msgs::std_msgs::{Float32, Header};
 use guppy_msgs::topics;
@@ -131,6 +134,11 @@ const DEFINITIONS: &[(&str, &str)] = &[
     (
         "geometry_msgs/PoseStamped",
         "std_msgs/Header header\ngeometry_msgs/Pose pose",
+    ),
+    (
+        "guppy_msgs/State",
+        "uint8 STARTUP=0\nuint8 HOLDING=1\nuint8 NAV=2\nuint8 TASK=3\nuint8 TELEOP=4\n\
+         uint8 DISABLED=5\nuint8 FAULT=6\nuint8 state",
     ),
     (
         "nav_msgs/Odometry",
@@ -261,6 +269,7 @@ struct Channels {
     desired: Channel,
     achieved: Channel,
     hold_target: Channel,
+    state: Channel,
 }
 
 /// A sample time (s, never negative) on the recording's timeline (ns).
@@ -304,11 +313,19 @@ fn record_trace<W: Write + Seek>(
 ) -> Result<u64, RecordError> {
     let mut odometry = trace.odometry.iter().peekable();
     let mut end_ns = offset_ns;
+    let mut state = None;
     for sample in &trace.samples {
         let t_ns = offset_ns + seconds_to_ns(sample.t);
         // The odometry first: what became readable at or before this sample's time.
         while let Some(o) = odometry.next_if(|o| offset_ns + o.available_ns <= t_ns) {
             write_odometry(recorder, channels, o, offset_ns)?;
+        }
+        if state != Some(sample.state) {
+            let message = State {
+                state: sample.state.as_u8(),
+            };
+            recorder.write(&mut channels.state, t_ns, &message)?;
+            state = Some(sample.state);
         }
         write_sample(recorder, channels, sample, t_ns)?;
         end_ns = t_ns;
@@ -442,6 +459,7 @@ fn record_runs<W: Write + Seek>(
             .channel::<WrenchStamped>(&format!("/{node}/{}", topics::WRENCH_ACHIEVED_TOPIC))?,
         hold_target: recorder
             .channel::<PoseStamped>(&format!("/{node}/{}", topics::HOLD_TARGET_TOPIC))?,
+        state: recorder.channel::<State>(topics::STATE_TOPIC)?,
     };
     let mut runs = Vec::new();
     let mut offset_ns = 0;

@@ -250,3 +250,30 @@ fn unusable_recordings_are_input_errors() {
     assert!(stdout.contains("hold-1"), "{stdout}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The states scenario's recording carries `/state`: analyze lists its first value and each
+/// change, at the times the scenario made them (5, 15 and 30 s into the run).
+#[test]
+fn analyze_lists_the_state_changes_of_a_simulated_run() {
+    let dir = temp_dir("states");
+    let recording = path(&dir, "states.mcap");
+    let report = path(&dir, "sim");
+    let sim = ["sim", "--scenario", "states", "--record", &recording, "--report", &report];
+    let out = guppy(&sim, "");
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let out = guppy(&["analyze", &recording, "--json"], "");
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let json: Value = serde_json::from_slice(&out.stdout).expect("json");
+    let states: Vec<(String, f64)> = json["states"]
+        .as_array()
+        .expect("states")
+        .iter()
+        .map(|s| (s["state"].as_str().expect("name").to_owned(), s["t_s"].as_f64().expect("t")))
+        .collect();
+    let names: Vec<&str> = states.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(names, ["DISABLED", "HOLDING", "TELEOP", "DISABLED"], "{states:?}");
+    for ((_, t), expected) in states.iter().zip([0.0, 5.0, 15.0, 30.0]) {
+        assert!((t - expected).abs() <= 0.1, "{states:?}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

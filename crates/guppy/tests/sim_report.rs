@@ -9,6 +9,7 @@ use std::process::{Command, Output};
 
 use byteorder::LittleEndian;
 use guppy_msgs::geometry_msgs::{PoseStamped, Twist, WrenchStamped};
+use guppy_msgs::guppy_msgs::State;
 use guppy_msgs::nav_msgs::Odometry;
 use guppy_msgs::std_msgs::Float32;
 
@@ -150,7 +151,7 @@ fn report_and_recording_are_deterministic() {
     let (out, report, record) = hold("again-1", false);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(
-        stdout.contains("recording: ") && stdout.contains("messages on 13 topics, 1 runs"),
+        stdout.contains("recording: ") && stdout.contains("messages on 14 topics, 1 runs"),
         "{stdout}"
     );
     let (_, report2, record2) = hold("again-2", false);
@@ -205,6 +206,7 @@ fn expected_topics() -> BTreeMap<String, String> {
             "/control_chassis/hold_target",
             "geometry_msgs/msg/PoseStamped",
         ),
+        ("/state", "guppy_msgs/msg/State"),
     ]
     .into_iter()
     .map(|(t, s)| (t.to_owned(), s.to_owned()))
@@ -247,6 +249,11 @@ fn check_message(topic: &str, data: &[u8], log_time: u64) {
                 assert!((q.w.abs() - 1.0).abs() < 1e-9, "{q:?}");
             }
         }
+        "/state" => {
+            let state: State = decode(data);
+            assert_eq!(state.state, State::HOLDING, "the hold runs in HOLDING");
+            assert_eq!(log_time, 0, "published at the run's first sample");
+        }
         t if t.starts_with("/sim/motor_forces/m_") => {
             let force: Float32 = decode(data);
             assert!((-49.4..=64.3).contains(&force.data), "{t}: {}", force.data);
@@ -286,6 +293,7 @@ fn recording_holds_the_node_topics_in_cdr() {
     // Held from the first tick that drives (the first odometry) to the end.
     let held = counts["/control_chassis/hold_target"];
     assert!((3240..3250).contains(&held), "{counts:?}");
+    assert_eq!(counts["/state"], 1, "one state, no change");
     let stats = summary.stats.expect("statistics");
     assert_eq!(stats.message_count, counts.values().sum::<u64>());
     cleanup(&report, &record);
