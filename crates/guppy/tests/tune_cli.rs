@@ -1,0 +1,134 @@
+//! `guppy tune` end to end: from the Guppy team's own gains (velocity P 20000 / 1000, pose
+//! [300, 0, 12] / [100, 0, 10], which fail most scenarios) in a copy of config/guppy.yaml, on
+//! the built-in Guppy model (config/sim/guppy.yaml), a small search writes a file on which
+//! `guppy sim` passes every scenario, and which differs from the input only on the tuned lines
+//! (their comments kept); and its input errors.
+
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+
+mod common;
+use common::{guppy, text};
+
+fn repo_file(path: &str) -> String {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(path)
+        .display()
+        .to_string()
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("guppy-tune-cli-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    dir
+}
+
+fn path(dir: &Path, name: &str) -> String {
+    dir.join(name).display().to_string()
+}
+
+/// The team's gains: velocity P only, pose P and D.
+const TEAM_GAINS: [(&str, &str); 4] = [
+    ("pid_gains_vel_linear", "[20000.0, 0.0, 0.0]"),
+    ("pid_gains_vel_angular", "[1000.0, 0.0, 0.0]"),
+    ("pid_gains_pose_linear", "[300.0, 0.0, 12.0]"),
+    ("pid_gains_pose_angular", "[100.0, 0.0, 10.0]"),
+];
+
+/// config/guppy.yaml with the team's gains on the four PID lines (comments kept).
+fn team_params() -> String {
+    let text = std::fs::read_to_string(repo_file("config/guppy.yaml")).expect("params");
+    let mut replaced = 0;
+    let mut out = String::new();
+    for line in text.lines() {
+        let (key, rest) = line.trim_start().split_once(':').unwrap_or(("", ""));
+        let indent = &line[..line.len() - line.trim_start().len()];
+        let new = match TEAM_GAINS.iter().find(|(name, _)| *name == key) {
+            Some((_, gains)) => {
+                replaced += 1;
+                let comment = rest.find('#').map_or(String::new(), |k| format!("  {}", &rest[k..]));
+                format!("{indent}{key}: {gains}{comment}")
+            }
+            None => line.to_owned(),
+        };
+        out.push_str(&new);
+        out.push('\n');
+    }
+    assert_eq!(replaced, 4, "{out}");
+    out
+}
+
+/// The parameter a params-file line sets, if it sets one.
+fn key(line: &str) -> Option<&str> {
+    let (key, _) = line.trim_start().split_once(':')?;
+    (!key.starts_with('#')).then_some(key)
+}
+
+fn comment(line: &str) -> Option<&str> {
+    line.find('#').map(|k| &line[k..])
+}
+
+#[test]
+fn tune_from_the_team_gains_makes_every_scenario_pass() {
+    let dir = temp_dir("team");
+    let (input, tuned) = (path(&dir, "team.yaml"), path(&dir, "tuned.yaml"));
+    std::fs::write(&input, team_params()).expect("write");
+    let report = path(&dir, "report");
+    let before = guppy(&["sim", "--params", &input, "--report", &report], "");
+    assert_eq!(before.status.code(), Some(1), "the team's gains fail");
+
+    let args = ["tune", "--vehicle", "guppy", "--params", &input, "--out", &tuned];
+    let out = guppy(&[&args[..], &["--seeds", "1", "--budget", "80"]].concat(), "");
+    let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
+    assert_eq!(out.status.code(), Some(0), "{stdout}\n{stderr}");
+    assert!(stderr.contains("  1 start"), "{stderr}");
+    for metric in ["surge_overshoot_pct", "resumed_rms_position_error_m"] {
+        assert!(stdout.contains(metric), "the table names {metric}: {stdout}");
+    }
+
+    // The written file, run by the simulator itself.
+    let after = guppy(&["sim", "--params", &tuned, "--report", &report], "");
+    assert_eq!(after.status.code(), Some(0), "{}", text(&after.stdout));
+
+    // Only the tuned lines differ, each keeping its comment, and the gains came down.
+    let (old, new) = (team_params(), std::fs::read_to_string(&tuned).expect("tuned"));
+    let (old, new): (Vec<&str>, Vec<&str>) = (old.lines().collect(), new.lines().collect());
+    assert_eq!(old.len(), new.len());
+    let mut changed = BTreeSet::new();
+    for (a, b) in old.iter().zip(&new).filter(|(a, b)| a != b) {
+        assert_eq!(key(a), key(b), "{a} / {b}");
+        assert_eq!(comment(a), comment(b), "{a} / {b}");
+        changed.insert(key(a).expect("a parameter line").to_owned());
+    }
+    assert!(changed.contains("pid_gains_vel_linear"), "{changed:?}");
+    for name in &changed {
+        assert!(stdout.contains(&format!("{name} (line ")), "{name}: {stdout}");
+    }
+    let loaded = guppy_config::load_params_file(&tuned, "control_chassis").expect("reads");
+    assert!(loaded.params.pid_gains_vel_linear.p < 5000.0, "{:?}", loaded.params);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bad_tune_arguments_are_input_errors() {
+    let dir = temp_dir("bad");
+    let params = repo_file("config/guppy.yaml");
+    let out_file = path(&dir, "out.yaml");
+    let missing = path(&dir, "missing.yaml");
+    let cases: [(&[&str], &str); 4] = [
+        (&["--params", &params, "--out", &params], "is the params file itself"),
+        (&["--params", &params, "--out", &out_file, "--seeds", "0"], "--seeds 0"),
+        (&["--params", &params, "--out", &out_file, "--margin", "1.5"], "--margin 1.5"),
+        (&["--model", &missing, "--params", &params, "--out", &out_file], "missing.yaml"),
+    ];
+    for (args, expected) in cases {
+        let out = guppy(&[&["tune"][..], args].concat(), "");
+        let stderr = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(expected), "{args:?}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{stderr}");
+        assert!(!Path::new(&out_file).exists(), "nothing written");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
