@@ -46,6 +46,11 @@ impl Score {
                 && self.shortfall < other.shortfall)
     }
 
+    /// Whether nothing can beat it: every case passes and nothing falls short.
+    pub fn is_perfect(&self) -> bool {
+        self.nominal_passes && self.passed == self.models && self.shortfall == 0.0
+    }
+
     /// Fraction of the cases passing every scenario.
     pub fn pass_fraction(&self) -> f64 {
         self.passed as f64 / self.models.max(1) as f64
@@ -165,7 +170,8 @@ pub struct Step {
     pub factor: f64,
     /// The score of the parameters tried.
     pub score: Score,
-    /// Whether they became the best so far.
+    /// Whether they beat the best so far (with `follow`, of the two directions the better is
+    /// kept).
     pub accepted: bool,
     /// "models" or "seeds".
     pub cases: &'static str,
@@ -332,10 +338,7 @@ impl<F: FnMut(&Step)> Search<'_, F> {
     /// Whether the budget is spent or nothing can beat the best any more (every case passes
     /// and nothing falls short).
     fn spent(&self) -> bool {
-        let perfect = self.best_score.nominal_passes
-            && self.best_score.passed == self.best_score.models
-            && self.best_score.shortfall == 0.0;
-        self.evaluation >= self.budget || perfect
+        self.evaluation >= self.budget || self.best_score.is_perfect()
     }
 
     /// One knob at `factor`: up, else down, keeping the first that beats the best. With
@@ -346,7 +349,8 @@ impl<F: FnMut(&Step)> Search<'_, F> {
             return Ok(false);
         }
         let up = self.evaluate(knob, factor)?;
-        if !follow && self.accept(up.clone()) {
+        let up_perfect = up.as_ref().is_some_and(|(_, score)| score.is_perfect());
+        if (!follow || up_perfect) && self.accept(up.clone()) {
             return Ok(true);
         }
         let down = if self.spent() {

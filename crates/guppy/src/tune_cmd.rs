@@ -18,9 +18,9 @@ use guppy_sim::tune::{KNOBS, Objective, SearchSettings, coordinate_search, round
 
 use crate::InputError;
 
-/// Evaluations by default: about 10 minutes for Guppy with 3 seeds on two cores
-/// (docs/performance.md), within the 15 the issue allows.
-pub const DEFAULT_BUDGET: usize = 300;
+/// Evaluations by default: one costs about 3.2 s for Guppy with 3 seeds on two busy cores, so
+/// a search that spends them all stays within 15 minutes (docs/performance.md).
+pub const DEFAULT_BUDGET: usize = 200;
 /// The first factor of the search: 20000 reaches 312 in three turns.
 const START_FACTOR: f64 = 4.0;
 /// The search stops when the factor has shrunk below this.
@@ -166,7 +166,8 @@ fn search(
     Ok(rounded(start, &best))
 }
 
-/// Writes the params text with the tuned lines rewritten to `--out`, and says which.
+/// Writes the params text with the tuned lines rewritten to `--out`, says which, and prints
+/// the `ros2 param set` line of each for a running node.
 fn write_tuned(
     args: &Args,
     text: &str,
@@ -188,5 +189,13 @@ fn write_tuned(
         lines.join(", ")
     };
     writeln!(out, "wrote {}: {changed}", args.out.display())?;
+    // The same values for a running node (validated there as a whole, applied between ticks).
+    let values = guppy_config::ParamMapExt::to_param_map(tuned);
+    let node = format!("/{}", args.node_name.trim_start_matches('/'));
+    for (name, _) in &rewritten.lines {
+        if let Some(value) = values.get(name) {
+            writeln!(out, "ros2 param set {node} {name} \"{value}\"")?;
+        }
+    }
     Ok(())
 }
