@@ -443,6 +443,12 @@ impl ChassisController {
                 setpoint[k] = self.shapers[k].update(&self.shaping[k], command[k], dt_s);
                 let rate = self.shapers[k].rate();
                 acceleration[k] = self.params.total_mass_inertia[k] * rate;
+                if rate != 0.0 {
+                    // While the reference still moves, the lag behind it is the plant's
+                    // response time, not a disturbance: integrated, it is released as
+                    // overshoot once the reference stops (docs/control-law.md).
+                    saturation = Saturation::Both;
+                }
             } else {
                 self.shapers[k].reset_to(0.0);
                 // Holding or settling, the velocity loop only damps: the pose loop's integral

@@ -88,6 +88,48 @@ fn the_reference_starts_at_the_measured_speed() {
     assert!(out.velocity[0].abs() < 1e-12, "{}", out.velocity[0]);
 }
 
+/// The velocity integral holds still while the shaped reference moves (the lag behind a
+/// moving reference is the plant's response time, not a disturbance) and integrates once the
+/// reference has landed: held still under a 0.3 m/s step with PI gains 200 / 100, the velocity
+/// term is exactly 200 x (reference - 0) until the landing at 0.85 s, and 100 x 0.3 x 0.5 s =
+/// 15 N more than the proportional part half a second later.
+#[test]
+fn the_velocity_integral_waits_for_the_reference_to_land() {
+    let mut c = ChassisController::new(&pi_params()).expect("controller");
+    c.tick(&at_rest(), DT);
+    let mut surge = at_rest();
+    surge.command[0] = 0.3;
+    let mut landed = 0;
+    for tick in 1..=1350 {
+        let out = c.tick(&surge, DT);
+        let proportional = 200.0 * out.reference[0];
+        if out.reference[0] < 0.3 {
+            assert!(
+                landed == 0,
+                "tick {tick}: the reference moved after landing"
+            );
+            assert!(
+                (out.velocity[0] - proportional).abs() < 1e-9,
+                "tick {tick}: {} against P alone {proportional}",
+                out.velocity[0]
+            );
+        } else if landed == 0 {
+            landed = tick;
+        }
+    }
+    let out = c.tick(&surge, DT);
+    let integral = out.velocity[0] - 200.0 * 0.3;
+    let expected = 100.0 * 0.3 * (1351 - landed) as f64 * DT;
+    assert!(
+        (0.8..0.9).contains(&(landed as f64 * DT)),
+        "landed at tick {landed}"
+    );
+    assert!(
+        (integral - expected).abs() < 0.05,
+        "integral {integral} N, expected {expected} N"
+    );
+}
+
 /// Surge of a 50 kg vehicle with 20 N s/m of damping under a constant force `push` (N),
 /// driven by the controller's surge wrench; the controller sees the true state.
 struct Surge {
