@@ -84,6 +84,12 @@ control_chassis:
     robot_mass: 13.5        # kg
     # Centre of buoyancy 1 cm above the centre of gravity: (0, 0, -0.01) NED = +0.01 FLU.
     center_of_buoyancy: [0.0, 0.0, 0.01]
+    # Fraction of the buoyancy torque above cancelled by the thrusters (the force is cancelled
+    # whole). Half: the vehicle keeps half its own righting moment, so a centre of buoyancy
+    # lower than estimated or a lighter vehicle does not turn the compensation into a capsizing
+    # torque; the pose loop's integral holds a commanded tilt against the rest
+    # (docs/control-law.md, Restoring compensation).
+    restoring_torque_fraction: 0.5
 
     # Accepted for compatibility with the original's files, unused (the allocator is exact).
     qp_epsilon: 0.001

@@ -94,6 +94,12 @@ control_chassis:
     # a vehicle that rights itself has its centre of buoyancy ABOVE its centre of mass, so the
     # same 8 cm is +0.08 here.
     center_of_buoyancy: [0.0, 0.0, 0.08]
+    # Fraction of the buoyancy torque above cancelled by the thrusters (the force is cancelled
+    # whole). Half: the vehicle keeps half its own righting moment, so a centre of buoyancy
+    # lower than estimated or a lighter vehicle does not turn the compensation into a capsizing
+    # torque; the pose loop's integral holds a commanded tilt against the rest
+    # (docs/control-law.md, Restoring compensation).
+    restoring_torque_fraction: 0.5
 
     # The original QP solver's tolerance: accepted, unused (the allocator here is exact).
     qp_epsilon: 0.001

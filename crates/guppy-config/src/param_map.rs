@@ -19,8 +19,9 @@ use guppy_control::geometry::{MotorPose, motor_coefficients};
 use guppy_control::params::{
     ChassisControllerParams, DEFAULT_DERIVATIVE_FILTER_S, DEFAULT_DT_US, DEFAULT_GRAVITY,
     DEFAULT_HOLD_CAPTURE_SPEED, DEFAULT_HOLD_CAPTURE_TIMEOUT_S, DEFAULT_INTEGRAL_LIMIT,
-    DEFAULT_QP_EPSILON, DEFAULT_SUPPLY_VOLTAGE, DEFAULT_THRUST_REGULARIZATION,
-    DEFAULT_WATER_DENSITY, ParamError, dt_us_in_range, flatten_poses, row_major,
+    DEFAULT_QP_EPSILON, DEFAULT_RESTORING_TORQUE_FRACTION, DEFAULT_SUPPLY_VOLTAGE,
+    DEFAULT_THRUST_REGULARIZATION, DEFAULT_WATER_DENSITY, ParamError, dt_us_in_range,
+    flatten_poses, row_major,
 };
 use nalgebra::{DVector, Matrix6, Matrix6xX, Vector3, Vector6};
 
@@ -138,6 +139,10 @@ impl ParamMapExt for ChassisControllerParams {
             self.hold_capture_speed.as_slice(),
         );
         map.insert(names::HOLD_CAPTURE_TIMEOUT_S, self.hold_capture_timeout_s);
+        map.insert(
+            names::RESTORING_TORQUE_FRACTION,
+            self.restoring_torque_fraction,
+        );
         map
     }
 }
@@ -239,6 +244,11 @@ fn read_loop_settings(
         map,
         names::HOLD_CAPTURE_TIMEOUT_S,
         DEFAULT_HOLD_CAPTURE_TIMEOUT_S,
+    )?;
+    params.restoring_torque_fraction = read::double(
+        map,
+        names::RESTORING_TORQUE_FRACTION,
+        DEFAULT_RESTORING_TORQUE_FRACTION,
     )?;
     Ok(())
 }

@@ -387,7 +387,7 @@ impl ChassisController {
             &p.drag_areas,
             &p.drag_effect_matrix,
         );
-        let restoring = -restoring_wrench(
+        let mut restoring = -restoring_wrench(
             &pose.orientation,
             p.robot_mass,
             p.robot_volume,
@@ -395,6 +395,9 @@ impl ChassisController {
             p.gravity,
             &p.center_of_buoyancy,
         );
+        restoring
+            .fixed_rows_mut::<3>(3)
+            .scale_mut(p.restoring_torque_fraction);
         let wrench = velocity + acceleration + drag + restoring + hold.wrench;
         if wrench.iter().any(|v| !v.is_finite()) {
             self.reset_state(&pose);

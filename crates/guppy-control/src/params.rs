@@ -51,6 +51,8 @@ pub const DEFAULT_DERIVATIVE_FILTER_S: f64 = 0.02;
 pub const DEFAULT_HOLD_CAPTURE_SPEED: [f64; 6] = [0.02, 0.02, 0.02, 0.02, 0.02, 0.02];
 /// Default `hold_capture_timeout_s`.
 pub const DEFAULT_HOLD_CAPTURE_TIMEOUT_S: f64 = 3.0;
+/// Default `restoring_torque_fraction`: the whole modelled torque, as the original did.
+pub const DEFAULT_RESTORING_TORQUE_FRACTION: f64 = 1.0;
 
 /// Gains of one PID loop, read from a `[P, I, D]` list. Units depend on the loop: for the
 /// velocity loops the output is a force (N) or torque (N m) per m/s or rad/s of error.
@@ -197,6 +199,12 @@ pub struct ChassisControllerParams {
     /// Longest a released axis waits to come to rest before capturing its target anyway, s,
     /// >= 0. Default 3.
     pub hold_capture_timeout_s: f64,
+    /// Fraction of the modelled buoyancy torque (`center_of_buoyancy` x buoyancy) that the
+    /// restoring feed-forward cancels, in [0, 1]; the force is always cancelled whole. Below 1
+    /// the vehicle keeps part of its own righting moment: cancelling more than the real one
+    /// (a centre of buoyancy lower, or a vehicle lighter, than the file says) would make the
+    /// attitude unstable without the pose loop. Default 1.
+    pub restoring_torque_fraction: f64,
 }
 
 impl ChassisControllerParams {
@@ -241,6 +249,7 @@ impl ChassisControllerParams {
             total_mass_inertia: Vector6::zeros(),
             hold_capture_speed: Vector6::from(DEFAULT_HOLD_CAPTURE_SPEED),
             hold_capture_timeout_s: DEFAULT_HOLD_CAPTURE_TIMEOUT_S,
+            restoring_torque_fraction: DEFAULT_RESTORING_TORQUE_FRACTION,
         }
     }
 

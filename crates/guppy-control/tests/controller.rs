@@ -101,6 +101,38 @@ fn restoring_torque_is_compensated_when_tilted() {
     assert!((out.restoring[3] - 0.08 * buoyancy * roll.sin()).abs() < 1e-9);
 }
 
+/// `restoring_torque_fraction` scales the torque rows only: at 0.5 the same tilt gets half the
+/// torque above and the whole net buoyancy, rotated into the body frame.
+#[test]
+fn restoring_torque_fraction_scales_the_torque_not_the_force() {
+    let mut p = guppy_params();
+    p.pid_gains_pose_angular = PidGains::new(0.0, 0.0, 0.0);
+    p.restoring_torque_fraction = 0.5;
+    let mut c = controller(&p);
+    let roll: f64 = 0.3;
+    let mut tilted = at_rest();
+    tilted.odometry.orientation = *UnitQuaternion::from_euler_angles(roll, 0.0, 0.0).quaternion();
+    let out = c.tick(&tilted, 0.001);
+    let buoyancy = 1000.0 * 0.03963 * GRAVITY;
+    let net = buoyancy - 35.0 * GRAVITY;
+    assert!((out.restoring[3] - 0.5 * 0.08 * buoyancy * roll.sin()).abs() < 1e-9);
+    assert!(
+        (out.restoring[1] + net * roll.sin()).abs() < 1e-9,
+        "{}",
+        out.restoring
+    );
+    assert!(
+        (out.restoring[2] + net * roll.cos()).abs() < 1e-9,
+        "{}",
+        out.restoring
+    );
+    for bad in [1.5, -0.1, f64::NAN] {
+        p.restoring_torque_fraction = bad;
+        let error = p.validate().expect_err("out of [0, 1]").to_string();
+        assert!(error.contains("restoring_torque_fraction"), "{error}");
+    }
+}
+
 #[test]
 fn disabled_gives_zero_everywhere_and_re_enabling_resets_the_state() {
     let mut p = guppy_params();

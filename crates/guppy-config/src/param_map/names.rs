@@ -4,7 +4,7 @@
 pub use guppy_control::params::names::*;
 
 /// Every parameter the chassis controller reads.
-pub const KNOWN: [&str; 32] = [
+pub const KNOWN: [&str; 33] = [
     MOTOR_POSITIONS,
     MOTOR_COEFFICIENTS,
     MOTOR_LOWER_BOUNDS,
@@ -37,6 +37,7 @@ pub const KNOWN: [&str; 32] = [
     TOTAL_MASS_INERTIA,
     HOLD_CAPTURE_SPEED,
     HOLD_CAPTURE_TIMEOUT_S,
+    RESTORING_TORQUE_FRACTION,
 ];
 
 /// Parameters every ROS 2 node may carry; they are not the controller's but are not typos.

@@ -132,6 +132,10 @@ impl ChassisControllerParams {
             (names::SUPPLY_VOLTAGE, self.supply_voltage),
             (names::DERIVATIVE_FILTER_S, self.derivative_filter_s),
             (names::HOLD_CAPTURE_TIMEOUT_S, self.hold_capture_timeout_s),
+            (
+                names::RESTORING_TORQUE_FRACTION,
+                self.restoring_torque_fraction,
+            ),
         ] {
             if !value.is_finite() {
                 return Err(non_finite(name, None, value));
@@ -193,9 +197,21 @@ impl ChassisControllerParams {
                 self.hold_capture_timeout_s,
                 "a timeout must be >= 0 s",
             ),
+            (
+                names::RESTORING_TORQUE_FRACTION,
+                self.restoring_torque_fraction,
+                "a fraction of the buoyancy torque must be in [0, 1]",
+            ),
         ];
         for (name, value, rule) in scalars {
             non_negative(name, None, value, rule)?;
+        }
+        if self.restoring_torque_fraction > 1.0 {
+            return Err(ParamError::Invalid {
+                name: names::RESTORING_TORQUE_FRACTION,
+                value: format!("{:?}", self.restoring_torque_fraction),
+                rule: "a fraction of the buoyancy torque must be in [0, 1]".to_owned(),
+            });
         }
         self.check_thruster_and_faults()
     }
