@@ -46,6 +46,14 @@ impl Score {
                 && self.shortfall < other.shortfall)
     }
 
+    /// Whether this ranks above `other` by more than noise: more passing, or a shortfall
+    /// smaller by more than the fraction `min_gain` of `other`'s (0: any smaller one).
+    pub fn beats_by(&self, other: &Score, min_gain: f64) -> bool {
+        let counts = |s: &Score| (s.nominal_passes, s.passed);
+        counts(self) > counts(other)
+            || (counts(self) == counts(other) && self.shortfall < other.shortfall * (1.0 - min_gain))
+    }
+
     /// Whether nothing can beat it: every case passes and nothing falls short.
     pub fn is_perfect(&self) -> bool {
         self.nominal_passes && self.passed == self.models && self.shortfall == 0.0
@@ -288,6 +296,10 @@ pub struct SearchSettings {
     /// that keeps improving (a gain far off travels by factor^n in n + 1 evaluations); without
     /// it, the first direction that improves is kept and the search goes on to the next knob.
     pub follow: bool,
+    /// A turn is kept only if it lowers the shortfall by more than this fraction of it (or
+    /// passes more cases): 0 keeps any improvement; a little more stops the search spending
+    /// sweeps on changes too small to matter and lets the factor shrink.
+    pub min_gain: f64,
 }
 
 /// The search's state: the best so far and the evaluations spent.
@@ -297,6 +309,7 @@ struct Search<'a, F> {
     best_score: Score,
     evaluation: usize,
     budget: usize,
+    min_gain: f64,
     on_step: F,
 }
 
@@ -318,16 +331,16 @@ impl<F: FnMut(&Step)> Search<'_, F> {
             knob: Some(knob.name),
             factor,
             score,
-            accepted: score.beats(&self.best_score),
+            accepted: score.beats_by(&self.best_score, self.min_gain),
             cases: self.objective.cases(),
         });
         Ok(Some((trial, score)))
     }
 
-    /// Makes `trial` the best if it beats it; whether it did.
+    /// Makes `trial` the best if it beats it by more than `min_gain`; whether it did.
     fn accept(&mut self, trial: Option<(ChassisControllerParams, Score)>) -> bool {
         match trial {
-            Some((params, score)) if score.beats(&self.best_score) => {
+            Some((params, score)) if score.beats_by(&self.best_score, self.min_gain) => {
                 (self.best, self.best_score) = (params, score);
                 true
             }
@@ -411,6 +424,7 @@ pub fn coordinate_search(
         best_score,
         evaluation: 1,
         budget: settings.budget,
+        min_gain: settings.min_gain,
         on_step,
     };
     let mut factor = settings.factor;

@@ -20,6 +20,7 @@ pub fn tune(setup: &Setup, models: u64, evaluations: usize) -> anyhow::Result<()
         factor: 1.25,
         min_factor: 1.05,
         follow: false,
+        min_gain: 0.0,
     };
     let objective = Objective::Robust {
         run: robust_run(setup),

@@ -25,6 +25,8 @@ pub const DEFAULT_BUDGET: usize = 200;
 const START_FACTOR: f64 = 4.0;
 /// The search stops when the factor has shrunk below this.
 const MIN_FACTOR: f64 = 1.05;
+/// The smallest relative improvement of the shortfall a turn must make to be kept.
+const MIN_GAIN: f64 = 0.01;
 /// The most seeds accepted (each costs a run of every scenario per evaluation).
 const MAX_SEEDS: u64 = 100;
 
@@ -157,6 +159,7 @@ fn search(
         factor: START_FACTOR,
         min_factor: MIN_FACTOR,
         follow: true,
+        min_gain: MIN_GAIN,
     };
     let objective = Objective::Seeds(*run);
     let (best, _) = coordinate_search(&objective, start, KNOBS, settings, |step| {

@@ -79,7 +79,7 @@ fn tune_from_the_team_gains_makes_every_scenario_pass() {
     assert_eq!(before.status.code(), Some(1), "the team's gains fail");
 
     let args = ["tune", "--vehicle", "guppy", "--params", &input, "--out", &tuned];
-    let out = guppy(&[&args[..], &["--seeds", "1", "--budget", "80"]].concat(), "");
+    let out = guppy(&[&args[..], &["--seeds", "1", "--budget", "150"]].concat(), "");
     let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
     assert_eq!(out.status.code(), Some(0), "{stdout}\n{stderr}");
     assert!(stderr.contains("  1 start"), "{stderr}");
