@@ -18,7 +18,7 @@ use crate::{ConfigError, ParamMapExt, parse_params_str};
 pub enum RewriteError {
     /// The file itself does not read.
     #[error("{0}")]
-    Read(ConfigError),
+    Read(Box<ConfigError>),
     /// No line of the node's sections sets the parameter.
     #[error(
         "{source_name}: no line `{name}: ...` in the section of node {node}; the file is \
@@ -54,7 +54,7 @@ pub enum RewriteError {
         /// File or source name.
         source_name: String,
         /// Why.
-        error: ConfigError,
+        error: Box<ConfigError>,
     },
     /// The rewritten text reads back to other parameters than asked for.
     #[error(
@@ -87,7 +87,8 @@ pub fn rewrite_params(
     source_name: &str,
     wanted: &ChassisControllerParams,
 ) -> Result<Rewritten, RewriteError> {
-    let loaded = parse_params_str(text, node_name, source_name).map_err(RewriteError::Read)?;
+    let loaded = parse_params_str(text, node_name, source_name)
+        .map_err(|e| RewriteError::Read(Box::new(e)))?;
     let (before, after) = (loaded.params.to_param_map(), wanted.to_param_map());
     let mut lines: Vec<String> = text.split('\n').map(str::to_owned).collect();
     let mut changed = Vec::new();
@@ -95,14 +96,13 @@ pub fn rewrite_params(
         if before.get(name) == Some(value) {
             continue;
         }
-        let index = find_line(&lines, &loaded.node_keys, name).ok_or_else(|| {
-            RewriteError::NotInFile {
+        let index =
+            find_line(&lines, &loaded.node_keys, name).ok_or_else(|| RewriteError::NotInFile {
                 source_name: source_name.to_owned(),
                 name: name.to_owned(),
                 node: node_name.to_owned(),
                 value: before.get(name).map_or(String::new(), |v| v.to_string()),
-            }
-        })?;
+            })?;
         lines[index] = replace_value(&lines[index], name, &value.to_string()).ok_or_else(|| {
             RewriteError::NotOneLine {
                 source_name: source_name.to_owned(),
@@ -127,12 +127,11 @@ fn check_reads_back(
     source_name: &str,
     wanted: &ChassisControllerParams,
 ) -> Result<(), RewriteError> {
-    let back = parse_params_str(text, node_name, source_name).map_err(|error| {
-        RewriteError::Reread {
+    let back =
+        parse_params_str(text, node_name, source_name).map_err(|error| RewriteError::Reread {
             source_name: source_name.to_owned(),
-            error,
-        }
-    })?;
+            error: Box::new(error),
+        })?;
     if back.params == *wanted {
         return Ok(());
     }
@@ -199,7 +198,9 @@ fn replace_value(line: &str, name: &str, new: &str) -> Option<String> {
     let value_len = if value_text.starts_with('[') {
         value_text.find(']')? + 1
     } else {
-        value_text.find([' ', '\t', '#']).unwrap_or(value_text.len())
+        value_text
+            .find([' ', '\t', '#'])
+            .unwrap_or(value_text.len())
     };
     let scalar = &value_text[..value_len];
     if scalar.is_empty() || scalar.starts_with(['&', '*', '!', '|', '>', '{', '"', '\'']) {
@@ -238,7 +239,11 @@ mod tests {
             longer.as_deref(),
             Some("    pid_gains_vel_linear: [1234.5, 4567.8, 40.25]  # N per m/s")
         );
-        let scalar = replace_value("  hold_capture_timeout_s: 3.0", "hold_capture_timeout_s", "2.5");
+        let scalar = replace_value(
+            "  hold_capture_timeout_s: 3.0",
+            "hold_capture_timeout_s",
+            "2.5",
+        );
         assert_eq!(scalar.as_deref(), Some("  hold_capture_timeout_s: 2.5"));
     }
 
@@ -247,8 +252,14 @@ mod tests {
         let name = "motor_positions";
         assert_eq!(replace_value("    motor_positions: [", name, "[1.0]"), None);
         assert_eq!(replace_value("    motor_positions:", name, "[1.0]"), None);
-        assert_eq!(replace_value("    motor_positions: *shared", name, "[1.0]"), None);
-        assert_eq!(replace_value("    motor_positions_x: [1.0]", name, "[1.0]"), None);
+        assert_eq!(
+            replace_value("    motor_positions: *shared", name, "[1.0]"),
+            None
+        );
+        assert_eq!(
+            replace_value("    motor_positions_x: [1.0]", name, "[1.0]"),
+            None
+        );
         assert_eq!(replace_value("motor_positions: [1.0]", name, "[1.0]"), None);
     }
 
@@ -264,14 +275,19 @@ mod tests {
         wanted.pid_gains_vel_linear.p = 75.0;
         wanted.pose_integral_limit[5] = 12.5;
         let out = rewrite_params(&text, "control_chassis", "guppy.yaml", &wanted).expect("ok");
-        let (old, new): (Vec<&str>, Vec<&str>) = (text.lines().collect(), out.text.lines().collect());
+        let (old, new): (Vec<&str>, Vec<&str>) =
+            (text.lines().collect(), out.text.lines().collect());
         assert_eq!(old.len(), new.len());
         let differing: Vec<usize> = (0..old.len()).filter(|&k| old[k] != new[k]).collect();
         let lines: Vec<usize> = out.lines.iter().map(|(_, l)| l - 1).collect();
         assert_eq!(differing, lines);
         let names: Vec<&str> = out.lines.iter().map(|(n, _)| n.as_str()).collect();
         assert_eq!(names, ["pid_gains_vel_linear", "pose_integral_limit"]);
-        assert!(new[lines[0]].contains("[75.0, 450.0, 40.0]"), "{}", new[lines[0]]);
+        assert!(
+            new[lines[0]].contains("[75.0, 450.0, 40.0]"),
+            "{}",
+            new[lines[0]]
+        );
         assert!(new[lines[0]].ends_with("# N per m/s of body velocity error"));
     }
 
@@ -285,7 +301,8 @@ mod tests {
             .collect();
         wanted.pose_integral_limit = guppy_control::params::DEFAULT_INTEGRAL_LIMIT.into();
         wanted.pose_integral_limit[0] = 99.0;
-        let error = rewrite_params(&without, "control_chassis", "g.yaml", &wanted).unwrap_err();
+        let error =
+            rewrite_params(&without, "control_chassis", "g.yaml", &wanted).expect_err("refused");
         assert!(
             matches!(&error, RewriteError::NotInFile { name, .. } if name == "pose_integral_limit"),
             "{error}"
@@ -295,10 +312,15 @@ mod tests {
     #[test]
     fn the_most_specific_section_is_rewritten() {
         let (text, mut wanted) = shipped();
-        let text = format!("/**:\n  ros__parameters:\n    pid_gains_vel_linear: [1.0, 2.0, 3.0]\n{text}");
+        let text =
+            format!("/**:\n  ros__parameters:\n    pid_gains_vel_linear: [1.0, 2.0, 3.0]\n{text}");
         wanted.pid_gains_vel_linear.p = 75.0;
         let out = rewrite_params(&text, "control_chassis", "g.yaml", &wanted).expect("ok");
-        assert!(out.text.starts_with("/**:\n  ros__parameters:\n    pid_gains_vel_linear: [1.0, 2.0, 3.0]\n"));
+        assert!(
+            out.text.starts_with(
+                "/**:\n  ros__parameters:\n    pid_gains_vel_linear: [1.0, 2.0, 3.0]\n"
+            )
+        );
         assert_eq!(out.lines.len(), 1);
         assert!(out.lines[0].1 > 3);
     }

@@ -290,7 +290,7 @@ pub fn parallel_map<T: Send>(
     };
     std::thread::scope(|scope| {
         for _ in 0..threads.max(1) {
-            scope.spawn(&work);
+            scope.spawn(work);
         }
     });
     if let Some(error) = failed.into_inner().unwrap_or_else(|e| e.into_inner()) {

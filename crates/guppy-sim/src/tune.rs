@@ -51,7 +51,8 @@ impl Score {
     pub fn beats_by(&self, other: &Score, min_gain: f64) -> bool {
         let counts = |s: &Score| (s.nominal_passes, s.passed);
         counts(self) > counts(other)
-            || (counts(self) == counts(other) && self.shortfall < other.shortfall * (1.0 - min_gain))
+            || (counts(self) == counts(other)
+                && self.shortfall < other.shortfall * (1.0 - min_gain))
     }
 
     /// Whether nothing can beat it: every case passes and nothing falls short.
@@ -121,11 +122,7 @@ pub fn seeds_score(runs: &[Vec<ScenarioResult>], margin: f64) -> Score {
     for run in runs {
         let metrics = metrics(run);
         score.nominal_passes &= metrics.iter().all(Metric::passes);
-        score.passed += usize::from(
-            metrics
-                .iter()
-                .all(|m| seeds::passes_with_margin(m, margin)),
-        );
+        score.passed += usize::from(metrics.iter().all(|m| seeds::passes_with_margin(m, margin)));
         score.shortfall += metrics
             .iter()
             .map(|m| seeds::margin_shortfall(m, margin))
@@ -259,7 +256,10 @@ pub fn round_significant(x: f64, digits: usize) -> f64 {
 /// `best` with every parameter entry that differs from `start`'s rounded to 4 significant
 /// digits, so that a params file reads `312.5` rather than `312.50000000000006`; `best` itself
 /// if the rounded set is not valid.
-pub fn rounded(start: &ChassisControllerParams, best: &ChassisControllerParams) -> ChassisControllerParams {
+pub fn rounded(
+    start: &ChassisControllerParams,
+    best: &ChassisControllerParams,
+) -> ChassisControllerParams {
     use guppy_config::{ParamMapExt, ParamValue};
     let before = start.to_param_map();
     let mut map = best.to_param_map();

@@ -127,8 +127,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         run.threads
     );
     let tuned = search(&run, &start, args.budget)?;
-    let before = run.run(&start).context("the scenarios with the start gains")?;
-    let after = run.run(&tuned).context("the scenarios with the tuned gains")?;
+    let before = run
+        .run(&start)
+        .context("the scenarios with the start gains")?;
+    let after = run
+        .run(&tuned)
+        .context("the scenarios with the tuned gains")?;
     let mut out = std::io::stdout().lock();
     seeds::write_comparison(&mut out, &before, &after, args.margin)?;
     write_tuned(&args, &text, &tuned, &mut out)?;

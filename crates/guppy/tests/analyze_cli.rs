@@ -258,7 +258,15 @@ fn analyze_lists_the_state_changes_of_a_simulated_run() {
     let dir = temp_dir("states");
     let recording = path(&dir, "states.mcap");
     let report = path(&dir, "sim");
-    let sim = ["sim", "--scenario", "states", "--record", &recording, "--report", &report];
+    let sim = [
+        "sim",
+        "--scenario",
+        "states",
+        "--record",
+        &recording,
+        "--report",
+        &report,
+    ];
     let out = guppy(&sim, "");
     assert!(out.status.success(), "{}", text(&out.stderr));
     let out = guppy(&["analyze", &recording, "--json"], "");
@@ -268,10 +276,19 @@ fn analyze_lists_the_state_changes_of_a_simulated_run() {
         .as_array()
         .expect("states")
         .iter()
-        .map(|s| (s["state"].as_str().expect("name").to_owned(), s["t_s"].as_f64().expect("t")))
+        .map(|s| {
+            (
+                s["state"].as_str().expect("name").to_owned(),
+                s["t_s"].as_f64().expect("t"),
+            )
+        })
         .collect();
     let names: Vec<&str> = states.iter().map(|(n, _)| n.as_str()).collect();
-    assert_eq!(names, ["DISABLED", "HOLDING", "TELEOP", "DISABLED"], "{states:?}");
+    assert_eq!(
+        names,
+        ["DISABLED", "HOLDING", "TELEOP", "DISABLED"],
+        "{states:?}"
+    );
     for ((_, t), expected) in states.iter().zip([0.0, 5.0, 15.0, 30.0]) {
         assert!((t - expected).abs() <= 0.1, "{states:?}");
     }

@@ -47,7 +47,9 @@ fn team_params() -> String {
         let new = match TEAM_GAINS.iter().find(|(name, _)| *name == key) {
             Some((_, gains)) => {
                 replaced += 1;
-                let comment = rest.find('#').map_or(String::new(), |k| format!("  {}", &rest[k..]));
+                let comment = rest
+                    .find('#')
+                    .map_or(String::new(), |k| format!("  {}", &rest[k..]));
                 format!("{indent}{key}: {gains}{comment}")
             }
             None => line.to_owned(),
@@ -78,13 +80,27 @@ fn tune_from_the_team_gains_makes_every_scenario_pass() {
     let before = guppy(&["sim", "--params", &input, "--report", &report], "");
     assert_eq!(before.status.code(), Some(1), "the team's gains fail");
 
-    let args = ["tune", "--vehicle", "guppy", "--params", &input, "--out", &tuned];
-    let out = guppy(&[&args[..], &["--seeds", "1", "--budget", "150"]].concat(), "");
+    let args = [
+        "tune",
+        "--vehicle",
+        "guppy",
+        "--params",
+        &input,
+        "--out",
+        &tuned,
+    ];
+    let out = guppy(
+        &[&args[..], &["--seeds", "1", "--budget", "150"]].concat(),
+        "",
+    );
     let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
     assert_eq!(out.status.code(), Some(0), "{stdout}\n{stderr}");
     assert!(stderr.contains("  1 start"), "{stderr}");
     for metric in ["surge_overshoot_pct", "resumed_rms_position_error_m"] {
-        assert!(stdout.contains(metric), "the table names {metric}: {stdout}");
+        assert!(
+            stdout.contains(metric),
+            "the table names {metric}: {stdout}"
+        );
     }
 
     // The written file, run by the simulator itself.
@@ -92,7 +108,10 @@ fn tune_from_the_team_gains_makes_every_scenario_pass() {
     assert_eq!(after.status.code(), Some(0), "{}", text(&after.stdout));
 
     // Only the tuned lines differ, each keeping its comment, and the gains came down.
-    let (old, new) = (team_params(), std::fs::read_to_string(&tuned).expect("tuned"));
+    let (old, new) = (
+        team_params(),
+        std::fs::read_to_string(&tuned).expect("tuned"),
+    );
     let (old, new): (Vec<&str>, Vec<&str>) = (old.lines().collect(), new.lines().collect());
     assert_eq!(old.len(), new.len());
     let mut changed = BTreeSet::new();
@@ -103,10 +122,17 @@ fn tune_from_the_team_gains_makes_every_scenario_pass() {
     }
     assert!(changed.contains("pid_gains_vel_linear"), "{changed:?}");
     for name in &changed {
-        assert!(stdout.contains(&format!("{name} (line ")), "{name}: {stdout}");
+        assert!(
+            stdout.contains(&format!("{name} (line ")),
+            "{name}: {stdout}"
+        );
     }
     let loaded = guppy_config::load_params_file(&tuned, "control_chassis").expect("reads");
-    assert!(loaded.params.pid_gains_vel_linear.p < 5000.0, "{:?}", loaded.params);
+    assert!(
+        loaded.params.pid_gains_vel_linear.p < 5000.0,
+        "{:?}",
+        loaded.params
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -117,10 +143,22 @@ fn bad_tune_arguments_are_input_errors() {
     let out_file = path(&dir, "out.yaml");
     let missing = path(&dir, "missing.yaml");
     let cases: [(&[&str], &str); 4] = [
-        (&["--params", &params, "--out", &params], "is the params file itself"),
-        (&["--params", &params, "--out", &out_file, "--seeds", "0"], "--seeds 0"),
-        (&["--params", &params, "--out", &out_file, "--margin", "1.5"], "--margin 1.5"),
-        (&["--model", &missing, "--params", &params, "--out", &out_file], "missing.yaml"),
+        (
+            &["--params", &params, "--out", &params],
+            "is the params file itself",
+        ),
+        (
+            &["--params", &params, "--out", &out_file, "--seeds", "0"],
+            "--seeds 0",
+        ),
+        (
+            &["--params", &params, "--out", &out_file, "--margin", "1.5"],
+            "--margin 1.5",
+        ),
+        (
+            &["--model", &missing, "--params", &params, "--out", &out_file],
+            "missing.yaml",
+        ),
     ];
     for (args, expected) in cases {
         let out = guppy(&[&["tune"][..], args].concat(), "");

@@ -73,7 +73,6 @@ const fn term(name: &'static str, parameter: &'static [(&'static str, Range<usiz
     }
 }
 
-
 /// The knobs the search turns, in the order of a sweep: the velocity loops' and the pose loops'
 /// gains each scaled together (gains far off, the team's velocity P of 20000 against a few
 /// hundred, come down in a few evaluations without first upsetting the balance of P, I and D
@@ -103,7 +102,10 @@ pub const KNOBS: &[Knob] = &[
     factor("hold capture speed", &[(HOLD_CAPTURE_SPEED, ALL)]),
     term("pose linear D", &[(POSE_LIN, D)]),
     term("pose angular D", &[(POSE_ANG, D)]),
-    factor("velocity integral limits", &[(VELOCITY_INTEGRAL_LIMIT, ALL)]),
+    factor(
+        "velocity integral limits",
+        &[(VELOCITY_INTEGRAL_LIMIT, ALL)],
+    ),
     factor("pose integral limits", &[(POSE_INTEGRAL_LIMIT, ALL)]),
 ];
 
@@ -180,7 +182,10 @@ mod tests {
     fn a_zero_term_starts_from_p_and_stays_zero_turned_down() {
         let mut start = guppy();
         start.pid_gains_pose_linear.d = 0.0;
-        let knob = KNOBS.iter().find(|k| k.name == "pose linear D").unwrap();
+        let knob = KNOBS
+            .iter()
+            .find(|k| k.name == "pose linear D")
+            .expect("knob");
         assert!(knob.apply(&start, 0.5).is_none(), "zero turned down");
         let turned = knob.apply(&start, 4.0).expect("a change");
         assert_eq!(

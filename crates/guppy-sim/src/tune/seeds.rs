@@ -97,8 +97,13 @@ impl SeedsRun<'_> {
                 seed,
                 ..self.model.clone()
             };
-            let mut result =
-                scenario::run(kind, &format!("seed {seed}"), params, &config, self.settings)?;
+            let mut result = scenario::run(
+                kind,
+                &format!("seed {seed}"),
+                params,
+                &config,
+                self.settings,
+            )?;
             result.traces.clear();
             Ok(result)
         })?;
@@ -183,16 +188,28 @@ mod tests {
 
     #[test]
     fn the_margin_tightens_one_sided_limits_only() {
-        assert_eq!(with_margin(Threshold::AtMost(10.0), 0.8), Threshold::AtMost(8.0));
+        assert_eq!(
+            with_margin(Threshold::AtMost(10.0), 0.8),
+            Threshold::AtMost(8.0)
+        );
         assert_eq!(
             with_margin(Threshold::AtLeast(0.5), 0.8),
             Threshold::AtLeast(0.625)
         );
         let range = Threshold::Between(0.25, 0.251);
         assert_eq!(with_margin(range, 0.8), range);
-        assert_eq!(with_margin(Threshold::AtMost(0.0), 0.8), Threshold::AtMost(0.0));
-        assert!(passes_with_margin(&metric(8.0, Threshold::AtMost(10.0)), 0.85));
-        assert!(!passes_with_margin(&metric(9.0, Threshold::AtMost(10.0)), 0.85));
+        assert_eq!(
+            with_margin(Threshold::AtMost(0.0), 0.8),
+            Threshold::AtMost(0.0)
+        );
+        assert!(passes_with_margin(
+            &metric(8.0, Threshold::AtMost(10.0)),
+            0.85
+        ));
+        assert!(!passes_with_margin(
+            &metric(9.0, Threshold::AtMost(10.0)),
+            0.85
+        ));
     }
 
     #[test]
