@@ -9,6 +9,9 @@
 //!   runs with command shaping off ([`UNSHAPED`]): a shaped reference ramps through a sign
 //!   flip by design (0.4 m/s^2 takes 1.5 s from +0.3 to -0.3 m/s), which is the control
 //!   law's choice, not the delay from a message to the tick that uses it.
+//!   Each flip's publication time is kept on `CLOCK_REALTIME` ([`Flip`],
+//!   [`LatencyResult::flip_log`]), so a node driving CAN can be timed to its frames by
+//!   candump's timestamps (the kernel test does, on vcan0).
 //! - [`write_loop_header`], [`write_loop_row`], [`write_loop_footer`]: the loop benchmark's
 //!   table.
 
@@ -159,9 +162,22 @@ fn feed(ros_ends: &mut RosEnds, seconds: f64) {
     }
 }
 
+/// One flip of the probe's input, for pairing with what an outside observer saw (e.g.
+/// candump's receive timestamps of the node's CAN frames, on the same clock).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Flip {
+    /// `CLOCK_REALTIME` just before the flipped input was published (ns since the Unix epoch).
+    pub published_unix_ns: u64,
+    /// Sign (+1 or -1) the watched output takes after the flip: for odometry, that of motor
+    /// 0's force, so also of its throttle.
+    pub expected_sign: f64,
+}
+
 /// Result of one path of the latency probe.
 #[derive(Clone, Debug, Default)]
 pub struct LatencyResult {
+    /// Every flip published, in order (answered or timed out).
+    pub flips: Vec<Flip>,
     /// Latencies measured (input published -> first output of the new sign received), ns.
     pub latencies_ns: Vec<u64>,
     /// Samples that got no answer within the timeout.
@@ -184,6 +200,30 @@ impl LatencyResult {
         let mut samples = self.first_message_ns.clone();
         Percentiles::of(&mut samples)
     }
+
+    /// The flips as text, one a line: publication time as `CLOCK_REALTIME` seconds with 9
+    /// decimals (candump's `-L` timestamps use the same clock and unit), then the expected sign
+    /// (`+1` or `-1`).
+    pub fn flip_log(&self) -> String {
+        self.flips
+            .iter()
+            .map(|f| {
+                format!(
+                    "{}.{:09} {:+}\n",
+                    f.published_unix_ns / 1_000_000_000,
+                    f.published_unix_ns % 1_000_000_000,
+                    f.expected_sign
+                )
+            })
+            .collect()
+    }
+}
+
+/// `CLOCK_REALTIME` now (ns since the Unix epoch; 0 if the clock is before it).
+fn realtime_ns() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as u64)
 }
 
 /// Both paths the probe measures.
@@ -334,7 +374,7 @@ impl Probe {
 
     /// Discovery and calibration: the sign of motor 0's force for a positive surge speed.
     fn calibrate(&self) -> Result<f64, NodeError> {
-        let deadline = Instant::now() + Duration::from_secs(20);
+        let mut deadline = Instant::now() + Duration::from_secs(20);
         let mut positive_sign = None;
         while Instant::now() < deadline {
             self.publish_holding();
@@ -344,11 +384,12 @@ impl Probe {
             if let Some(last) = self.drain(Path::OdometryToForce)
                 && last.abs() > 1.0
             {
-                positive_sign = Some(last.signum());
-                // Keep going a little so the node is settled.
-                if Instant::now() + Duration::from_secs(18) < deadline {
-                    break;
+                // Keep going half a second after the first answer so the node is settled
+                // (discovery of all its endpoints may take longer than the first one's).
+                if positive_sign.is_none() {
+                    deadline = deadline.min(Instant::now() + Duration::from_millis(500));
                 }
+                positive_sign = Some(last.signum());
             }
         }
         positive_sign.ok_or_else(|| {
@@ -410,8 +451,13 @@ impl Probe {
         result: &mut LatencyResult,
     ) -> Result<(), NodeError> {
         let _ = self.drain(path);
+        let published_unix_ns = realtime_ns();
         let sent = Instant::now();
         self.publish_input(path, surge)?;
+        result.flips.push(Flip {
+            published_unix_ns,
+            expected_sign: expected,
+        });
         let timeout = sent + Duration::from_secs(1);
         let mut got = None;
         let mut first = None;
@@ -474,7 +520,8 @@ impl Probe {
 pub struct LatencyBench {
     /// The `guppy` executable that runs the node.
     pub exe: PathBuf,
-    /// Arguments after `guppy node --no-can` (params files, overrides, node name, ...).
+    /// Arguments after `guppy node --no-can` or `--can IFACE` (params files, overrides, node
+    /// name, ...).
     pub node_args: Vec<String>,
     /// The node's odometry topic.
     pub odom_topic: String,
@@ -482,6 +529,8 @@ pub struct LatencyBench {
     pub node_name: String,
     /// Flips per path.
     pub samples: usize,
+    /// SocketCAN interface the node drives (`--can IFACE`); `None` runs it with `--no-can`.
+    pub can: Option<String>,
 }
 
 /// Stops the child node with SIGTERM when dropped (and waits for it).
@@ -508,19 +557,21 @@ pub const UNSHAPED: [&str; 6] = [
     "total_mass_inertia=[0, 0, 0, 0, 0, 0]",
 ];
 
-/// Starts the node of `bench` (with `--no-can`, shaping off: [`UNSHAPED`]) as a child process, probes both latency paths
-/// (flips 50 ms apart plus jitter) and stops it. Progress goes to `on_progress`.
+/// Starts the node of `bench` (with `--no-can` or `--can IFACE`, shaping off: [`UNSHAPED`]) as
+/// a child process, probes both latency paths (flips 50 ms apart plus jitter) and stops it.
+/// Progress goes to `on_progress`.
 pub fn bench_latency(
     env: &RosEnv,
     bench: &LatencyBench,
     on_progress: impl Fn(&str),
 ) -> Result<LatencyResults, NodeError> {
     let mut command = Command::new(&bench.exe);
-    command
-        .arg("node")
-        .arg("--no-can")
-        .args(&bench.node_args)
-        .args(UNSHAPED);
+    command.arg("node");
+    match &bench.can {
+        Some(iface) => command.args(["--can", iface]),
+        None => command.arg("--no-can"),
+    };
+    command.args(&bench.node_args).args(UNSHAPED);
     on_progress(&format!("starting the node: {command:?}"));
     let _child = ChildNode(
         command
@@ -569,5 +620,31 @@ impl LatencyResults {
         }
         text += "# first_p50: first output of any sign; stale: outputs still of the old sign\n";
         text
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn flip_log_prints_realtime_seconds_and_the_sign() {
+        let result = LatencyResult {
+            flips: vec![
+                Flip {
+                    published_unix_ns: 1_765_000_000_000_000_123,
+                    expected_sign: -1.0,
+                },
+                Flip {
+                    published_unix_ns: 1_765_000_000_050_000_000,
+                    expected_sign: 1.0,
+                },
+            ],
+            ..LatencyResult::default()
+        };
+        assert_eq!(
+            result.flip_log(),
+            "1765000000.000000123 -1\n1765000000.050000000 +1\n"
+        );
     }
 }

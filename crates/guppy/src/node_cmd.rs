@@ -58,15 +58,23 @@ pub struct NodeArgs {
     /// Loop rates for --bench-loop, comma separated.
     #[arg(long, value_name = "HZ", value_delimiter = ',', default_values_t = [1000u32, 2000])]
     rate_hz: Vec<u32>,
-    /// Benchmark: start this node (with --no-can) as a child process and measure N odometry ->
-    /// motor force and N cmd_vel -> wrench_desired round trips over DDS; prints median, p90,
-    /// p99 and max.
+    /// Benchmark: start this node (with --no-can unless --bench-can) as a child process and
+    /// measure N odometry -> motor force and N cmd_vel -> wrench_desired round trips over DDS;
+    /// prints median, p90, p99 and max.
     #[arg(long, value_name = "N")]
     bench_latency: Option<usize>,
     /// sim_publish_hz (keep-alive rate) of the node started by --bench-latency [default: the
     /// params' value].
     #[arg(long, value_name = "HZ")]
     bench_publish_hz: Option<f64>,
+    /// The node started by --bench-latency drives this SocketCAN interface (with the params'
+    /// CAN settings) instead of running with --no-can.
+    #[arg(long, value_name = "IFACE", requires = "bench_latency")]
+    bench_can: Option<String>,
+    /// Write each odometry flip of --bench-latency to FILE, one a line: its publication time
+    /// (CLOCK_REALTIME, s, as candump -L prints) and the sign motor 0's force then takes.
+    #[arg(long, value_name = "FILE", requires = "bench_latency")]
+    bench_flip_log: Option<PathBuf>,
 }
 
 pub(crate) fn seconds(value: Option<f64>, flag: &str) -> anyhow::Result<Option<Duration>> {
@@ -177,9 +185,14 @@ fn bench_latency(args: &NodeArgs, samples: usize) -> anyhow::Result<()> {
         odom_topic: config.node.odom_topic.clone(),
         node_name: format!("/{}", args.node_name),
         samples,
+        can: args.bench_can.clone(),
     };
     let results =
         guppy_node::bench::bench_latency(&env, &bench, |what| eprintln!("latency probe: {what}"))?;
+    if let Some(path) = &args.bench_flip_log {
+        std::fs::write(path, results.odometry.flip_log())
+            .map_err(|e| anyhow::anyhow!("--bench-flip-log {}: {e}", path.display()))?;
+    }
     print!("{}", results.report(publish_hz, config.controller.dt_us));
     Ok(())
 }
