@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Real-kernel SocketCAN test of `guppy t200` (stdlib only).
+"""Real-kernel SocketCAN test of `guppy t200` and `guppy node` (stdlib only).
 
 The machines that run the tests have no CAN in their kernel, so this boots Debian's generic
 kernel (package linux-image-amd64, downloaded and unpacked once into a cache) under QEMU, loads
@@ -7,9 +7,12 @@ can, can-raw and vcan, creates vcan0 and runs tests/kernel/guest_scenario.sh ins
 guest sees the host's root file system read-only over virtio-9p (so the project's own guppy
 binary, candump and cansend run unchanged) and writes its results to a second, writable 9p
 share. The VM has no network device. This script then checks candump's record against what was
-commanded.
+commanded. Then the node runs in the VM on vcan0 with its own latency probe as the odometry
+source over DDS on the guest's loopback, and the time from each odometry flip to the first CAN
+frame reflecting it is reported (not asserted).
 
 Usage: can_kernel_test.py --guppy PATH [--cache DIR] [--work DIR] [--keep] [--tx-hz HZ]
+                          [--odom-samples N]
        can_kernel_test.py --prepare [--cache DIR]   (download the kernel only)
 
 Prints SKIPPED (exit 0) only when QEMU is not installed or cannot start at all. Needs, on the
@@ -21,7 +24,9 @@ $GUPPY_KERNEL_CACHE). The run itself uses no network: the VM has no network devi
 from __future__ import annotations
 
 import argparse
+import bisect
 import lzma
+import math
 import os
 import re
 import shutil
@@ -33,6 +38,8 @@ import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
+# The params the node runs with in the VM (its CAN settings are the shipped defaults).
+NODE_PARAMS = HERE.parent.parent / "config" / "guppy.yaml"
 # Modules to load, in any order (dependencies are resolved from each module's .modinfo).
 WANTED_MODULES = ["can", "can-raw", "vcan", "virtio_pci", "9pnet_virtio", "9p"]
 BITS_PER_FRAME = 95  # classic frame, standard id, DLC 4, worst-case bit stuffing
@@ -590,6 +597,122 @@ def analyse(results: Path, tx_hz: float, checks: Checks) -> dict:
     return measured
 
 
+# ---------------------------------------------------------------------------------------------
+# The node: odometry over DDS (the guest's loopback) -> CAN frame on vcan0
+
+
+def node_tx_hz() -> float:
+    """can_tx_hz of the params the node runs with: the grid of its CAN rounds."""
+    m = re.search(r"^\s*can_tx_hz:\s*([0-9.eE+-]+)", NODE_PARAMS.read_text(), re.MULTILINE)
+    return float(m.group(1)) if m else float("nan")
+
+
+def parse_flips(path: Path) -> list[tuple[float, float]]:
+    """The probe's odometry flips: (CLOCK_REALTIME s just before publishing, sign of motor 0's
+    force after it)."""
+    flips = []
+    for line in path.read_text().splitlines():
+        parts = line.split()
+        if len(parts) == 2:
+            flips.append((float(parts[0]), float(parts[1])))
+    return flips
+
+
+def pair_flips(flips, motor0) -> tuple[list[float], int]:
+    """For each flip, the seconds from its publication to candump's timestamp of the first frame
+    of motor 0 whose throttle has the flip's new sign, looked for until the next flip (at most
+    1 s); and the frames in between that still had the old sign (or zero)."""
+    times = [t for t, _ in motor0]
+    latencies = []
+    stale = 0
+    for k, (t, sign) in enumerate(flips):
+        end = min(flips[k + 1][0] if k + 1 < len(flips) else float("inf"), t + 1.0)
+        j = bisect.bisect_left(times, t)
+        while j < len(motor0) and motor0[j][0] < end:
+            if motor0[j][1] * sign > 0:
+                latencies.append(motor0[j][0] - t)
+                break
+            stale += 1
+            j += 1
+    return latencies, stale
+
+
+def percentile(values: list[float], q: float) -> float:
+    """Nearest rank of sorted `values`."""
+    if not values:
+        return float("nan")
+    ordered = sorted(values)
+    return ordered[max(0, min(len(ordered) - 1, math.ceil(q * len(ordered)) - 1))]
+
+
+def analyse_node(results: Path, samples: int, checks: Checks) -> dict:
+    """The node run: it exits 0, its frames arrive on every motor id, and every odometry flip has
+    a frame of motor 0 with the new sign after it (counts only; the times are reported)."""
+    rc_path = results / "node.rc"
+    rc = rc_path.read_text().strip() if rc_path.exists() else "missing"
+    err = (results / "node.err").read_text(errors="replace") if (results / "node.err").exists() else ""
+    last_err = err.strip().splitlines()[-1] if err.strip() else ""
+    checks.check(rc == "0", "guppy node --bench-latency (CAN on vcan0, DDS on the guest's loopback) exits 0",
+                 f"exit status {rc}" + ("" if rc == "0" else f": {last_err}"))  # fmt: skip
+    dump = results / "candump-node.log"
+    flips_path = results / "flips.log"
+    if not dump.exists() or not flips_path.exists():
+        checks.check(False, "the node run wrote candump-node.log and flips.log")
+        return {}
+    frames, other = parse_candump(dump)
+    throttle = [f for f in frames if f[1] in MOTOR_IDS]
+    ids = {i for _, i, _ in throttle}
+    checks.check(
+        ids == set(MOTOR_IDS) and not other,
+        "the node's CAN frames arrive on every motor id, candump reported nothing else",
+        f"{len(throttle)} throttle frames on {len(ids)} ids" + (f"; {other[0]}" if other else ""),
+    )
+    flips = parse_flips(flips_path)
+    motor0 = [(t, struct.unpack("<f", bytes.fromhex(d))[0]) for t, i, d in throttle if i == MOTOR_IDS[0]]
+    latencies, stale = pair_flips(flips, motor0)
+    checks.check(
+        len(flips) == samples and len(latencies) == len(flips),
+        "every odometry flip is followed by a frame of id 0x411 with the new sign",
+        f"{len(latencies)} of {len(flips)} flips paired ({samples} asked for)",
+    )
+    # The rounds while the probe flipped: the grid's rate, and no two closer than half a period.
+    period = 1.0 / node_tx_hz()
+    during = [t for t, _ in motor0 if flips and flips[0][0] <= t < flips[-1][0] + 0.1]
+    gaps = [q - p for p, q in zip(during, during[1:])]
+    out = (results / "node.out").read_text(errors="replace") if (results / "node.out").exists() else ""
+    probe_line = next((ln for ln in out.splitlines() if ln.startswith("odometry -> m_0")), "")
+    return {
+        "latencies_ms": [1000 * x for x in latencies],
+        "flips": len(flips),
+        "stale": stale,
+        "tx_hz": 1.0 / period,
+        "rounds_hz": (len(during) - 1) / (during[-1] - during[0]) if len(during) > 1 else float("nan"),
+        "gap_min_ms": 1000 * min(gaps) if gaps else float("nan"),
+        "gap_median_ms": 1000 * percentile(gaps, 0.5),
+        "gaps_under_half": sum(1 for g in gaps if g < period / 2),
+        "gaps": len(gaps),
+        "probe_line": " ".join(probe_line.split()),
+    }
+
+
+def log_node(m: dict) -> None:
+    lat = m["latencies_ms"]
+    log(
+        f"odometry -> first CAN frame of id 0x411 with the new sign (node on vcan0, default CAN "
+        f"schedule {m['tx_hz']:g} Hz; from just before the probe publishes to candump's timestamp; "
+        f"reported, not asserted): {len(lat)} of {m['flips']} flips, median {percentile(lat, 0.5):.2f} ms, "
+        f"p90 {percentile(lat, 0.9):.2f} ms, p99 {percentile(lat, 0.99):.2f} ms, max {max(lat, default=float('nan')):.2f} ms, "
+        f"min {min(lat, default=float('nan')):.2f} ms; {m['stale']} frames of the old sign in between"
+    )
+    log(
+        f"the node's rounds on id 0x411 while the probe flipped: {m['rounds_hz']:.2f} per s, spacing median "
+        f"{m['gap_median_ms']:.2f} ms, min {m['gap_min_ms']:.2f} ms; {m['gaps_under_half']} of {m['gaps']} "
+        f"gaps under half a period ({500 / m['tx_hz']:.1f} ms)"
+    )
+    log(f"the probe's own DDS figures in the VM (us; samples timeouts median p90 p99 max first_p50 stale): "
+        f"{m['probe_line']}")  # fmt: skip
+
+
 def tx_hz_frames(tx_hz: float) -> float:
     return tx_hz * len(MOTOR_IDS)
 
@@ -612,6 +735,8 @@ def main() -> int:
     parser.add_argument("--work", help="where to put the run's files (default: a new temp dir)")
     parser.add_argument("--keep", action="store_true", help="keep the run's files")
     parser.add_argument("--tx-hz", type=float, default=100.0)
+    parser.add_argument("--odom-samples", type=int, default=100,
+                        help="odometry flips of the node's latency probe in the VM")  # fmt: skip
     parser.add_argument("--prepare", action="store_true", help="only download and unpack the kernel (needs apt)")
     args = parser.parse_args()
     if args.prepare:
@@ -674,6 +799,7 @@ def vm_attempt(args, qemu: str, guppy: str, kdir: Path, checks: Checks, t_start:
     (results / "params.env").write_text(
         f"GUPPY='{guppy}'\nTX_HZ='{args.tx_hz:g}'\nHB_TIMEOUT='{HEARTBEAT_TIMEOUT_S}'\n"
         f"THROTTLES_A='{THROTTLES_A_TEXT}'\nTHROTTLES_B='{THROTTLES_B_TEXT}'\n"
+        f"PARAMS='{NODE_PARAMS}'\nODOM_SAMPLES='{args.odom_samples}'\n"
     )
     initrd = work / "initramfs.cpio"
     build_initramfs(kdir, results, initrd)
@@ -712,7 +838,9 @@ def vm_attempt(args, qemu: str, guppy: str, kdir: Path, checks: Checks, t_start:
     checks.check("GUPPY-GUEST-EXIT" in console_text, "the guest scenario ran to its end", f"QEMU exit {rc}")
     if (results / "events.log").exists() and (results / "candump.log").exists():
         measured = analyse(results, args.tx_hz, checks)
+        node_measured = analyse_node(results, args.odom_samples, checks)
     else:
+        node_measured = {}
         checks.check(False, "the guest wrote its results")
         measured = {}
         log("guest log:\n" + (results / "guest.log").read_text(errors="replace")[-3000:]
@@ -739,12 +867,17 @@ def vm_attempt(args, qemu: str, guppy: str, kdir: Path, checks: Checks, t_start:
             "stdin line is written to candump's timestamp; reported, not asserted): "
             + ", ".join(f"{k} {v:.2f} ms" for k, v in measured["command_to_frame_ms"].items())
         )
+    if node_measured:
+        log_node(node_measured)
     log(f"VM run {vm_s:.1f} s, whole test {total_s:.1f} s; files in {work}")
     if checks.failed:
         log("guest log tail:\n" + (results / "guest.log").read_text(errors="replace")[-2000:]
             if (results / "guest.log").exists() else "")  # fmt: skip
         log("guppy stderr tail:\n" + (results / "guppy.err").read_text(errors="replace")[-2000:]
             if (results / "guppy.err").exists() else "")  # fmt: skip
+        log("guppy node (latency probe) stderr tail:\n"
+            + (results / "node.err").read_text(errors="replace")[-2000:]
+            if (results / "node.err").exists() else "")  # fmt: skip
     elif not args.keep and not args.work:
         shutil.rmtree(work, ignore_errors=True)
     return not checks.failed

@@ -39,17 +39,35 @@ echo $? > "$R/missing.rc"
 # 2. The observer: candump, surviving the link going down, with a big receive buffer, writing
 # line-buffered to the guest's tmpfs (a write per frame over 9p would load the emulated machine);
 # the log is copied to $R at the end.
-stdbuf -oL candump -L -D -d -r 4194304 vcan0 > /dev/shm/candump.log 2> "$R/candump.err" &
-CANDUMP=$!
-i=0
-until grep -q vcan0 /proc/net/can/rcvlist_all 2> /dev/null; do
-    i=$((i + 1))
-    if [ $i -gt 100 ]; then
-        ev candump-not-registered
-        break
-    fi
-    sleep 0.05
-done
+# candump_start NAME: records vcan0 into /dev/shm/NAME.log once its socket is registered (no
+# other socket is open on vcan0 when it starts). candump_stop NAME: lets candump drain its socket
+# queue (at most ~15 s), stops it and copies the log to $R.
+candump_start() {
+    stdbuf -oL candump -L -D -d -r 4194304 vcan0 > "/dev/shm/$1.log" 2> "$R/$1.err" &
+    CANDUMP=$!
+    i=0
+    until grep -q vcan0 /proc/net/can/rcvlist_all 2> /dev/null; do
+        i=$((i + 1))
+        if [ $i -gt 100 ]; then
+            ev "$1-not-registered"
+            break
+        fi
+        sleep 0.05
+    done
+}
+candump_stop() {
+    size=-1
+    i=0
+    while [ "$size" != "$(stat -c %s "/dev/shm/$1.log")" ] && [ $i -lt 50 ]; do
+        size=$(stat -c %s "/dev/shm/$1.log")
+        i=$((i + 1))
+        sleep 0.3
+    done
+    kill -INT $CANDUMP
+    wait $CANDUMP 2> /dev/null
+    cp "/dev/shm/$1.log" "$R/$1.log"
+}
+candump_start candump
 cp /proc/net/can/rcvlist_all "$R/rcvlist_all.txt" 2> /dev/null
 ev candump-ready
 
@@ -110,21 +128,29 @@ ev guppy-exited
 exec 3>&-
 
 hb_stop
-# Let candump drain its socket queue before stopping it (at most ~15 s).
-size=-1
-i=0
-while [ "$size" != "$(stat -c %s /dev/shm/candump.log)" ] && [ $i -lt 50 ]; do
-    size=$(stat -c %s /dev/shm/candump.log)
-    i=$((i + 1))
-    sleep 0.3
-done
-kill -INT $CANDUMP
-wait $CANDUMP 2> /dev/null
-cp /dev/shm/candump.log "$R/candump.log"
+candump_stop candump
 
 # 5. Bad input: exit status 2 (zeros are sent first; candump is no longer listening).
 echo "2 0 0 0 0 0 0 0" | "$GUPPY" t200 --can vcan0 > /dev/null 2> "$R/badinput.err"
 echo $? > "$R/badinput.rc"
+
+# 6. The node: odometry over DDS on the guest's loopback -> CAN frames on vcan0. The node's own
+# latency probe starts it as a child driving vcan0 with the params' CAN settings (can_tx_hz
+# grid) and flips the odometry's surge speed; each flip's CLOCK_REALTIME publication time goes to
+# flips.log, candump's receive timestamps (the same clock) to candump-node.log. Loopback up with
+# multicast routed to it, as RustDDS's discovery needs (the guest has no other interface).
+$BB ip link set lo up
+$BB ip link set lo multicast on
+$BB ip route add 224.0.0.0/4 dev lo
+candump_start candump-node
+hb_start
+ev node-start
+"$GUPPY" node --params "$PARAMS" --bench-latency "$ODOM_SAMPLES" --bench-can vcan0 \
+    --bench-flip-log "$R/flips.log" < /dev/null > "$R/node.out" 2> "$R/node.err"
+echo $? > "$R/node.rc"
+ev node-done
+hb_stop
+candump_stop candump-node
 
 cat /proc/net/can/stats > "$R/can_stats.txt" 2> /dev/null
 ev guest-done
