@@ -690,6 +690,9 @@ def analyse_node(results: Path, samples: int, checks: Checks) -> dict:
         "gap_min_ms": 1000 * min(gaps) if gaps else float("nan"),
         "gap_median_ms": 1000 * percentile(gaps, 0.5),
         "gaps_under_half": sum(1 for g in gaps if g < period / 2),
+        # A round sent late (the tick read its clock long before the frame left, e.g. the
+        # emulated CPU was descheduled) and the next on time: the pair looks too close on the wire.
+        "under_half_after_late": sum(1 for p, g in zip(gaps, gaps[1:]) if g < period / 2 and p > period),
         "gaps": len(gaps),
         "probe_line": " ".join(probe_line.split()),
     }
@@ -707,7 +710,8 @@ def log_node(m: dict) -> None:
     log(
         f"the node's rounds on id 0x411 while the probe flipped: {m['rounds_hz']:.2f} per s, spacing median "
         f"{m['gap_median_ms']:.2f} ms, min {m['gap_min_ms']:.2f} ms; {m['gaps_under_half']} of {m['gaps']} "
-        f"gaps under half a period ({500 / m['tx_hz']:.1f} ms)"
+        f"gaps under half a period ({500 / m['tx_hz']:.1f} ms), {m['under_half_after_late']} of them right after a gap "
+        f"longer than a period"
     )
     log(f"the probe's own DDS figures in the VM (us; samples timeouts median p90 p99 max first_p50 stale): "
         f"{m['probe_line']}")  # fmt: skip
