@@ -554,6 +554,7 @@ def analyse(results: Path, tx_hz: float, checks: Checks) -> dict:
         window_s=total_time,
         stalled_s=total_stalled,
         bus_load_percent=100.0 * fps * BITS_PER_FRAME / BITRATE,
+        gap_min_ms=1000 * gaps[0] if gaps else float("nan"),
         gap_median_ms=1000 * gaps[len(gaps) // 2] if gaps else float("nan"),
         gap_p99_ms=1000 * gaps[int(len(gaps) * 0.99)] if gaps else float("nan"),
         gap_max_ms=1000 * gaps[-1] if gaps else float("nan"),
@@ -690,9 +691,11 @@ def analyse_node(results: Path, samples: int, checks: Checks) -> dict:
         "gap_min_ms": 1000 * min(gaps) if gaps else float("nan"),
         "gap_median_ms": 1000 * percentile(gaps, 0.5),
         "gaps_under_half": sum(1 for g in gaps if g < period / 2),
-        # A round sent late (the tick read its clock long before the frame left, e.g. the
-        # emulated CPU was descheduled) and the next on time: the pair looks too close on the wire.
-        "under_half_after_late": sum(1 for p, g in zip(gaps, gaps[1:]) if g < period / 2 and p > period),
+        # Clearly under (by a tenth; a round at the earliest moment lands within tens of us of
+        # half a period), and of those, the ones right after a round sent late (the tick read
+        # its clock long before the frame left, e.g. the emulated CPU was descheduled).
+        "gaps_clearly_under": sum(1 for g in gaps if g < 0.45 * period),
+        "clearly_under_after_late": sum(1 for p, g in zip(gaps, gaps[1:]) if g < 0.45 * period and p > period),
         "gaps": len(gaps),
         "probe_line": " ".join(probe_line.split()),
     }
@@ -710,8 +713,8 @@ def log_node(m: dict) -> None:
     log(
         f"the node's rounds on id 0x411 while the probe flipped: {m['rounds_hz']:.2f} per s, spacing median "
         f"{m['gap_median_ms']:.2f} ms, min {m['gap_min_ms']:.2f} ms; {m['gaps_under_half']} of {m['gaps']} "
-        f"gaps under half a period ({500 / m['tx_hz']:.1f} ms), {m['under_half_after_late']} of them right after a gap "
-        f"longer than a period"
+        f"gaps under half a period ({500 / m['tx_hz']:.1f} ms), {m['gaps_clearly_under']} under "
+        f"{450 / m['tx_hz']:.1f} ms, {m['clearly_under_after_late']} of those right after a gap longer than a period"
     )
     log(f"the probe's own DDS figures in the VM (us; samples timeouts median p90 p99 max first_p50 stale): "
         f"{m['probe_line']}")  # fmt: skip
@@ -861,7 +864,7 @@ def vm_attempt(args, qemu: str, guppy: str, kdir: Path, checks: Checks, t_start:
             f"{1000 * measured['stalled_s']:.0f} ms); bus load at {BITRATE} bit/s with worst-case stuffing "
             f"({BITS_PER_FRAME} bits/frame): {measured['bus_load_percent']:.1f} % measured, "
             f"{100.0 * tx_hz_frames(args.tx_hz) * BITS_PER_FRAME / BITRATE:.1f} % nominal; "
-            f"frame spacing per id median {measured['gap_median_ms']:.2f} ms, p99 {measured['gap_p99_ms']:.2f} ms, "
+            f"frame spacing per id min {measured['gap_min_ms']:.2f} ms, median {measured['gap_median_ms']:.2f} ms, p99 {measured['gap_p99_ms']:.2f} ms, "
             f"max {measured['gap_max_ms']:.2f} ms; guppy counted {measured['guppy_rate_hz']:.2f} rounds/s, "
             f"budget {measured['guppy_bus_load_percent']:.1f} %"
         )
