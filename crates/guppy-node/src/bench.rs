@@ -573,19 +573,30 @@ pub fn bench_latency(
     };
     command.args(&bench.node_args).args(UNSHAPED);
     on_progress(&format!("starting the node: {command:?}"));
-    let _child = ChildNode(
+    let mut child = ChildNode(
         command
             .spawn()
             .map_err(|e| NodeError::Thread(format!("cannot start {:?}: {e}", bench.exe)))?,
     );
-    probe_latency(
+    let results = probe_latency(
         env,
         &bench.odom_topic,
         &bench.node_name,
         bench.samples,
         Duration::from_millis(50),
         on_progress,
-    )
+    );
+    // A node that could not start (e.g. a missing CAN interface) has said why on its stderr;
+    // say that it ended rather than only that it never answered.
+    if results.is_err()
+        && let Ok(Some(status)) = child.0.try_wait()
+    {
+        return Err(NodeError::Thread(format!(
+            "the node the probe started ended ({status}) before it was measured; its own \
+             error is above"
+        )));
+    }
+    results
 }
 
 fn us(ns: u64) -> String {

@@ -44,3 +44,19 @@ fn bad_parameter_override_is_named_with_its_rule() {
         "{text}"
     );
 }
+
+#[test]
+fn latency_probe_flags_need_the_probe() {
+    for flag in [
+        ["--bench-can", "vcan0"],
+        ["--bench-flip-log", "/tmp/flips.log"],
+    ] {
+        let out = guppy_node(&[flag[0], flag[1], "--no-can", "--run-for", "1"], &[]);
+        assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+        let text = stderr(&out);
+        assert!(
+            text.contains(flag[0]) && text.contains("--bench-latency"),
+            "{text}"
+        );
+    }
+}
