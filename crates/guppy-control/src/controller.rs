@@ -387,7 +387,7 @@ impl ChassisController {
             &p.drag_areas,
             &p.drag_effect_matrix,
         );
-        let restoring = -restoring_wrench(
+        let mut restoring = -restoring_wrench(
             &pose.orientation,
             p.robot_mass,
             p.robot_volume,
@@ -395,6 +395,9 @@ impl ChassisController {
             p.gravity,
             &p.center_of_buoyancy,
         );
+        restoring
+            .fixed_rows_mut::<3>(3)
+            .scale_mut(p.restoring_torque_fraction);
         let wrench = velocity + acceleration + drag + restoring + hold.wrench;
         if wrench.iter().any(|v| !v.is_finite()) {
             self.reset_state(&pose);
@@ -443,6 +446,12 @@ impl ChassisController {
                 setpoint[k] = self.shapers[k].update(&self.shaping[k], command[k], dt_s);
                 let rate = self.shapers[k].rate();
                 acceleration[k] = self.params.total_mass_inertia[k] * rate;
+                if rate != 0.0 {
+                    // While the reference still moves, the lag behind it is the plant's
+                    // response time, not a disturbance: integrated, it is released as
+                    // overshoot once the reference stops (docs/control-law.md).
+                    saturation = Saturation::Both;
+                }
             } else {
                 self.shapers[k].reset_to(0.0);
                 // Holding or settling, the velocity loop only damps: the pose loop's integral
