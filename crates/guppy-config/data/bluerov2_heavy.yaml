@@ -46,16 +46,16 @@ control_chassis:
     # lambda of H = A^T W A + lambda I.
     thrust_regularization: 0.1
 
-    # PID gains [P, I, D], tuned in `guppy sim --vehicle bluerov2-heavy` on
-    # config/sim/bluerov2_heavy.yaml (every scenario passes; README). Velocity loops: time
-    # constant about (mass + added mass) / P = 20 kg / 120 = 0.17 s; the velocity loop's P
-    # damps the pose loops.
-    # Chosen for robustness (every scenario on the nominal model, most models of
-    # `guppy sim --vehicle bluerov2-heavy --robust 100`; docs/simulator.md): Guppy's gains
-    # scaled by the total mass (x0.37 linear, x0.3 angular), then searched with --tune.
+    # PID gains [P, I, D], chosen for robustness: every scenario passes on
+    # config/sim/bluerov2_heavy.yaml and on 95 of the 100 models of
+    # `guppy sim --vehicle bluerov2-heavy --robust 100` (docs/simulator.md); Guppy's gains
+    # scaled by the total mass (x0.37 linear, x0.3 angular), searched with --tune, then the
+    # pose loop's linear P and I raised by a quarter against the drift of an odometry dropout in
+    # a current. Velocity loops: time constant about (mass + added mass) / P = 20 kg / 110 =
+    # 0.18 s; the velocity loop's P damps the pose loops.
     pid_gains_vel_linear: [110.0, 247.5, 15.0]  # N per m/s
     pid_gains_vel_angular: [2.4, 3.6, 0.3]      # N m per rad/s
-    pid_gains_pose_linear: [150.0, 75.0, 0.0]   # N per m
+    pid_gains_pose_linear: [190.0, 95.0, 0.0]   # N per m
     pid_gains_pose_angular: [5.0, 2.5, 0.0]     # N m per rad
 
     # Per axis x, y, z, roll, pitch, yaw: commanded speed (m/s, rad/s) below which the axis is
@@ -105,8 +105,10 @@ control_chassis:
     disabled_motors: []
 
     # PID details: integral limits per axis (N, N m), derivative filter time constant (s).
-    velocity_integral_limit: [60.0, 60.0, 60.0, 6.0, 6.0, 6.0]
-    pose_integral_limit: [60.0, 60.0, 60.0, 6.0, 6.0, 6.0]
+    # 100 N: 0.3 m/s against a 0.2 m/s current with 1.75 times the estimated damping takes
+    # about 75 N (60 N cut the surge steps and the teleop speed there).
+    velocity_integral_limit: [100.0, 100.0, 100.0, 6.0, 6.0, 6.0]
+    pose_integral_limit: [100.0, 100.0, 100.0, 6.0, 6.0, 6.0]
     derivative_filter_s: 0.02
     # Command shaping (docs/control-law.md): acceleration (m/s^2, rad/s^2) and jerk (m/s^3,
     # rad/s^3) limits of a tracking axis's velocity reference.
