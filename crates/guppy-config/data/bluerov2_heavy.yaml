@@ -61,6 +61,10 @@ control_chassis:
     # Per axis x, y, z, roll, pitch, yaw: commanded speed (m/s, rad/s) below which the axis is
     # held by the pose loop.
     pose_lock_deadband: [0.1, 0.1, 0.1, 0.1, 0.1, 0.1]
+    # The pose PID acts on at most this error per axis (m, rad; 0 = no limit): a held axis
+    # that a manoeuvre at full thrust or a long odometry loss carried far away comes back with
+    # at most P x 1 m + the integral limit, not with every thruster taken from the other axes.
+    pose_error_limit: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
 
     # Drag feed-forward 1/2 rho Cd A v|v| on the linear axes: Cd x A at about 35 % of the
     # paper's quadratic damping (141, 217, 190 N s^2/m^2), on purpose well below it (a vehicle

@@ -49,22 +49,27 @@ control_chassis:
     thrust_regularization: 0.1
 
     # PID gains [P, I, D], chosen for robustness: every scenario passes on
-    # config/sim/guppy.yaml and on most models of `guppy sim --robust 100` (docs/simulator.md,
-    # the before/after table; searched with `guppy sim --robust 30 --tune`). The team's file had
+    # config/sim/guppy.yaml and on 96 of the 100 models of `guppy sim --robust 100`
+    # (docs/simulator.md, the before/after table; searched with `guppy sim --robust N --tune`
+    # and by hand on the failures it left). The team's file had
     # velocity P 20000 / 1000 and pose [300, 0, 12] / [100, 0, 10], which oscillate against the
     # simulated thruster lag and sensor latency. Velocity loops: time constant about
-    # (mass + added mass) / P = 54 kg / 300 = 0.2 s; the D term is phase lead against the
+    # (mass + added mass) / P = 54 kg / 400 = 0.14 s; the D term is phase lead against the
     # thruster lag and the odometry's delay; the integral is strong because the shaped
     # reference (below) no longer winds it up. Pose loops: the velocity loop's P and D are
     # their damping. `guppy check` prints the margins.
-    pid_gains_vel_linear: [300.0, 450.0, 40.0]   # N per m/s of body velocity error
+    pid_gains_vel_linear: [400.0, 900.0, 50.0]   # N per m/s of body velocity error
     pid_gains_vel_angular: [8.0, 12.0, 1.0]      # N m per rad/s
-    pid_gains_pose_linear: [400.0, 200.0, 0.0]   # N per m of position error (station keeping)
+    pid_gains_pose_linear: [500.0, 300.0, 0.0]   # N per m of position error (station keeping)
     pid_gains_pose_angular: [16.0, 8.0, 0.0]     # N m per rad of attitude error
 
     # Per axis x, y, z, roll, pitch, yaw: a commanded speed below this (m/s, rad/s) holds the
     # axis in place with the pose loop.
     pose_lock_deadband: [0.1, 0.1, 0.1, 0.1, 0.1, 0.1]
+    # The pose PID acts on at most this error per axis (m, rad; 0 = no limit): a held axis
+    # that a manoeuvre at full thrust or a long odometry loss carried far away comes back with
+    # at most P x 1 m + the integral limit, not with every thruster taken from the other axes.
+    pose_error_limit: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
 
     # Drag feed-forward 1/2 rho Cd A v|v| on the linear axes. No drag data are published for
     # the vehicle, so Cd x A is set to about 35 % of the simulated vehicle's (estimated)

@@ -139,6 +139,7 @@ impl ParamMapExt for ChassisControllerParams {
             self.hold_capture_speed.as_slice(),
         );
         map.insert(names::HOLD_CAPTURE_TIMEOUT_S, self.hold_capture_timeout_s);
+        map.insert(names::POSE_ERROR_LIMIT, self.pose_error_limit.as_slice());
         map.insert(
             names::RESTORING_TORQUE_FRACTION,
             self.restoring_torque_fraction,
@@ -245,6 +246,8 @@ fn read_loop_settings(
         names::HOLD_CAPTURE_TIMEOUT_S,
         DEFAULT_HOLD_CAPTURE_TIMEOUT_S,
     )?;
+    params.pose_error_limit =
+        read::vector6(map, names::POSE_ERROR_LIMIT, Vector6::zeros(), per_axis)?;
     params.restoring_torque_fraction = read::double(
         map,
         names::RESTORING_TORQUE_FRACTION,

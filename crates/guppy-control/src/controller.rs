@@ -641,5 +641,6 @@ fn keeping_settings(params: &ChassisControllerParams) -> StationKeepingSettings 
         deadband: params.pose_lock_deadband,
         capture_speed: params.hold_capture_speed,
         capture_timeout_s: params.hold_capture_timeout_s,
+        error_limit: params.pose_error_limit,
     }
 }

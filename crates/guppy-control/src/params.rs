@@ -205,6 +205,12 @@ pub struct ChassisControllerParams {
     /// (a centre of buoyancy lower, or a vehicle lighter, than the file says) would make the
     /// attitude unstable without the pose loop. Default 1.
     pub restoring_torque_fraction: f64,
+    /// Per axis, the largest pose error (m, rad, body axes) the pose PID acts on; a larger
+    /// error counts as this much, so a vehicle pushed or carried far from its hold target (a
+    /// locked axis while the others manoeuvre at full thrust, a long odometry loss) returns
+    /// with a bounded force instead of one that takes every thruster from the other axes. The
+    /// target itself stays. 0 = no limit. Default 0 on every axis.
+    pub pose_error_limit: Vector6<f64>,
 }
 
 impl ChassisControllerParams {
@@ -250,6 +256,7 @@ impl ChassisControllerParams {
             hold_capture_speed: Vector6::from(DEFAULT_HOLD_CAPTURE_SPEED),
             hold_capture_timeout_s: DEFAULT_HOLD_CAPTURE_TIMEOUT_S,
             restoring_torque_fraction: DEFAULT_RESTORING_TORQUE_FRACTION,
+            pose_error_limit: Vector6::zeros(),
         }
     }
 

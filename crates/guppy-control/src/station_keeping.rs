@@ -128,6 +128,8 @@ pub struct StationKeepingSettings {
     pub capture_speed: Vector6<f64>,
     /// A settling axis captures its target after this long at the latest (s).
     pub capture_timeout_s: f64,
+    /// Largest error the PID of each axis acts on (m, rad); 0 = no limit.
+    pub error_limit: Vector6<f64>,
 }
 
 /// Output of one station-keeping update.
@@ -291,11 +293,17 @@ impl StationKeeper {
             } else {
                 &settings.angular_gains
             };
+            let limit = settings.error_limit[k];
+            let error = if limit > 0.0 {
+                output.error[k].clamp(-limit, limit)
+            } else {
+                output.error[k]
+            };
             output.wrench[k] = self.pids[k]
                 .update_with_rate(
                     gains,
                     &settings.limits[k],
-                    output.error[k],
+                    error,
                     twist[k],
                     dt_s,
                     saturation[k],
@@ -322,6 +330,7 @@ mod tests {
             deadband: Vector6::repeat(0.1),
             capture_speed: Vector6::repeat(0.02),
             capture_timeout_s: 2.0,
+            error_limit: Vector6::zeros(),
         }
     }
 
@@ -355,6 +364,32 @@ mod tests {
         assert!((out.wrench[0] - 100.0).abs() < 1e-9, "{}", out.wrench);
         assert!(out.wrench[1].abs() < 1e-9);
         assert_eq!(out.locked, [true; 6]);
+    }
+
+    /// With a 0.5 m limit on x, a target 3 m ahead pulls with 100 N/m x 0.5 m, not 300 N; the
+    /// error reported and the target stay as they are; y, without a limit, gets its whole error.
+    #[test]
+    fn the_error_limit_bounds_the_pull_not_the_target() {
+        let mut keeper = StationKeeper::default();
+        let target = Pose {
+            position: Vector3::new(3.0, 2.0, 0.0),
+            orientation: UnitQuaternion::identity(),
+        };
+        keeper.reset(&target);
+        let mut s = settings();
+        s.error_limit[0] = 0.5;
+        let out = keeper.update(
+            &s,
+            &Vector6::zeros(),
+            &Pose::default(),
+            &Vector6::zeros(),
+            0.01,
+            &NO_SATURATION,
+        );
+        assert!((out.wrench[0] - 50.0).abs() < 1e-9, "{}", out.wrench);
+        assert!((out.wrench[1] - 200.0).abs() < 1e-9, "{}", out.wrench);
+        assert!((out.error[0] - 3.0).abs() < 1e-12, "{}", out.error);
+        assert_eq!(keeper.target().position, target.position);
     }
 
     #[test]

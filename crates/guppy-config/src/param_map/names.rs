@@ -4,7 +4,7 @@
 pub use guppy_control::params::names::*;
 
 /// Every parameter the chassis controller reads.
-pub const KNOWN: [&str; 33] = [
+pub const KNOWN: [&str; 34] = [
     MOTOR_POSITIONS,
     MOTOR_COEFFICIENTS,
     MOTOR_LOWER_BOUNDS,
@@ -38,6 +38,7 @@ pub const KNOWN: [&str; 33] = [
     HOLD_CAPTURE_SPEED,
     HOLD_CAPTURE_TIMEOUT_S,
     RESTORING_TORQUE_FRACTION,
+    POSE_ERROR_LIMIT,
 ];
 
 /// Parameters every ROS 2 node may carry; they are not the controller's but are not typos.

@@ -67,5 +67,7 @@ pub const TOTAL_MASS_INERTIA: &str = "total_mass_inertia";
 pub const HOLD_CAPTURE_SPEED: &str = "hold_capture_speed";
 /// Longest a released axis waits to come to rest before capturing its target, s.
 pub const HOLD_CAPTURE_TIMEOUT_S: &str = "hold_capture_timeout_s";
+/// Largest pose error per axis the pose PID acts on (m, rad; 0 = no limit).
+pub const POSE_ERROR_LIMIT: &str = "pose_error_limit";
 /// Fraction (0 to 1) of the modelled buoyancy torque the restoring feed-forward cancels.
 pub const RESTORING_TORQUE_FRACTION: &str = "restoring_torque_fraction";

@@ -158,6 +158,11 @@ impl ChassisControllerParams {
                 "a capture speed is a magnitude (m/s or rad/s) and must be >= 0",
             ),
             (
+                names::POSE_ERROR_LIMIT,
+                &self.pose_error_limit,
+                "a pose error limit is a magnitude (m or rad) and must be >= 0 (0 = no limit)",
+            ),
+            (
                 names::VELOCITY_ACCELERATION_LIMIT,
                 &self.velocity_acceleration_limit,
                 "an acceleration limit is a magnitude (m/s^2 or rad/s^2) and must be >= 0 \
