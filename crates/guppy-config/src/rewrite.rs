@@ -283,11 +283,9 @@ mod tests {
         assert_eq!(differing, lines);
         let names: Vec<&str> = out.lines.iter().map(|(n, _)| n.as_str()).collect();
         assert_eq!(names, ["pid_gains_vel_linear", "pose_integral_limit"]);
-        assert!(
-            new[lines[0]].contains("[75.0, 450.0, 40.0]"),
-            "{}",
-            new[lines[0]]
-        );
+        let (i, d) = (wanted.pid_gains_vel_linear.i, wanted.pid_gains_vel_linear.d);
+        let expected = format!("pid_gains_vel_linear: [75.0, {i:?}, {d:?}]");
+        assert!(new[lines[0]].contains(&expected), "{}", new[lines[0]]);
         assert!(new[lines[0]].ends_with("# N per m/s of body velocity error"));
     }
 
