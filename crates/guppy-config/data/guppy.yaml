@@ -49,7 +49,7 @@ control_chassis:
     thrust_regularization: 0.1
 
     # PID gains [P, I, D], chosen for robustness: every scenario passes on
-    # config/sim/guppy.yaml and on 96 of the 100 models of `guppy sim --robust 100`
+    # config/sim/guppy.yaml and on 99 of the 100 models of `guppy sim --robust 100`
     # (docs/simulator.md, the before/after table; searched with `guppy sim --robust N --tune`
     # and by hand on the failures it left). The team's file had
     # velocity P 20000 / 1000 and pose [300, 0, 12] / [100, 0, 10], which oscillate against the
@@ -122,7 +122,10 @@ control_chassis:
     # PID details: integral limits per axis (N, N m), derivative filter time constant (s).
     velocity_integral_limit: [150.0, 150.0, 150.0, 20.0, 20.0, 20.0]
     pose_integral_limit: [150.0, 150.0, 150.0, 20.0, 20.0, 20.0]
-    derivative_filter_s: 0.02
+    # 40 ms: two odometry periods. With 20 ms the D term passed enough of the odometry's noise
+    # to saturate the allocation in 0.6 % of a calm hold's samples; 40 ms costs 6-7 deg of phase
+    # margin in x and y (guppy check) and passes more of the robustness set (docs/simulator.md).
+    derivative_filter_s: 0.04
     # Command shaping (docs/control-law.md): a tracking axis follows the command through these
     # acceleration (m/s^2, rad/s^2) and jerk (m/s^3, rad/s^3) limits, about a quarter of what
     # the largest pure wrench (guppy check) gives the total mass, so the loop keeps authority.
