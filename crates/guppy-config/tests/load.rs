@@ -99,12 +99,12 @@ fn shipped_guppy_config_loads() {
     assert_eq!(params.motor_upper_bounds, DVector::repeat(8, 64.23356));
     assert_eq!(
         params.pid_gains_vel_linear,
-        PidGains::new(300.0, 450.0, 40.0)
+        PidGains::new(400.0, 900.0, 50.0)
     );
     assert_eq!(params.pid_gains_vel_angular, PidGains::new(8.0, 12.0, 1.0));
     assert_eq!(
         params.pid_gains_pose_linear,
-        PidGains::new(400.0, 200.0, 0.0)
+        PidGains::new(500.0, 300.0, 0.0)
     );
     assert_eq!(params.pid_gains_pose_angular, PidGains::new(16.0, 8.0, 0.0));
     assert_eq!(

@@ -71,8 +71,8 @@ fn motor_position_far_away_is_blamed_on_motor_positions_not_lambda() {
 #[test]
 fn negative_pid_gains_are_refused() {
     let message = error_with(
-        "pid_gains_vel_linear: [300.0, 450.0, 40.0]",
-        "pid_gains_vel_linear: [300.0, -450.0, 40.0]",
+        "pid_gains_vel_linear: [400.0, 900.0, 50.0]",
+        "pid_gains_vel_linear: [400.0, -900.0, 50.0]",
     );
     assert!(message.starts_with("pid_gains_vel_linear[1]"), "{message}");
     assert!(message.contains("PID gains"), "{message}");
@@ -115,7 +115,7 @@ fn lambda_that_swallows_the_wrench_is_refused() {
 #[test]
 fn timeouts_and_time_constants_are_bounded() {
     assert_blames(
-        &error_with("derivative_filter_s: 0.02", "derivative_filter_s: 1e300"),
+        &error_with("derivative_filter_s: 0.04", "derivative_filter_s: 1e300"),
         "derivative_filter_s",
     );
     assert_blames(
