@@ -2,7 +2,10 @@
 //! [--budget EVALS]`: the gain search of [`guppy_sim::tune`] on one model over K seeds, every
 //! scenario judged with a margin ([`guppy_sim::tune::seeds`]); each evaluation on stderr, the
 //! before/after table on stdout, FILE with only the tuned lines rewritten as TUNED.yaml
-//! ([`guppy_config::rewrite`]). Exit status 1 if the tuned gains still fail a scenario.
+//! ([`guppy_config::rewrite`]). With `--robust N` the search's objective is instead the
+//! model and N models perturbed around it ([`guppy_sim::robust`], as `guppy sim --robust`);
+//! the table is still the seeds' and the pass fraction on the set is printed before and after.
+//! Exit status 1 if the tuned gains still fail a scenario on the model.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -12,6 +15,7 @@ use anyhow::Context;
 use guppy_config::DEFAULT_NODE_NAME;
 use guppy_control::params::ChassisControllerParams;
 use guppy_sim::SimVehicle;
+use guppy_sim::robust::{RobustRun, Spread};
 use guppy_sim::scenario::ScenarioKind;
 use guppy_sim::tune::seeds::{self, DEFAULT_MARGIN, SeedsRun};
 use guppy_sim::tune::{KNOBS, Objective, SearchSettings, coordinate_search, rounded, seeds_score};
@@ -29,6 +33,8 @@ const MIN_FACTOR: f64 = 1.05;
 const MIN_GAIN: f64 = 0.01;
 /// The most seeds accepted (each costs a run of every scenario per evaluation).
 const MAX_SEEDS: u64 = 100;
+/// The most perturbed models accepted with --robust.
+const MAX_MODELS: u64 = 1000;
 
 /// Options of `guppy tune`.
 #[derive(clap::Args, Debug)]
@@ -61,6 +67,11 @@ pub struct Args {
     /// Each judged metric must be within this fraction of its threshold (0 to 1).
     #[arg(long, value_name = "M", default_value_t = DEFAULT_MARGIN)]
     margin: f64,
+    /// Search on the model and N models perturbed around it instead (the set of `guppy sim
+    /// --robust N`, seeded by --seed): ranked by the model passing, then the models passing
+    /// every scenario. One evaluation costs N + 1 runs of every scenario.
+    #[arg(long, value_name = "N")]
+    robust: Option<u64>,
 }
 
 fn check_args(args: &Args) -> Result<(), InputError> {
@@ -68,6 +79,13 @@ fn check_args(args: &Args) -> Result<(), InputError> {
         return Err(InputError(format!(
             "--seeds {}: must be 1 to {MAX_SEEDS}",
             args.seeds
+        )));
+    }
+    if let Some(models) = args.robust
+        && !(1..=MAX_MODELS).contains(&models)
+    {
+        return Err(InputError(format!(
+            "--robust {models}: must be 1 to {MAX_MODELS}"
         )));
     }
     if args.budget == 0 {
@@ -126,7 +144,20 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         args.budget,
         run.threads
     );
-    let tuned = search(&run, &start, args.budget)?;
+    let set = args.robust.map(|models| Objective::Robust {
+        run: RobustRun {
+            params: &start,
+            nominal: &model,
+            settings: &settings,
+            kinds: &ScenarioKind::ALL,
+            spread: Spread::default(),
+            seed: first,
+            threads: run.threads,
+        },
+        models,
+    });
+    let objective = set.unwrap_or(Objective::Seeds(run));
+    let tuned = search(&objective, &start, args.budget)?;
     let before = run
         .run(&start)
         .context("the scenarios with the start gains")?;
@@ -135,6 +166,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .context("the scenarios with the tuned gains")?;
     let mut out = std::io::stdout().lock();
     seeds::write_comparison(&mut out, &before, &after, args.margin)?;
+    if let Some(Objective::Robust { models, .. }) = set {
+        let fraction = |params| {
+            objective
+                .score(params)
+                .map(|score| score.pass_fraction() * 100.0)
+        };
+        writeln!(
+            out,
+            "robustness: {:.0} % of {models} models pass every scenario before, {:.0} % after",
+            fraction(&start).context("the set with the start gains")?,
+            fraction(&tuned).context("the set with the tuned gains")?
+        )?;
+    }
     write_tuned(&args, &text, &tuned, &mut out)?;
     let score = seeds_score(&after, args.margin);
     writeln!(
@@ -154,7 +198,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 
 /// The coordinate search from `start` (each evaluation on stderr), rounded for the file.
 fn search(
-    run: &SeedsRun,
+    objective: &Objective,
     start: &ChassisControllerParams,
     budget: usize,
 ) -> anyhow::Result<ChassisControllerParams> {
@@ -165,8 +209,7 @@ fn search(
         follow: true,
         min_gain: MIN_GAIN,
     };
-    let objective = Objective::Seeds(*run);
-    let (best, _) = coordinate_search(&objective, start, KNOBS, settings, |step| {
+    let (best, _) = coordinate_search(objective, start, KNOBS, settings, |step| {
         eprintln!("{step}")
     })
     .context("gain search")?;

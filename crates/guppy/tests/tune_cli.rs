@@ -142,7 +142,7 @@ fn bad_tune_arguments_are_input_errors() {
     let params = repo_file("config/guppy.yaml");
     let out_file = path(&dir, "out.yaml");
     let missing = path(&dir, "missing.yaml");
-    let cases: [(&[&str], &str); 4] = [
+    let cases: [(&[&str], &str); 5] = [
         (
             &["--params", &params, "--out", &params],
             "is the params file itself",
@@ -154,6 +154,10 @@ fn bad_tune_arguments_are_input_errors() {
         (
             &["--params", &params, "--out", &out_file, "--margin", "1.5"],
             "--margin 1.5",
+        ),
+        (
+            &["--params", &params, "--out", &out_file, "--robust", "0"],
+            "--robust 0",
         ),
         (
             &["--model", &missing, "--params", &params, "--out", &out_file],
@@ -168,5 +172,28 @@ fn bad_tune_arguments_are_input_errors() {
         assert!(!stderr.contains("panicked"), "{stderr}");
         assert!(!Path::new(&out_file).exists(), "nothing written");
     }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// With --robust N the search runs on the model and N perturbed models: a short search from
+/// the shipped gains keeps every scenario passing and reports the set's pass fraction before
+/// and after (the shipped gains pass both of the first two models of seed 0's set).
+#[test]
+fn the_robust_objective_reports_the_set() {
+    let dir = temp_dir("robust");
+    let params = repo_file("config/guppy.yaml");
+    let out_file = path(&dir, "tuned.yaml");
+    let args = [
+        "tune", "--params", &params, "--out", &out_file, "--robust", "2", "--seeds", "1", "--seed",
+        "0", "--budget", "3",
+    ];
+    let out = guppy(&args, "");
+    let stdout = text(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    assert!(
+        stdout.contains("robustness: 100 % of 2 models pass every scenario before, 100 % after"),
+        "{stdout}"
+    );
+    assert!(Path::new(&out_file).is_file(), "the tuned file");
     let _ = std::fs::remove_dir_all(&dir);
 }
