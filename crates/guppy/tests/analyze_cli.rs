@@ -3,29 +3,11 @@
 //! metric is within 5 % of `guppy sim --json`, for both built-in vehicles; and the errors for
 //! files it cannot use.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 mod common;
-use common::{guppy, text};
+use common::{assert_input_error, guppy, path, record_scenario, repo_file, scratch_dir, text};
 use serde_json::Value;
-
-fn repo_file(path: &str) -> String {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .join(path)
-        .display()
-        .to_string()
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("guppy-analyze-cli-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("dir");
-    dir
-}
-
-fn path(dir: &Path, name: &str) -> String {
-    dir.join(name).display().to_string()
-}
 
 /// The simulated-vehicle file with every odometry noise and drift figure zero.
 fn noiseless(sim_file: &str) -> String {
@@ -116,7 +98,7 @@ fn compare_hold(
 }
 
 fn analyze_matches_sim(vehicle: &str, file: &str) {
-    let dir = temp_dir(vehicle);
+    let dir = scratch_dir("analyze-cli", vehicle);
     let model = path(&dir, "model.yaml");
     std::fs::write(&model, noiseless(&format!("config/sim/{file}.yaml"))).expect("model");
     let params = repo_file(&format!("config/{file}.yaml"));
@@ -200,7 +182,7 @@ fn analyze_matches_sim_on_bluerov2_heavy() {
 
 #[test]
 fn unusable_recordings_are_input_errors() {
-    let dir = temp_dir("bad");
+    let dir = scratch_dir("analyze-cli", "bad");
     let not_mcap = path(&dir, "not.mcap");
     std::fs::write(&not_mcap, "hello").expect("write");
     let garbage = path(&dir, "garbage.mcap");
@@ -208,20 +190,7 @@ fn unusable_recordings_are_input_errors() {
     bytes.extend((0..4096u32).map(|i| (i.wrapping_mul(2_654_435_761) >> 24) as u8));
     std::fs::write(&garbage, bytes).expect("write");
     let missing = path(&dir, "missing.mcap");
-    let recording = path(&dir, "hold.mcap");
-    let out = guppy(
-        &[
-            "sim",
-            "--scenario",
-            "hold",
-            "--record",
-            &recording,
-            "--report",
-            &path(&dir, "sim"),
-        ],
-        "",
-    );
-    assert!(out.status.success(), "{}", text(&out.stderr));
+    let recording = record_scenario(&dir, "hold", "hold.mcap");
     let cases: [(&[&str], &str); 5] = [
         (&[&not_mcap], "not a readable MCAP file"),
         (&[&garbage], "not a readable MCAP file"),
@@ -234,10 +203,7 @@ fn unusable_recordings_are_input_errors() {
     ];
     for (args, expected) in cases {
         let out = guppy(&[&["analyze"][..], args].concat(), "");
-        let stderr = text(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
-        assert!(stderr.contains(expected), "{args:?}: {stderr}");
-        assert!(!stderr.contains("panicked"), "{stderr}");
+        assert_input_error(&out, &format!("{args:?}"), expected);
     }
     // Cut in the middle (a power loss): what came before is analysed, and said to be cut.
     let whole = std::fs::read(&recording).expect("read");
@@ -255,20 +221,8 @@ fn unusable_recordings_are_input_errors() {
 /// change, at the times the scenario made them (5, 15 and 30 s into the run).
 #[test]
 fn analyze_lists_the_state_changes_of_a_simulated_run() {
-    let dir = temp_dir("states");
-    let recording = path(&dir, "states.mcap");
-    let report = path(&dir, "sim");
-    let sim = [
-        "sim",
-        "--scenario",
-        "states",
-        "--record",
-        &recording,
-        "--report",
-        &report,
-    ];
-    let out = guppy(&sim, "");
-    assert!(out.status.success(), "{}", text(&out.stderr));
+    let dir = scratch_dir("analyze-cli", "states");
+    let recording = record_scenario(&dir, "states", "states.mcap");
     let out = guppy(&["analyze", &recording, "--json"], "");
     assert!(out.status.success(), "{}", text(&out.stderr));
     let json: Value = serde_json::from_slice(&out.stdout).expect("json");

@@ -2,49 +2,15 @@
 //! params alone (no prior), the report files, the model file run by `guppy sim --model`; and
 //! the errors for files it cannot use.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 mod common;
-use common::{guppy, text};
-
-fn repo_file(path: &str) -> String {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .join(path)
-        .display()
-        .to_string()
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir =
-        std::env::temp_dir().join(format!("guppy-identify-cli-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("dir");
-    dir
-}
-
-fn path(dir: &Path, name: &str) -> String {
-    dir.join(name).display().to_string()
-}
+use common::{assert_input_error, guppy, path, record_scenario, repo_file, scratch_dir, text};
 
 #[test]
 fn identify_writes_a_model_sim_runs_and_a_report() {
-    let dir = temp_dir("ok");
-    let recording = path(&dir, "excite.mcap");
-    let out = guppy(
-        &[
-            "sim",
-            "--vehicle",
-            "guppy",
-            "--scenario",
-            "excite",
-            "--record",
-            &recording,
-            "--report",
-            &path(&dir, "sim"),
-        ],
-        "",
-    );
-    assert!(out.status.success(), "{}", text(&out.stderr));
+    let dir = scratch_dir("identify-cli", "ok");
+    let recording = record_scenario(&dir, "excite", "excite.mcap");
     let model = path(&dir, "model.yaml");
     let report = path(&dir, "report");
     let params = repo_file("config/guppy.yaml");
@@ -101,29 +67,14 @@ fn identify_writes_a_model_sim_runs_and_a_report() {
 
 #[test]
 fn unusable_recordings_are_input_errors() {
-    let dir = temp_dir("bad");
+    let dir = scratch_dir("identify-cli", "bad");
     let params = repo_file("config/guppy.yaml");
     let model = path(&dir, "model.yaml");
     let not_mcap = path(&dir, "not.mcap");
     std::fs::write(&not_mcap, "hello").expect("write");
     let missing = path(&dir, "missing.mcap");
     // A recording without odometry: the sim's, read with another odometry topic.
-    let recording = path(&dir, "steps.mcap");
-    let out = guppy(
-        &[
-            "sim",
-            "--vehicle",
-            "guppy",
-            "--scenario",
-            "hold",
-            "--record",
-            &recording,
-            "--report",
-            &path(&dir, "sim"),
-        ],
-        "",
-    );
-    assert!(out.status.success(), "{}", text(&out.stderr));
+    let recording = record_scenario(&dir, "hold", "hold.mcap");
     let cases: [(&[&str], &str); 4] = [
         (&[&not_mcap], "not a readable MCAP file"),
         (&[&missing], "cannot read"),
@@ -138,10 +89,7 @@ fn unusable_recordings_are_input_errors() {
         all.extend_from_slice(args);
         all.extend_from_slice(&["--params", &params, "--out", &model]);
         let out = guppy(&all, "");
-        let stderr = text(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
-        assert!(stderr.contains(expected), "{args:?}: {stderr}");
-        assert!(!stderr.contains("panicked"), "{stderr}");
+        assert_input_error(&out, &format!("{args:?}"), expected);
     }
     assert!(!Path::new(&model).exists());
     let _ = std::fs::remove_dir_all(&dir);

@@ -5,28 +5,10 @@
 //! (their comments kept); and its input errors.
 
 use std::collections::BTreeSet;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 mod common;
-use common::{guppy, text};
-
-fn repo_file(path: &str) -> String {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .join(path)
-        .display()
-        .to_string()
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("guppy-tune-cli-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("dir");
-    dir
-}
-
-fn path(dir: &Path, name: &str) -> String {
-    dir.join(name).display().to_string()
-}
+use common::{assert_input_error, guppy, path, repo_file, scratch_dir, text};
 
 /// The team's gains: velocity P only, pose P and D.
 const TEAM_GAINS: [(&str, &str); 4] = [
@@ -73,7 +55,7 @@ fn comment(line: &str) -> Option<&str> {
 
 #[test]
 fn tune_from_the_team_gains_makes_every_scenario_pass() {
-    let dir = temp_dir("team");
+    let dir = scratch_dir("tune-cli", "team");
     let (input, tuned) = (path(&dir, "team.yaml"), path(&dir, "tuned.yaml"));
     std::fs::write(&input, team_params()).expect("write");
     let report = path(&dir, "report");
@@ -138,7 +120,7 @@ fn tune_from_the_team_gains_makes_every_scenario_pass() {
 
 #[test]
 fn bad_tune_arguments_are_input_errors() {
-    let dir = temp_dir("bad");
+    let dir = scratch_dir("tune-cli", "bad");
     let params = repo_file("config/guppy.yaml");
     let out_file = path(&dir, "out.yaml");
     let missing = path(&dir, "missing.yaml");
@@ -166,10 +148,7 @@ fn bad_tune_arguments_are_input_errors() {
     ];
     for (args, expected) in cases {
         let out = guppy(&[&["tune"][..], args].concat(), "");
-        let stderr = text(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
-        assert!(stderr.contains(expected), "{args:?}: {stderr}");
-        assert!(!stderr.contains("panicked"), "{stderr}");
+        assert_input_error(&out, &format!("{args:?}"), expected);
         assert!(!Path::new(&out_file).exists(), "nothing written");
     }
     let _ = std::fs::remove_dir_all(&dir);
@@ -180,7 +159,7 @@ fn bad_tune_arguments_are_input_errors() {
 /// and after (the shipped gains pass both of the first two models of seed 0's set).
 #[test]
 fn the_robust_objective_reports_the_set() {
-    let dir = temp_dir("robust");
+    let dir = scratch_dir("tune-cli", "robust");
     let params = repo_file("config/guppy.yaml");
     let out_file = path(&dir, "tuned.yaml");
     let args = [
