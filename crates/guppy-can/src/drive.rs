@@ -497,6 +497,28 @@ impl fmt::Display for DriveSummary {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::codec::decode_throttle;
+
+    /// An 8-motor interface on a loopback bus (no zero-round gap, no heartbeat watchdog) and
+    /// the channel `text`'s lines were read into (the reader done, as at end of input).
+    fn loopback_drive(
+        text: &str,
+    ) -> (
+        crate::bus::LoopbackBus,
+        T200Interface<crate::bus::LoopbackBus>,
+        mpsc::Receiver<DriveInput>,
+    ) {
+        let bus = crate::bus::LoopbackBus::new();
+        let config = crate::interface::T200Config {
+            zero_round_gap: Duration::ZERO,
+            heartbeat_timeout: None,
+            ..crate::interface::T200Config::default()
+        };
+        let iface = T200Interface::new(bus.clone(), config, MonoTime::ZERO).unwrap();
+        let (tx, rx) = mpsc::channel();
+        read_lines(numbered(text), 8, &tx);
+        (bus, iface, rx)
+    }
 
     fn numbered(text: &str) -> impl Iterator<Item = Result<(usize, String), String>> + '_ {
         text.lines()
@@ -541,19 +563,7 @@ mod tests {
     /// having ended first), and the summary counts the NaN it sent as 0.
     #[test]
     fn drives_the_last_line_for_the_duration() {
-        use crate::bus::LoopbackBus;
-        use crate::codec::decode_throttle;
-        use crate::interface::T200Config;
-
-        let bus = LoopbackBus::new();
-        let config = T200Config {
-            zero_round_gap: Duration::ZERO,
-            heartbeat_timeout: None,
-            ..T200Config::default()
-        };
-        let mut iface = T200Interface::new(bus.clone(), config, MonoTime::ZERO).unwrap();
-        let (tx, rx) = mpsc::channel();
-        read_lines(numbered("0.5 0 0 0 0 0 0 nan\n"), 8, &tx);
+        let (bus, mut iface, rx) = loopback_drive("0.5 0 0 0 0 0 0 nan\n");
         let stop = AtomicBool::new(false);
         let inputs = DriveInputs {
             rx: &rx,
@@ -578,19 +588,7 @@ mod tests {
     /// summary saying why.
     #[test]
     fn driving_to_a_bad_line_shuts_down_and_sums_up() {
-        use crate::bus::LoopbackBus;
-        use crate::codec::decode_throttle;
-        use crate::interface::T200Config;
-
-        let bus = LoopbackBus::new();
-        let config = T200Config {
-            zero_round_gap: Duration::ZERO,
-            heartbeat_timeout: None,
-            ..T200Config::default()
-        };
-        let mut iface = T200Interface::new(bus.clone(), config, MonoTime::ZERO).unwrap();
-        let (tx, rx) = mpsc::channel();
-        read_lines(numbered("0.5 0 0 0 0 0 0 0\n2 0 0 0 0 0 0 0\n"), 8, &tx);
+        let (bus, mut iface, rx) = loopback_drive("0.5 0 0 0 0 0 0 0\n2 0 0 0 0 0 0 0\n");
         let stop = AtomicBool::new(false);
         let inputs = DriveInputs {
             rx: &rx,
