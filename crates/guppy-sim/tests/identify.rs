@@ -145,6 +145,42 @@ fn consistent_with_zero(truth: f64, fit: f64, sigma: f64) -> bool {
     truth == 0.0 && fit.abs() <= 2.0 * sigma
 }
 
+/// The figures of `identified` that miss the truth, each printed with its verdict: fitted
+/// (not kept from the prior) and within 10 % (linear axes) or 20 % (angular axes, the CoB
+/// height) by [`close`]; with `zero_by_sigma`, a true 0 also passes within two sigmas of it.
+fn judge(
+    identified: &identify::Identified,
+    truth: &SimConfig,
+    speed: &[f64; 6],
+    zero_by_sigma: bool,
+) -> Vec<String> {
+    let mut failures = Vec::new();
+    for (name, value) in truth_figures(truth) {
+        let f = identified
+            .figures
+            .iter()
+            .find(|f| f.name == name)
+            .expect("figure");
+        let angular =
+            ["_p", "_q", "_r"].iter().any(|a| name.ends_with(a)) || name == "center_of_buoyancy_z";
+        let tolerance = if angular { 0.2 } else { 0.1 };
+        let ok = f.source == Source::Fitted
+            && (close(&name, f.value, value, tolerance, truth, speed)
+                || (zero_by_sigma && consistent_with_zero(value, f.value, f.sigma)));
+        println!(
+            "{name}: true {value:.4} fit {:.4} +- {:.4} ({:+.1} %) {}",
+            f.value,
+            f.sigma,
+            100.0 * (f.value - value) / value.abs().max(1e-9),
+            if ok { "ok" } else { "OUT" }
+        );
+        if !ok {
+            failures.push(name);
+        }
+    }
+    failures
+}
+
 fn run(vehicle: Vehicle, sim_vehicle: SimVehicle) {
     let params = params(vehicle);
     let truth = load_builtin(sim_vehicle).expect("builtin").config;
@@ -165,31 +201,7 @@ fn run(vehicle: Vehicle, sim_vehicle: SimVehicle) {
     let identified =
         identify::identify(&data, &setup, &IdentifyOptions::default()).expect("identifies");
     println!("{}", identify::report_markdown(&identified, vehicle.name()));
-    let speed = rms_speed(&data);
-    let mut failures = Vec::new();
-    for (name, value) in truth_figures(&truth) {
-        let f = identified
-            .figures
-            .iter()
-            .find(|f| f.name == name)
-            .expect("figure");
-        let angular =
-            ["_p", "_q", "_r"].iter().any(|a| name.ends_with(a)) || name == "center_of_buoyancy_z";
-        let tolerance = if angular { 0.2 } else { 0.1 };
-        let ok = f.source == Source::Fitted
-            && (close(&name, f.value, value, tolerance, &truth, &speed)
-                || consistent_with_zero(value, f.value, f.sigma));
-        println!(
-            "{name}: true {value:.4} fit {:.4} +- {:.4} ({:+.1} %) {}",
-            f.value,
-            f.sigma,
-            100.0 * (f.value - value) / value.abs().max(1e-9),
-            if ok { "ok" } else { "OUT" }
-        );
-        if !ok {
-            failures.push(name);
-        }
-    }
+    let failures = judge(&identified, &truth, &rms_speed(&data), true);
     let h = &identified.holdout;
     let other = identify::predict(
         &identified.config,
@@ -300,29 +312,7 @@ fn identify_open_loop_guppy_from_the_params_alone() {
     let identified =
         identify::identify(&data, &setup, &IdentifyOptions::default()).expect("identifies");
     println!("{}", identify::report_markdown(&identified, "open loop"));
-    let speed = rms_speed(&data);
-    let mut failures = Vec::new();
-    for (name, value) in truth_figures(&truth) {
-        let f = identified
-            .figures
-            .iter()
-            .find(|f| f.name == name)
-            .expect("figure");
-        let angular =
-            ["_p", "_q", "_r"].iter().any(|a| name.ends_with(a)) || name == "center_of_buoyancy_z";
-        let tolerance = if angular { 0.2 } else { 0.1 };
-        let ok =
-            f.source == Source::Fitted && close(&name, f.value, value, tolerance, &truth, &speed);
-        println!(
-            "{name}: true {value:.4} fit {:.4} +- {:.4} {}",
-            f.value,
-            f.sigma,
-            if ok { "ok" } else { "OUT" }
-        );
-        if !ok {
-            failures.push(name);
-        }
-    }
+    let failures = judge(&identified, &truth, &rms_speed(&data), false);
     println!(
         "held out: linear {:.1} % angular {:.1} %",
         100.0 * identified.holdout.linear_relative,
