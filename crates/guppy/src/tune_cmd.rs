@@ -18,7 +18,9 @@ use guppy_sim::SimVehicle;
 use guppy_sim::robust::{RobustRun, Spread};
 use guppy_sim::scenario::ScenarioKind;
 use guppy_sim::tune::seeds::{self, DEFAULT_MARGIN, SeedsRun};
-use guppy_sim::tune::{KNOBS, Objective, SearchSettings, coordinate_search, rounded, seeds_score};
+use guppy_sim::tune::{
+    KNOBS, Objective, Score, SearchSettings, coordinate_search, rounded, seeds_score,
+};
 
 use crate::InputError;
 
@@ -157,7 +159,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         models,
     });
     let objective = set.unwrap_or(Objective::Seeds(run));
-    let tuned = search(&objective, &start, args.budget)?;
+    let (tuned, start_score) = search(&objective, &start, args.budget)?;
     let before = run
         .run(&start)
         .context("the scenarios with the start gains")?;
@@ -167,16 +169,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut out = std::io::stdout().lock();
     seeds::write_comparison(&mut out, &before, &after, args.margin)?;
     if let Some(Objective::Robust { models, .. }) = set {
-        let fraction = |params| {
-            objective
-                .score(params)
-                .map(|score| score.pass_fraction() * 100.0)
-        };
+        // The start was the search's first evaluation; the tuned values are rounded, so
+        // they are scored again as written.
+        let after = objective
+            .score(&tuned)
+            .context("the set with the tuned gains")?;
         writeln!(
             out,
             "robustness: {:.0} % of {models} models pass every scenario before, {:.0} % after",
-            fraction(&start).context("the set with the start gains")?,
-            fraction(&tuned).context("the set with the tuned gains")?
+            start_score.pass_fraction() * 100.0,
+            after.pass_fraction() * 100.0
         )?;
     }
     write_tuned(&args, &text, &tuned, &mut out)?;
@@ -196,12 +198,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The coordinate search from `start` (each evaluation on stderr), rounded for the file.
+/// The coordinate search from `start` (each evaluation on stderr): the best parameters,
+/// rounded for the file, and the start's score (the first evaluation).
 fn search(
     objective: &Objective,
     start: &ChassisControllerParams,
     budget: usize,
-) -> anyhow::Result<ChassisControllerParams> {
+) -> anyhow::Result<(ChassisControllerParams, Score)> {
     let settings = SearchSettings {
         budget,
         factor: START_FACTOR,
@@ -209,11 +212,14 @@ fn search(
         follow: true,
         min_gain: MIN_GAIN,
     };
+    let mut start_score = None;
     let (best, _) = coordinate_search(objective, start, KNOBS, settings, |step| {
+        start_score.get_or_insert(step.score);
         eprintln!("{step}")
     })
     .context("gain search")?;
-    Ok(rounded(start, &best))
+    let start_score = start_score.context("the search evaluated nothing")?;
+    Ok((rounded(start, &best), start_score))
 }
 
 /// Writes the params text with the tuned lines rewritten to `--out`, says which, and prints
