@@ -244,11 +244,11 @@ fn mcap_seed(compression: Option<mcap::Compression>, chunked: bool) -> Vec<u8> {
     odometry.pose.pose.orientation.w = 1.0;
     for i in 0..20u32 {
         let payloads = [
-            guppy_sim::record::cdr(&odometry).expect("cdr"),
-            guppy_sim::record::cdr(&Float32 { data: i as f32 }).expect("cdr"),
-            guppy_sim::record::cdr(&Twist::default()).expect("cdr"),
-            guppy_sim::record::cdr(&WrenchStamped::default()).expect("cdr"),
-            guppy_sim::record::cdr(&PoseStamped::default()).expect("cdr"),
+            guppy_bag::write::cdr(&odometry).expect("cdr"),
+            guppy_bag::write::cdr(&Float32 { data: i as f32 }).expect("cdr"),
+            guppy_bag::write::cdr(&Twist::default()).expect("cdr"),
+            guppy_bag::write::cdr(&WrenchStamped::default()).expect("cdr"),
+            guppy_bag::write::cdr(&PoseStamped::default()).expect("cdr"),
             vec![0, 1, 0, 0, 7],
         ];
         for (id, data) in ids.iter().zip(payloads) {
@@ -279,11 +279,11 @@ fn bag_reader() {
         mcap_seed(Some(mcap::Compression::Lz4), true),
     ];
     fuzz("bag_reader", &seeds, |bytes| {
-        let Ok(recording) = guppy_sim::bag::parse_recording(bytes, "fuzz.mcap") else {
+        let Ok(recording) = guppy_bag::parse_recording(bytes, "fuzz.mcap") else {
             return false;
         };
         let _ = recording.skipped_lines();
-        if let Ok(data) = guppy_sim::identify::from_recording(
+        if let Ok(data) = guppy_lab::identify::from_recording(
             &recording,
             "/odometry/filtered",
             "/sim/motor_forces/m_",

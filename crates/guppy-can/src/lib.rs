@@ -9,8 +9,6 @@
 //!   a [`T200Config`]; counts everything in [`Counters`].
 //! - [`BoardMonitor`]: the board's e-stop (0x01B) and heartbeat (0x010) decide
 //!   [`DisableReasons`].
-//! - [`drive`]: the `guppy t200` bench loop (throttle lines in, the interface at `tx_hz`)
-//!   and its summary.
 //! - [`codec`]: the wire format as pure functions (throttle, board state 0x201, e-stop,
 //!   heartbeat).
 //! - [`budget`]: bits per frame with worst-case stuffing and [`bus_load`]; above 50 % warns,
@@ -31,7 +29,6 @@
 pub mod budget;
 pub mod bus;
 pub mod codec;
-pub mod drive;
 pub mod error;
 pub mod frame;
 pub mod interface;

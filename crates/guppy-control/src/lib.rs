@@ -1,25 +1,21 @@
 //! # guppy-control
 //!
 //! The pure chassis-controller core of guppy-control: no I/O, no threads, no clocks and no heap
-//! allocation on the per-tick path (the [`bench`] module alone reads the monotonic clock, to
-//! time solves and ticks for `guppy bench`).
+//! allocation on the per-tick path. The design-time figures built on it (`guppy check`'s
+//! analysis, loop margins, the identification excitation, the benchmarks) are guppy-design's.
 //!
 //! Brief overview:
 //! - [`params`]: [`params::ChassisControllerParams`] and its validation, with errors that name
 //!   the parameter (reading it from ROS 2 parameters is the configuration crate's job).
 //! - [`geometry`]: motor poses to the 6 x N motor coefficient matrix (torque = r x F).
 //! - [`allocation`]: the exact box-constrained least-squares thrust allocator.
-//! - [`analysis`]: what a parameter set allows (largest wrench per axis, conditioning of H,
-//!   regularisation bias, bounds beyond the T200 curve), as `guppy check` prints it.
-//! - [`rng`]: the project's one random number generator (SplitMix64, Box-Muller);
-//!   [`bench`]: the allocation benchmark's workloads and the allocator and tick timing (the
-//!   one place that reads a clock; the controller does not use it).
+//! - [`capability`]: the largest pure wrench along an axis within the thrust box (a small
+//!   linear program, run when the parameters change: the shaping's derived limits).
+//! - [`rng`]: the project's one random number generator (SplitMix64, Box-Muller).
 //! - [`thruster`]: the T200 thrust curve, Newtons <-> throttle.
 //! - [`controller`]: [`controller::ChassisController`], whose `tick` runs the control law:
 //!   velocity [`pid`], [`feedforward`] (drag, restoring forces), [`station_keeping`], then
 //!   allocation and the thruster curve.
-//! - [`excitation`]: the bounded `/cmd_vel` sequences (steps and chirps per axis) of an
-//!   identification run, a pure function of time.
 //! - [`supervisor`]: [`supervisor::Supervisor`], the gate around the controller that the node
 //!   and the simulator share: vehicle state ([`VehicleState`]), cmd_vel and odometry watchdogs,
 //!   the thruster board's disable reasons, hold requests. Time comes in as an argument.
@@ -29,13 +25,10 @@
 //! SI units everywhere except motor angles, which the params file gives in degrees.
 
 pub mod allocation;
-pub mod analysis;
-pub mod bench;
+pub mod capability;
 pub mod controller;
-pub mod excitation;
 pub mod feedforward;
 pub mod geometry;
-pub mod margins;
 pub mod params;
 pub mod pid;
 pub mod rng;

@@ -8,7 +8,7 @@
 //! braking when the remaining velocity change is what braking at the jerk limit takes
 //! (`a^2 / 2j`), landing on the command with zero acceleration.
 
-use crate::analysis::{Direction, pure_axis_extreme};
+use crate::capability::{Direction, pure_axis_extreme};
 use crate::params::ChassisControllerParams;
 
 /// Fraction of the largest pure wrench along an axis that a derived acceleration limit asks

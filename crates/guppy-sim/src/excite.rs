@@ -15,7 +15,7 @@
 //! design: it sweeps past the loop's bandwidth.
 
 use guppy_control::VehicleState;
-use guppy_control::excitation::{
+use guppy_design::excitation::{
     AXIS_LABELS, Excitation, ExcitationLimits, ExcitationSettings, SegmentKind,
     identification_params,
 };

@@ -17,10 +17,9 @@
 //!   thrust at the supply voltage -> first-order lag; or direct forces (Gazebo-style).
 //! - [`Odometry`]: what the sensor fusion reports ([`odometry`] documents the noise model).
 //! - [`open_loop`]: forces-in, states-out runs for model validation (`guppy sim --open-loop`).
-//! - [`analyze`]: the scenarios' metrics on a recording (`guppy analyze`).
-//! - [`bag`]: reads MCAP recordings (its own and `ros2 bag`'s) back, decoded per topic.
-//! - [`report`]: the scenarios' table, metrics JSON, CSV traces and HTML report with SVG plots;
-//!   [`record`]: the scenario runs as an MCAP ROS 2 recording.
+//! - [`closed_loop`] and [`scenario`]: the vehicle's control loop against the simulated
+//!   vehicle and the scenarios scored on it. The offline tools built on them (analyze,
+//!   identify, robustness sets, tuning, reports, recordings) are guppy-lab's.
 //! - [`SimError`]: every error, naming the parameter or the simulated time.
 //!
 //! ## Conventions
@@ -66,8 +65,6 @@
 
 #![warn(missing_docs)]
 
-pub mod analyze;
-pub mod bag;
 pub mod bench;
 pub mod board;
 pub mod closed_loop;
@@ -76,21 +73,15 @@ pub mod current;
 pub mod dynamics;
 mod error;
 pub mod excite;
-pub mod identify;
-pub mod margins;
 pub mod model;
 pub mod odometry;
 pub mod open_loop;
-pub mod record;
-pub mod report;
 /// The project's one generator, from guppy-control.
 pub use guppy_control::rng;
-pub mod robust;
 pub mod scenario;
 pub mod simulator;
 mod supervision;
 pub mod thrusters;
-pub mod tune;
 pub mod vehicles;
 
 pub use config::{LoadedSimConfig, SIM_NODE_NAME, SimWarning, load_sim_file, parse_sim_str};

@@ -171,7 +171,8 @@ pub struct Metric {
 }
 
 impl Metric {
-    pub(crate) fn judged(name: impl Into<String>, value: f64, threshold: Threshold) -> Self {
+    /// A metric judged against `threshold`.
+    pub fn judged(name: impl Into<String>, value: f64, threshold: Threshold) -> Self {
         Self {
             name: name.into(),
             value,
@@ -179,7 +180,8 @@ impl Metric {
         }
     }
 
-    pub(crate) fn reported(name: impl Into<String>, value: f64) -> Self {
+    /// A metric reported, not judged.
+    pub fn reported(name: impl Into<String>, value: f64) -> Self {
         Self {
             name: name.into(),
             value,
@@ -406,7 +408,7 @@ pub(crate) fn hold_when_driving(cl: &mut ClosedLoop, command: HoldCommand) -> Re
 
 /// Settling time before a scenario starts measuring (s): the first odometry arrives, the
 /// controller enables and takes hold.
-pub(crate) const SETTLE_S: f64 = 5.0;
+pub const SETTLE_S: f64 = 5.0;
 
 /// `config` with a 0.1 m/s current along world y added to its own.
 pub(crate) fn cross_current(config: &SimConfig) -> SimConfig {
@@ -437,7 +439,7 @@ pub(crate) fn hold_errors(trace: &Trace, target: &Pose, from_s: f64) -> (f64, f6
 /// Station keeping errors of `poses` (world position m, attitude world <- body) against the
 /// fixed hold pose `target`: RMS and max position error (m), RMS attitude error (deg); NaN
 /// when there are no poses. The hold scenarios' definition, also used by
-/// [`crate::analyze`] on recorded odometry.
+/// `guppy analyze` (guppy-lab) on recorded odometry.
 pub fn pose_errors(
     poses: &[(Vector3<f64>, UnitQuaternion<f64>)],
     target: &Pose,
@@ -480,7 +482,7 @@ fn step_response(
 /// `end_s` (s), from `samples` of (time s, velocity on the stepped axis): rise time 10-90 %
 /// (s; infinite when 90 % is never reached), overshoot (% of the step), steady-state error (%
 /// of the step, mean over the step's last 3 s). The steps scenario's definition, also used by
-/// [`crate::analyze`] on recorded odometry.
+/// `guppy analyze` (guppy-lab) on recorded odometry.
 pub fn step_metrics(
     samples: impl Iterator<Item = (f64, f64)>,
     start_s: f64,

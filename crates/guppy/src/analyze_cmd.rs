@@ -1,11 +1,11 @@
 //! `guppy analyze REC.mcap [--params FILE | --vehicle NAME] [--report DIR] [--json]`: the
-//! scenarios' metrics on a recording ([`guppy_sim::analyze`]); parsing and dispatch only.
+//! scenarios' metrics on a recording ([`guppy_lab::analyze`]); parsing and dispatch only.
 
 use std::io::Write;
 use std::path::PathBuf;
 
 use guppy_config::DEFAULT_NODE_NAME;
-use guppy_sim::analyze::{self, AnalyzeSettings};
+use guppy_lab::analyze::{self, AnalyzeSettings};
 
 use crate::vehicles::Vehicle;
 
@@ -56,7 +56,7 @@ fn settings(args: &Args) -> anyhow::Result<AnalyzeSettings> {
 /// Runs `guppy analyze`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let settings = settings(&args)?;
-    let recording = guppy_sim::bag::read_recording(&args.recording)?;
+    let recording = guppy_bag::read_recording(&args.recording)?;
     let source = args.recording.display().to_string();
     crate::output::warn_each(&source, recording.skipped_lines());
     if let Some(damage) = &recording.damage {

@@ -1,14 +1,14 @@
 //! `guppy bench`: the allocator and controller-tick benchmarks, and the workload generator
-//! (the timing and the tables are [`guppy_control::bench`]).
+//! (the timing and the tables are [`guppy_design::bench`]).
 
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use clap::Subcommand;
 use guppy_control::allocation::Allocator;
-use guppy_control::bench::workload::{self, Workload};
-use guppy_control::bench::{ticks, timing};
 use guppy_control::controller::ChassisController;
+use guppy_design::bench::workload::{self, Workload};
+use guppy_design::bench::{ticks, timing};
 
 use crate::output::json_lines;
 use crate::vehicles::Vehicles;

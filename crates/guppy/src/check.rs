@@ -1,17 +1,17 @@
 //! `guppy check`: validate a params file and describe what the vehicle can do with it
-//! ([`guppy_control::analysis`] computes the figures; the CAN bus budget is the node's own,
+//! ([`guppy_design::analysis`] computes the figures; the CAN bus budget is the node's own,
 //! [`guppy_can::T200Config::bus_load`], board state frames included), and the loops' gain
-//! and phase margins per axis on a simulated vehicle's nominal model ([`guppy_sim::margins`]).
+//! and phase margins per axis on a simulated vehicle's nominal model ([`guppy_lab::margins`]).
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use guppy_can::BusVerdict;
-use guppy_control::analysis::{Report, thruster_curve_excess};
-use guppy_control::margins::{MIN_GAIN_MARGIN_DB, MIN_PHASE_MARGIN_DEG};
 use guppy_control::params::ChassisControllerParams;
-use guppy_sim::margins::{axis_margins, margins_table, poor_loops};
+use guppy_design::analysis::{Report, thruster_curve_excess};
+use guppy_design::margins::{MIN_GAIN_MARGIN_DB, MIN_PHASE_MARGIN_DEG};
+use guppy_lab::margins::{axis_margins, margins_table, poor_loops};
 use guppy_sim::{SimConfig, SimVehicle};
 
 use crate::{InputError, vehicles};

@@ -1,7 +1,7 @@
 //! `guppy excite --params FILE [--axes LIST] [--amplitude LIST] [--step-s S] [--rest-s S]
 //! [--chirp-s S] [--duration S]`: the identification run's `/cmd_vel` sequence over ROS 2
 //! ([`guppy_node::excite`]), its limits and defaults derived from the params file
-//! ([`guppy_control::excitation`]). Enter, SIGINT or SIGTERM stops it with zero commands. It
+//! ([`guppy_design::excitation`]). Enter, SIGINT or SIGTERM stops it with zero commands. It
 //! prints the `ros2 param set` lines that raise the node's command shaping for the run.
 
 use std::io::BufRead;
@@ -9,8 +9,8 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use guppy_control::excitation::{Excitation, ExcitationLimits, ExcitationSettings};
 use guppy_control::params::ChassisControllerParams;
+use guppy_design::excitation::{Excitation, ExcitationLimits, ExcitationSettings};
 use guppy_node::excite::{ExciteOptions, run_excite, shaping_lines};
 use guppy_node::ros_env::RosEnv;
 
@@ -45,7 +45,7 @@ pub struct ExciteArgs {
     #[arg(long, value_name = "S")]
     chirp_s: Option<f64>,
     /// The longest the whole sequence may last (s); a longer one is refused.
-    #[arg(long, value_name = "S", default_value_t = guppy_control::excitation::DEFAULT_MAX_DURATION_S)]
+    #[arg(long, value_name = "S", default_value_t = guppy_design::excitation::DEFAULT_MAX_DURATION_S)]
     duration: f64,
     /// Publication rate (Hz).
     #[arg(long, value_name = "HZ", default_value_t = 20.0)]

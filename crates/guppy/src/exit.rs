@@ -21,11 +21,11 @@ fn input_at_fault(cause: &(dyn std::error::Error + 'static)) -> bool {
     if cause.is::<InputError>()
         || cause.is::<guppy_control::controller::ControllerError>()
         || cause.is::<guppy_control::allocation::AllocationError>()
-        || cause.is::<guppy_can::drive::BadInput>()
-        || cause.is::<guppy_can::drive::ThrottleLineError>()
-        || cause.is::<guppy_sim::bag::BagError>()
-        || cause.is::<guppy_sim::identify::IdentifyError>()
-        || cause.is::<guppy_sim::analyze::AnalyzeError>()
+        || cause.is::<guppy_drive::BadInput>()
+        || cause.is::<guppy_drive::ThrottleLineError>()
+        || cause.is::<guppy_bag::BagError>()
+        || cause.is::<guppy_lab::identify::IdentifyError>()
+        || cause.is::<guppy_lab::analyze::AnalyzeError>()
         || cause.is::<guppy_config::rewrite::RewriteError>()
     {
         return true;

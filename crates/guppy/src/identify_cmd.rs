@@ -1,5 +1,5 @@
 //! `guppy identify REC.mcap --params FILE --out MODEL.yaml [--report DIR] [--prior MODEL.yaml]`:
-//! the simulator's vehicle model fitted to a recording ([`guppy_sim::identify`]); parsing and
+//! the simulator's vehicle model fitted to a recording ([`guppy_lab::identify`]); parsing and
 //! dispatch only.
 
 use std::io::Write;
@@ -7,7 +7,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use guppy_config::DEFAULT_NODE_NAME;
-use guppy_sim::identify::{self, IdentifyOptions, Setup};
+use guppy_lab::identify::{self, IdentifyOptions, Setup};
 
 /// Options of `guppy identify`.
 #[derive(clap::Args, Debug)]
@@ -54,7 +54,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         None => identify::prior_from_params(params)
             .with_context(|| format!("prior from {}", args.params.display()))?,
     };
-    let recording = guppy_sim::bag::read_recording(&args.recording)?;
+    let recording = guppy_bag::read_recording(&args.recording)?;
     let source = args.recording.display().to_string();
     crate::output::warn_each(&source, recording.skipped_lines());
     if let Some(damage) = &recording.damage {

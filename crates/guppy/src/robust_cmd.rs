@@ -1,14 +1,14 @@
-//! `guppy sim --robust N`: the scenarios on N perturbed models ([`guppy_sim::robust`]); per
+//! `guppy sim --robust N`: the scenarios on N perturbed models ([`guppy_lab::robust`]); per
 //! metric the worst case and the pass fraction, the worst models listed and their runs written
 //! as the usual report (one directory per model under DIR), exit 1 unless every model passes.
-//! With `--tune EVALS`, a gain search on the set instead ([`guppy_sim::tune`]).
+//! With `--tune EVALS`, a gain search on the set instead ([`guppy_lab::tune`]).
 
 use std::io::Write;
 use std::path::Path;
 
 use anyhow::Context;
-use guppy_sim::robust::{self, RobustRun, Spread};
-use guppy_sim::tune::{KNOBS, Objective, SearchSettings, coordinate_search, tuned_lines};
+use guppy_lab::robust::{self, RobustRun, Spread};
+use guppy_lab::tune::{KNOBS, Objective, SearchSettings, coordinate_search, tuned_lines};
 
 use crate::scenarios_cmd::Setup;
 

@@ -76,12 +76,12 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         .map(|&kind| run_one(&setup, kind, !args.json))
         .collect::<anyhow::Result<Vec<_>>>()?;
     let seed = setup.sim_config.seed;
-    let json = guppy_sim::report::metrics_json(&results);
-    guppy_sim::report::write_report(&args.report, &results, &json, seed)
+    let json = guppy_lab::report::metrics_json(&results);
+    guppy_lab::report::write_report(&args.report, &results, &json, seed)
         .with_context(|| format!("writing the report to {}", args.report.display()))?;
     let recording = match &args.record {
         Some(path) => Some(
-            guppy_sim::record::write_recording(path, &results, seed)
+            guppy_lab::record::write_recording(path, &results, seed)
                 .with_context(|| format!("recording to {}", path.display()))?,
         ),
         None => None,
@@ -92,7 +92,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         writeln!(out)?;
     } else {
         let recorded = args.record.as_deref().zip(recording.as_ref());
-        guppy_sim::report::print_summary(&mut out, &results, &args.report, recorded)?;
+        guppy_lab::report::print_summary(&mut out, &results, &args.report, recorded)?;
     }
     let failed: Vec<&str> = results
         .iter()

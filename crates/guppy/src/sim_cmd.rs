@@ -60,7 +60,7 @@ pub struct Args {
     #[arg(long, value_name = "N", conflicts_with_all = ["open_loop", "bench", "record"])]
     pub(crate) robust: Option<u64>,
     /// With --robust N: search gains for at most EVALS robustness runs of N models
-    /// ([`guppy_sim::tune`]), then print the best parameters found.
+    /// ([`guppy_lab::tune`]), then print the best parameters found.
     #[arg(long, value_name = "EVALS", requires = "robust")]
     pub(crate) tune: Option<usize>,
     /// Also record the runs as a ROS 2 bag in MCAP (odometry, cmd_vel, motor forces, wrenches;

@@ -1,16 +1,16 @@
 //! `guppy t200`: a thruster bench driver: throttle lines from stdin, the latest one sent over
 //! SocketCAN at `--tx-hz` through the same `T200Interface` the node uses
-//! ([`guppy_can::drive`] has the loop and the line format). A bad line stops the run with
+//! ([`guppy_drive`] has the loop and the line format). A bad line stops the run with
 //! zeros and exit status 2; SIGINT or SIGTERM stop it with zeros (exit 0). The counters go to
 //! stderr at the end.
 
 use anyhow::Context;
-use guppy_can::drive::{DriveEvent, DriveInputs, drive_to_end, spawn_reader};
 use guppy_can::{
     BusVerdict, EstopPolarity, MonoTime, StandardId, T200Config, T200Interface,
     default_throttle_ids, parse_standard_id,
 };
 use guppy_control::VehicleState;
+use guppy_drive::{DriveEvent, DriveInputs, drive_to_end, spawn_reader};
 use std::time::Instant;
 
 /// Arguments of `guppy t200`.
@@ -124,7 +124,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let stop = crate::stop_on_signals_twice_exits()?;
     let motors = config.ids.len();
-    let ids = guppy_can::drive::ids_text(&config.ids);
+    let ids = guppy_drive::ids_text(&config.ids);
     let opened = Instant::now();
     let mut iface = T200Interface::open(&args.iface, config, MonoTime::ZERO)?;
     if let Some(state) = args.board_state {

@@ -1,9 +1,9 @@
 //! `guppy tune (--model MODEL.yaml | --vehicle V) --params FILE --out TUNED.yaml [--seeds K]
-//! [--budget EVALS]`: the gain search of [`guppy_sim::tune`] on one model over K seeds, every
-//! scenario judged with a margin ([`guppy_sim::tune::seeds`]); each evaluation on stderr, the
+//! [--budget EVALS]`: the gain search of [`guppy_lab::tune`] on one model over K seeds, every
+//! scenario judged with a margin ([`guppy_lab::tune::seeds`]); each evaluation on stderr, the
 //! before/after table on stdout, FILE with only the tuned lines rewritten as TUNED.yaml
 //! ([`guppy_config::rewrite`]). With `--robust N` the search's objective is instead the
-//! model and N models perturbed around it ([`guppy_sim::robust`], as `guppy sim --robust`);
+//! model and N models perturbed around it ([`guppy_lab::robust`], as `guppy sim --robust`);
 //! the table is still the seeds' and the pass fraction on the set is printed before and after.
 //! Exit status 1 if the tuned gains still fail a scenario on the model.
 
@@ -14,13 +14,13 @@ use std::time::Instant;
 use anyhow::Context;
 use guppy_config::DEFAULT_NODE_NAME;
 use guppy_control::params::ChassisControllerParams;
-use guppy_sim::SimVehicle;
-use guppy_sim::robust::{RobustRun, Spread};
-use guppy_sim::scenario::ScenarioKind;
-use guppy_sim::tune::seeds::{self, DEFAULT_MARGIN, SeedsRun};
-use guppy_sim::tune::{
+use guppy_lab::robust::{RobustRun, Spread};
+use guppy_lab::tune::seeds::{self, DEFAULT_MARGIN, SeedsRun};
+use guppy_lab::tune::{
     KNOBS, Objective, Score, SearchSettings, coordinate_search, rounded, seeds_score,
 };
+use guppy_sim::SimVehicle;
+use guppy_sim::scenario::ScenarioKind;
 
 use crate::InputError;
 

@@ -36,7 +36,7 @@ fn noiseless(sim_file: &str) -> String {
 
 /// Each run's (label, start, end) in s on the recording's clock, from its metadata.
 fn runs(recording: &str) -> Vec<(String, f64, f64)> {
-    let bag = guppy_sim::bag::read_recording(recording).expect("reads");
+    let bag = guppy_bag::read_recording(recording).expect("reads");
     bag.metadata
         .iter()
         .filter(|(name, _)| name == "guppy_sim_run")
