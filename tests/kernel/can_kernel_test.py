@@ -653,7 +653,7 @@ def analyse_node(results: Path, samples: int, checks: Checks) -> dict:
     rc = rc_path.read_text().strip() if rc_path.exists() else "missing"
     err = (results / "node.err").read_text(errors="replace") if (results / "node.err").exists() else ""
     last_err = err.strip().splitlines()[-1] if err.strip() else ""
-    checks.check(rc == "0", "guppy node --bench-latency (CAN on vcan0, DDS on the guest's loopback) exits 0",
+    checks.check(rc == "0", "guppy bench latency (CAN on vcan0, DDS on the guest's loopback) exits 0",
                  f"exit status {rc}" + ("" if rc == "0" else f": {last_err}"))  # fmt: skip
     dump = results / "candump-node.log"
     flips_path = results / "flips.log"

@@ -145,8 +145,8 @@ $BB ip route add 224.0.0.0/4 dev lo
 candump_start candump-node
 hb_start
 ev node-start
-"$GUPPY" node --params "$PARAMS" --bench-latency "$ODOM_SAMPLES" --bench-can vcan0 \
-    --bench-flip-log "$R/flips.log" < /dev/null > "$R/node.out" 2> "$R/node.err"
+"$GUPPY" bench latency --params "$PARAMS" --samples "$ODOM_SAMPLES" --can vcan0 \
+    --flip-log "$R/flips.log" < /dev/null > "$R/node.out" 2> "$R/node.err"
 echo $? > "$R/node.rc"
 ev node-done
 hb_stop

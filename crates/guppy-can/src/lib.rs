@@ -7,6 +7,8 @@
 //!   default, DLC 4, float32 little-endian), non-blocking, decimated to `tx_hz`, with zeros at
 //!   start, at shutdown (also from `Drop`, so on the panic path) and while disabled. Built from
 //!   a [`T200Config`]; counts everything in [`Counters`].
+//! - [`output`]: the interface as the vehicle tick's `ThrusterOutput` (guppy-control's
+//!   `tick`), reporting a [`CanStatus`].
 //! - [`BoardMonitor`]: the board's e-stop (0x01B) and heartbeat (0x010) decide
 //!   [`DisableReasons`].
 //! - [`codec`]: the wire format as pure functions (throttle, board state 0x201, e-stop,
@@ -33,6 +35,7 @@ pub mod error;
 pub mod frame;
 pub mod interface;
 pub mod monitor;
+pub mod output;
 #[cfg(target_os = "linux")]
 mod socketcan_bus;
 pub mod time;
@@ -45,6 +48,7 @@ pub use frame::{CanFrame, StandardId, default_throttle_ids, parse_standard_id};
 pub use guppy_control::VehicleState;
 pub use interface::{Counters, T200Config, T200Interface, WriteReport};
 pub use monitor::{BoardMonitor, DisableReasons, HeartbeatFault, MonitorConfig};
+pub use output::CanStatus;
 #[cfg(target_os = "linux")]
 pub use socketcan_bus::SocketCanBus;
 pub use time::MonoTime;

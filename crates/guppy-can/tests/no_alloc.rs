@@ -4,32 +4,15 @@
 
 use guppy_can::codec::{EstopPolarity, EstopStatus, encode_estop, encode_heartbeat};
 use guppy_can::{CanBus, CanError, CanFrame, MonoTime, T200Config, T200Interface};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::time::Duration;
 
-struct Counting;
-
-thread_local! {
-    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.with(|n| n.set(n.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: guppy_alloc_count::CountingAllocator = guppy_alloc_count::CountingAllocator;
 
+/// Allocations and frees made on this thread so far.
 fn allocations() -> u64 {
-    ALLOCATIONS.with(Cell::get)
+    let counts = guppy_alloc_count::counts();
+    counts.allocations + counts.frees
 }
 
 /// A bus that fails every 7th send with ENOBUFS and every 13th with ENETDOWN, and delivers a

@@ -19,6 +19,9 @@
 //! - [`supervisor`]: [`supervisor::Supervisor`], the gate around the controller that the node
 //!   and the simulator share: vehicle state ([`VehicleState`]), cmd_vel and odometry watchdogs,
 //!   the thruster board's disable reasons, hold requests. Time comes in as an argument.
+//! - [`tick`]: [`tick::VehicleTick`], the one tick the node's control thread and the
+//!   simulator's closed loop both run: the thruster output's board status, the supervisor's
+//!   step, the output's update ([`tick::ThrusterOutput`]).
 //!
 //! Conventions: ROS REP-103. Body frame `base_link` is FLU (X forward, Y left, Z up) with its
 //! origin at the centre of mass; wrenches are ordered `[Fx, Fy, Fz, Tx, Ty, Tz]` in N and N m.
@@ -36,6 +39,7 @@ pub mod shaping;
 pub mod station_keeping;
 pub mod supervisor;
 pub mod thruster;
+pub mod tick;
 pub mod vehicle_state;
 
 pub use vehicle_state::VehicleState;

@@ -1,7 +1,7 @@
 //! Gain search: a multiplicative coordinate search over the [`KNOBS`] (each scales a group of
 //! the controller's parameters), on one of two objectives ([`Objective`]):
 //!
-//! - [`Objective::Robust`] (`guppy sim --robust N --tune EVALS`): the nominal model and the
+//! - [`Objective::Robust`] (`guppy tune --robust N`): the nominal model and the
 //!   models of a [`RobustRun`]; it ranks, in order, every scenario passing on the nominal
 //!   model, the number of models passing every scenario, then the summed shortfall of the
 //!   failing metrics (each relative to its threshold, at most 1), so that a change that brings
@@ -11,7 +11,7 @@
 //!   with the margin ([`seeds::with_margin`]), then the summed [`seeds::margin_shortfall`].
 //!
 //! Seeded and deterministic like the runs themselves; one evaluation costs one run of the
-//! objective.
+//! objective. [`SearchSettings::guppy_tune`] is the search policy `guppy tune` runs.
 
 mod knobs;
 pub mod seeds;
@@ -210,41 +210,6 @@ impl std::fmt::Display for Step {
     }
 }
 
-/// The parameters the search changes, as params-file lines (`name: [v, ...]`), after a
-/// comment line with the search's result on `models` models.
-pub fn tuned_lines(best: &ChassisControllerParams, score: &Score, models: u64) -> String {
-    let list = |v: &[f64]| {
-        let items: Vec<String> = v.iter().map(|x| format!("{x:.4}")).collect();
-        format!("[{}]", items.join(", "))
-    };
-    let verdict = if score.nominal_passes {
-        "passes"
-    } else {
-        "FAILS"
-    };
-    let mut lines = vec![format!(
-        "# best of the search: nominal {verdict}, {:.1} % of {models} models pass every scenario",
-        score.pass_fraction() * 100.0
-    )];
-    for (name, gains) in best.pid_gains() {
-        lines.push(format!("{name}: {}", list(&gains.to_array())));
-    }
-    for (name, values) in [
-        (
-            "velocity_acceleration_limit",
-            &best.velocity_acceleration_limit,
-        ),
-        ("velocity_jerk_limit", &best.velocity_jerk_limit),
-        ("drag_areas", &best.drag_areas),
-        ("hold_capture_speed", &best.hold_capture_speed),
-        ("velocity_integral_limit", &best.velocity_integral_limit),
-        ("pose_integral_limit", &best.pose_integral_limit),
-    ] {
-        lines.push(format!("{name}: {}", list(values.as_slice())));
-    }
-    lines.join("\n") + "\n"
-}
-
 /// `x` to `digits` (at least 1) significant digits; `x` itself if it is 0 or not finite.
 pub fn round_significant(x: f64, digits: usize) -> f64 {
     if x == 0.0 || !x.is_finite() {
@@ -300,6 +265,26 @@ pub struct SearchSettings {
     /// passes more cases): 0 keeps any improvement; a little more stops the search spending
     /// sweeps on changes too small to matter and lets the factor shrink.
     pub min_gain: f64,
+}
+
+impl SearchSettings {
+    /// Evaluations `guppy tune` spends by default: one costs about 3.2 s for Guppy with 3
+    /// seeds on two busy cores, so a search that spends them all stays within 15 minutes
+    /// (docs/performance.md).
+    pub const DEFAULT_BUDGET: usize = 200;
+
+    /// `guppy tune`'s policy with at most `budget` evaluations: a first factor of 4 (20000
+    /// reaches 312 in three turns), both directions tried and the better followed, a turn
+    /// kept only if it lowers the shortfall by 1 %, stopping when the factor is below 1.05.
+    pub fn guppy_tune(budget: usize) -> Self {
+        Self {
+            budget,
+            factor: 4.0,
+            min_factor: 1.05,
+            follow: true,
+            min_gain: 0.01,
+        }
+    }
 }
 
 /// The search's state: the best so far and the evaluations spent.

@@ -515,7 +515,7 @@ impl Probe {
     }
 }
 
-/// What `guppy node --bench-latency` runs.
+/// What `guppy bench latency` runs.
 #[derive(Clone, Debug)]
 pub struct LatencyBench {
     /// The `guppy` executable that runs the node.
@@ -604,7 +604,7 @@ fn us(ns: u64) -> String {
 }
 
 impl LatencyResults {
-    /// The report `guppy node --bench-latency` prints: per path, samples, timeouts, median,
+    /// The report `guppy bench latency` prints: per path, samples, timeouts, median,
     /// p90, p99 and max (us), and the first message of any sign.
     pub fn report(&self, sim_publish_hz: f64, dt_us: u32) -> String {
         let mut text = format!(

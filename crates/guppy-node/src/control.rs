@@ -12,20 +12,20 @@
 //! the next deadline is an overrun; the missed deadlines are skipped (the grid stays, nothing is
 //! made up in a burst), so overruns never accumulate.
 //!
-//! The decisions (vehicle state, watchdogs, the board's e-stop and heartbeat, hold requests)
-//! are the [`Supervisor`]'s, the same one the simulator's closed loop runs; this module is the
-//! adapter around it: it reads the latest inputs from the ROS side, asks the thruster board
-//! for its disable reasons, steps the supervisor, and writes the outputs (the sim topics get
-//! the zeros from [`LoopOutputs`], CAN through [`ThrusterOutput`]).
+//! The tick itself (the board's status, the supervisor's step, the thruster output's update)
+//! is guppy-control's [`VehicleTick`], the same one the simulator's closed loop runs; this
+//! module is the adapter around it: it takes the ROS side's commands (parameter swaps, hold
+//! requests, timeouts), reads the latest inputs from the cells, steps the tick, and writes
+//! the outputs (the sim topics get the zeros from [`LoopOutputs`], CAN through the
+//! [`ThrusterOutput`]).
 
 use std::sync::atomic::Ordering;
 
-use guppy_can::{CanBus, MonoTime, T200Interface};
 use guppy_control::MAX_MOTORS;
-use guppy_control::VehicleState;
 use guppy_control::controller::ChassisController;
 use guppy_control::station_keeping::HoldCommand;
-use guppy_control::supervisor::{BoardStatus, Supervisor, SupervisorInputs, SupervisorSettings};
+use guppy_control::supervisor::{BoardStatus, SupervisorSettings};
+use guppy_control::tick::{OutputCommand, ThrusterOutput, TickInputs, VehicleTick};
 use nalgebra::Vector6;
 
 use crate::clock::{mono_ns, sleep_until_ns, wait_until_ns};
@@ -38,109 +38,29 @@ const COMMANDS_PER_TICK: usize = 4;
 /// 10 000 ticks a second.
 pub const MIN_TICK_GAP_NS: u64 = 100_000;
 
-/// Where the throttles go besides the ROS topics: the T200 board over CAN, or nowhere.
-pub trait ThrusterOutput: Send {
-    /// Before the tick: takes in what the board sent and says whether it blocks thrust (e-stop,
-    /// heartbeat). Must not block or allocate.
-    fn board_status(&mut self, now_ns: u64) -> BoardStatus;
+/// Where the throttles go besides the ROS topics: the T200 board over CAN (`Some` interface),
+/// or nowhere ([`NoThrusters`]). The node's outputs report the CAN status, if any.
+pub trait NodeOutput: ThrusterOutput<Status = Option<CanStatus>> + Send {}
 
-    /// One call per tick, after [`Self::board_status`] (which has already taken in what the
-    /// board sent: this does not look again): `throttles` (zeros when not driving), whether
-    /// output is enabled, and whether this tick first used a new input (`new_input`: send
-    /// these throttles early rather than at the next slot of the output's grid, as far as its
-    /// rate limit allows). Must not block or allocate. Returns the CAN status, if any.
-    fn update(
-        &mut self,
-        now_ns: u64,
-        throttles: &[f64],
-        enabled: bool,
-        state: VehicleState,
-        new_input: bool,
-    ) -> Option<CanStatus>;
-
-    /// Sends zeros and stops (at shutdown; may block briefly).
-    fn shutdown(&mut self) -> Option<CanStatus>;
-}
+impl<T: ThrusterOutput<Status = Option<CanStatus>> + Send + ?Sized> NodeOutput for T {}
 
 /// No thrusters besides the topics (`--no-can`).
 #[derive(Debug, Default)]
 pub struct NoThrusters;
 
 impl ThrusterOutput for NoThrusters {
+    type Status = Option<CanStatus>;
+
     fn board_status(&mut self, _: u64) -> BoardStatus {
         BoardStatus::default()
     }
 
-    fn update(
-        &mut self,
-        _: u64,
-        _: &[f64],
-        _: bool,
-        _: VehicleState,
-        _: bool,
-    ) -> Option<CanStatus> {
+    fn update(&mut self, _: u64, _: &OutputCommand<'_>) -> Option<CanStatus> {
         None
     }
 
     fn shutdown(&mut self) -> Option<CanStatus> {
         None
-    }
-}
-
-impl<T: ThrusterOutput + ?Sized> ThrusterOutput for Box<T> {
-    fn board_status(&mut self, now_ns: u64) -> BoardStatus {
-        (**self).board_status(now_ns)
-    }
-
-    fn update(
-        &mut self,
-        now_ns: u64,
-        throttles: &[f64],
-        enabled: bool,
-        state: VehicleState,
-        new_input: bool,
-    ) -> Option<CanStatus> {
-        (**self).update(now_ns, throttles, enabled, state, new_input)
-    }
-
-    fn shutdown(&mut self) -> Option<CanStatus> {
-        (**self).shutdown()
-    }
-}
-
-impl<B: CanBus + Send> ThrusterOutput for T200Interface<B> {
-    fn board_status(&mut self, now_ns: u64) -> BoardStatus {
-        self.poll(MonoTime::from_ns(now_ns)).board_status()
-    }
-
-    fn update(
-        &mut self,
-        now_ns: u64,
-        throttles: &[f64],
-        enabled: bool,
-        state: VehicleState,
-        new_input: bool,
-    ) -> Option<CanStatus> {
-        self.set_output_enabled(enabled);
-        self.set_board_state(state);
-        if new_input {
-            self.expedite();
-        }
-        // `board_status` polled this tick. Errors here are the caller's (wrong count, use
-        // after shutdown) and are counted in the interface; the loop carries on.
-        let _ = self.send_due(MonoTime::from_ns(now_ns), throttles);
-        Some(CanStatus {
-            counters: *self.counters(),
-            disable_reasons: self.disable_reasons(),
-        })
-    }
-
-    fn shutdown(&mut self) -> Option<CanStatus> {
-        let counters = T200Interface::shutdown(self);
-        Some(CanStatus {
-            counters,
-            disable_reasons: self.disable_reasons(),
-        })
     }
 }
 
@@ -151,11 +71,11 @@ pub struct LoopTiming {
     pub spin_ns: u64,
 }
 
-/// The control loop: the supervisor (controller, watchdogs, states), its inputs and outputs.
-pub struct ControlLoop<T: ThrusterOutput> {
-    supervisor: Supervisor,
+/// The control loop: the vehicle's tick (supervisor, controller, thrusters) between the
+/// ROS side's cells and queues.
+pub struct ControlLoop<T: NodeOutput> {
+    tick: VehicleTick<T>,
     ends: ControlEnds,
-    thrusters: T,
     counters: LoopCounters,
     pending_hold: Option<(u64, HoldCommand)>,
     last: LoopOutputs,
@@ -164,7 +84,7 @@ pub struct ControlLoop<T: ThrusterOutput> {
     used_sequence: u32,
 }
 
-impl<T: ThrusterOutput> ControlLoop<T> {
+impl<T: NodeOutput> ControlLoop<T> {
     /// A loop around `controller` (built and validated by the caller) with the watchdogs and
     /// initial state of `settings`.
     pub fn new(
@@ -173,16 +93,15 @@ impl<T: ThrusterOutput> ControlLoop<T> {
         thrusters: T,
         settings: SupervisorSettings,
     ) -> Self {
-        let supervisor = Supervisor::new(controller, settings);
+        let tick = VehicleTick::new(controller, settings, thrusters);
         let last = LoopOutputs::initial(
-            supervisor.controller().motor_count(),
+            tick.supervisor().controller().motor_count(),
             settings.initial_state,
-            supervisor.period_ns(),
+            tick.supervisor().period_ns(),
         );
         Self {
-            supervisor,
+            tick,
             ends,
-            thrusters,
             counters: LoopCounters::default(),
             pending_hold: None,
             last,
@@ -192,12 +111,12 @@ impl<T: ThrusterOutput> ControlLoop<T> {
 
     /// The control period in force (ns), from the controller's `dt_us`.
     pub fn period_ns(&self) -> u64 {
-        self.supervisor.period_ns()
+        self.tick.supervisor().period_ns()
     }
 
     /// The controller.
     pub fn controller(&self) -> &ChassisController {
-        self.supervisor.controller()
+        self.tick.supervisor().controller()
     }
 
     /// The outputs of the last tick.
@@ -220,7 +139,7 @@ impl<T: ThrusterOutput> ControlLoop<T> {
                 ControlCommand::Controller(mut next) => {
                     // Built (and so allocated) on the ROS side; here it only takes over the
                     // running state and is swapped in.
-                    self.supervisor.swap_controller(&mut next);
+                    self.tick.supervisor_mut().swap_controller(&mut next);
                     self.ends
                         .acks
                         .params_applied
@@ -233,7 +152,8 @@ impl<T: ThrusterOutput> ControlLoop<T> {
                     cmd_timeout_ns,
                     odom_timeout_ns,
                 } => self
-                    .supervisor
+                    .tick
+                    .supervisor_mut()
                     .set_timeouts(cmd_timeout_ns, odom_timeout_ns),
             }
         }
@@ -263,22 +183,19 @@ impl<T: ThrusterOutput> ControlLoop<T> {
         let new_input = sequence != self.used_sequence;
         self.used_sequence = sequence;
         let state_msg = *self.ends.state.read();
-        let inputs = SupervisorInputs {
+        let inputs = TickInputs {
             cmd: *self.ends.cmd.read(),
             odometry: *self.ends.odom.read(),
             state: state_msg.value,
-            // Read before the step, so an e-stop frame zeroes thrust in the tick it arrives.
-            board: self.thrusters.board_status(now_ns),
             hold_request: self.pending_hold.map(|(_, command)| command),
+            new_input,
         };
-        let d = self.supervisor.step(now_ns, &inputs);
+        let outcome = self.tick.step(now_ns, &inputs);
+        let d = outcome.decision;
         if let (Some((id, _)), Some(applied)) = (self.pending_hold.take(), d.hold_applied) {
             self.ack_hold(id, applied);
         }
-        let can = self
-            .thrusters
-            .update(now_ns, d.throttles(), d.active(), d.state, new_input);
-        self.counters.supervisor = *self.supervisor.counters();
+        self.counters.supervisor = *self.tick.supervisor().counters();
         self.counters.new_input_ticks += u64::from(new_input);
         self.last = LoopOutputs {
             tick: self.counters.supervisor.ticks,
@@ -302,7 +219,7 @@ impl<T: ThrusterOutput> ControlLoop<T> {
             dt_s: d.dt_s,
             period_ns: self.period_ns(),
             counters: self.counters,
-            can,
+            can: outcome.status,
             stopped: false,
         };
         self.ends.outputs.write(self.last);
@@ -314,7 +231,7 @@ impl<T: ThrusterOutput> ControlLoop<T> {
 
     /// Zeroes every output, stops the thrusters (CAN zeros) and publishes the final outputs.
     pub fn finish(&mut self) -> LoopOutputs {
-        let can = self.thrusters.shutdown();
+        let can = self.tick.shutdown();
         let mut last = self.last;
         last.thrust_n = [0.0; MAX_MOTORS];
         last.throttle = [0.0; MAX_MOTORS];

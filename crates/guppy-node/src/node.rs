@@ -42,7 +42,7 @@ use ros2_client::{NodeName, NodeOptions, Server, ServiceTypeName, Subscription};
 
 use crate::clock::{RealtimeReport, make_current_thread_realtime, minimise_timer_slack, mono_ns};
 use crate::config::{NodeConfig, NodeParams};
-use crate::control::{ControlLoop, LoopTiming, NoThrusters, ThrusterOutput};
+use crate::control::{ControlLoop, LoopTiming, NoThrusters, NodeOutput};
 use crate::diagnostics::RosCounters;
 use crate::error::{NodeError, ros};
 use crate::log_limit::RateLimit;
@@ -217,7 +217,7 @@ pub fn hold_from_request(request: &SetHoldPoseRequest) -> Result<HoldCommand, St
     })
 }
 
-fn spawn_control_thread<T: ThrusterOutput + 'static>(
+fn spawn_control_thread<T: NodeOutput + 'static>(
     mut control: ControlLoop<T>,
     realtime: Option<RealtimeOptions>,
     timing: LoopTiming,
@@ -260,7 +260,7 @@ pub fn log_realtime_report(report: &RealtimeReport) {
 fn open_thrusters(
     options: &NodeRunOptions,
     motors: usize,
-) -> Result<Box<dyn ThrusterOutput>, NodeError> {
+) -> Result<Box<dyn NodeOutput>, NodeError> {
     let CanChoice::Interface(iface) = &options.can else {
         return Ok(Box::new(NoThrusters));
     };
@@ -279,7 +279,7 @@ fn open_thrusters(
         node.can_tx_hz,
         interface.bus_load()
     );
-    Ok(Box::new(interface))
+    Ok(Box::new(Some(interface)))
 }
 
 /// The node's options: every parameter declared, `ros2 param set` checked and applied through
@@ -452,7 +452,7 @@ fn eventfd_error(e: std::io::Error) -> NodeError {
 fn start_control(
     controller: ChassisController,
     ends: ControlEnds,
-    thrusters: Box<dyn ThrusterOutput>,
+    thrusters: Box<dyn NodeOutput>,
     options: &NodeRunOptions,
 ) -> Result<std::thread::JoinHandle<LoopOutputs>, NodeError> {
     let settings = options.config.node.supervisor_settings();
@@ -471,7 +471,7 @@ fn spin_logged(spinner: ros2_client::Spinner) -> impl std::future::Future<Output
 
 /// Starts the control thread and logs what `--realtime` got.
 fn start_control_thread(
-    control: ControlLoop<Box<dyn ThrusterOutput>>,
+    control: ControlLoop<Box<dyn NodeOutput>>,
     options: &NodeRunOptions,
 ) -> Result<std::thread::JoinHandle<LoopOutputs>, NodeError> {
     let (handle, report_rx) = spawn_control_thread(control, options.realtime, options.timing)?;

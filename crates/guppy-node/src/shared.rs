@@ -9,7 +9,6 @@
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
-use guppy_can::{Counters as CanCounters, DisableReasons};
 use guppy_control::MAX_MOTORS;
 use guppy_control::controller::{ChassisController, Fault, Odometry};
 use guppy_control::station_keeping::{HoldCommand, Pose};
@@ -78,13 +77,7 @@ impl Acks {
 }
 
 /// CAN status, copied out of the interface every tick.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct CanStatus {
-    /// The interface's counters.
-    pub counters: CanCounters,
-    /// Why output is disabled (all clear = enabled).
-    pub disable_reasons: DisableReasons,
-}
+pub use guppy_can::CanStatus;
 
 /// Counts kept by the control thread since start: the supervisor's and the loop's own.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

@@ -251,7 +251,7 @@ fn board_estop_disables_the_controller_until_released() {
     };
     let interface = T200Interface::new(bus.clone(), config, guppy_can::MonoTime::ZERO)
         .expect("interface on the loopback bus");
-    let (mut control, mut ros) = make_loop(interface, VehicleState::Holding);
+    let (mut control, mut ros) = make_loop(Some(interface), VehicleState::Holding);
     let mut t = 0;
     let mut step = |control: &mut guppy_node::control::ControlLoop<_>, ros: &mut _| {
         feed_odometry(ros, ms(t), 0.1);
@@ -379,7 +379,7 @@ fn new_input_sends_its_can_round_early_within_the_rate() {
     };
     let interface = T200Interface::new(bus.clone(), config, guppy_can::MonoTime::from_ns(ms(0)))
         .expect("interface on the loopback bus");
-    let (mut control, mut ros) = make_loop(interface, VehicleState::Holding);
+    let (mut control, mut ros) = make_loop(Some(interface), VehicleState::Holding);
     feed_odometry(&mut ros, ms(0), 0.1);
     control.step(ms(0));
     bus.take_sent();

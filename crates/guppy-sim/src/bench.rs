@@ -1,4 +1,4 @@
-//! How many times faster than real time the full simulator runs (`guppy sim --bench`): the
+//! How many times faster than real time the full simulator runs (`guppy bench sim`): the
 //! simulator stepped as a closed-loop run steps it, timed on the wall clock.
 
 use std::io::{self, Write};

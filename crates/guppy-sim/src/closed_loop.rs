@@ -1,27 +1,28 @@
-//! The vehicle's control loop against the simulated vehicle: the same
-//! [`Supervisor`](guppy_control::supervisor::Supervisor) the node's control thread steps, and
-//! the same [`T200Interface`] (its schedule, its zero rounds, its e-stop and heartbeat
-//! watchdog) on an in-memory bus to the simulated board ([`SimBoard`]).
+//! The vehicle's control loop against the simulated vehicle: the same tick the node's control
+//! thread runs ([`VehicleTick`]: the board's status, the supervisor's step, the thruster
+//! output's update, early rounds on new input included), driving the same [`T200Interface`]
+//! (its schedule, its zero rounds, its e-stop and heartbeat watchdog) on an in-memory bus to
+//! the simulated board ([`SimBoard`]).
 //!
 //! Each controller tick, at simulated time `now`:
 //! 1. the odometry samples that have arrived (50 Hz, 20 ms late, noisy) become the latest
 //!    odometry, stamped with their arrival time, unless an outage holds them back;
 //! 2. cmd_vel is "published" when it changes and at [`CMD_VEL_HZ`] while a publisher runs;
-//! 3. the board's frames (heartbeat, e-stop) go onto the bus, the interface polls them, the
-//!    supervisor steps with the board's reasons, the interface sends its round when one is due,
-//!    and the board applies the frames to the thrusters;
+//! 3. the board's frames (heartbeat, e-stop) go onto the bus, the vehicle tick runs (the
+//!    interface polls them, the supervisor steps with the board's reasons, the interface sends
+//!    its round when one is due, early when the tick is the first to use a new odometry or
+//!    cmd_vel sample), and the board applies the frames to the thrusters;
 //! 4. the physics steps the tick spans run.
 //!
 //! Everything is deterministic from the seed.
 
-use guppy_can::{LoopbackBus, MonoTime, T200Config, T200Interface};
+use guppy_can::{CanFrame, LoopbackBus, MonoTime, T200Config, T200Interface};
 use guppy_control::VehicleState;
 use guppy_control::controller::{ChassisController, Odometry};
 use guppy_control::params::ChassisControllerParams;
 use guppy_control::station_keeping::HoldCommand;
-use guppy_control::supervisor::{
-    Decision, Stamped, Supervisor, SupervisorInputs, SupervisorSettings,
-};
+use guppy_control::supervisor::{Decision, Stamped, Supervisor, SupervisorSettings};
+use guppy_control::tick::{TickInputs, VehicleTick};
 use nalgebra::{UnitQuaternion, Vector3, Vector6};
 
 use crate::board::SimBoard;
@@ -70,11 +71,27 @@ fn invalid(name: &str, value: String, rule: &str) -> SimError {
     }
 }
 
+/// One tick as the vehicle's tick saw it, for comparing the simulator's loop with the node's:
+/// the inputs it read, the board's frames that arrived since the tick before, and the frames
+/// the interface sent.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TickRecord {
+    /// The tick's time (simulated ns).
+    pub now_ns: u64,
+    /// What the tick read.
+    pub inputs: TickInputs,
+    /// Frames the board put on the bus since the previous tick, oldest first.
+    pub board_frames: Vec<CanFrame>,
+    /// Frames the interface sent in this tick, in order.
+    pub sent_frames: Vec<CanFrame>,
+    /// The throttles the tick decided (zeros when not driving).
+    pub throttles: Vec<f64>,
+}
+
 /// The vehicle's loop and the simulator, ticking together.
 pub struct ClosedLoop {
     sim: Simulator,
-    supervisor: Supervisor,
-    can: T200Interface<LoopbackBus>,
+    vehicle: VehicleTick<T200Interface<LoopbackBus>>,
     board: SimBoard,
     /// Physics steps per controller tick.
     steps_per_tick: u64,
@@ -94,6 +111,11 @@ pub struct ClosedLoop {
     pending_hold: Option<HoldCommand>,
     trace: Trace,
     last: Option<Decision>,
+    /// A clone of the bus, to log the ticks' frames.
+    bus: LoopbackBus,
+    /// Frames left in the bus's inbox after the last tick.
+    inbox_left: usize,
+    tick_log: Option<Vec<TickRecord>>,
 }
 
 impl ClosedLoop {
@@ -138,7 +160,7 @@ impl ClosedLoop {
         let ids = settings.can.ids.iter().map(|id| id.as_raw()).collect();
         let mut board = SimBoard::new(bus.clone(), ids, settings.can.estop_polarity);
         board.transmit(0);
-        let can = T200Interface::new(bus, settings.can.clone(), MonoTime::ZERO)
+        let can = T200Interface::new(bus.clone(), settings.can.clone(), MonoTime::ZERO)
             .map_err(|e| invalid("CAN settings", String::new(), &e.to_string()))?;
         let tick_s = tick_ns as f64 * 1e-9;
         let mut closed_loop = Self {
@@ -162,8 +184,10 @@ impl ClosedLoop {
                 upper: params.motor_upper_bounds.iter().copied().collect(),
             },
             last: None,
-            supervisor: Supervisor::new(controller, settings.supervisor),
-            can,
+            bus,
+            inbox_left: 0,
+            tick_log: None,
+            vehicle: VehicleTick::new(controller, settings.supervisor, can),
             board,
             sim,
         };
@@ -200,17 +224,17 @@ impl ClosedLoop {
 
     /// The controller.
     pub fn controller(&mut self) -> &mut ChassisController {
-        self.supervisor.controller_mut()
+        self.vehicle.supervisor_mut().controller_mut()
     }
 
     /// The supervisor.
     pub fn supervisor(&self) -> &Supervisor {
-        &self.supervisor
+        self.vehicle.supervisor()
     }
 
     /// The CAN interface.
     pub fn can(&self) -> &T200Interface<LoopbackBus> {
-        &self.can
+        self.vehicle.output()
     }
 
     /// Simulated time (s).
@@ -276,24 +300,29 @@ impl ClosedLoop {
     pub fn tick(&mut self) -> Result<Decision, SimError> {
         let now_ns = self.sim.time_ns();
         self.last_tick_ns = now_ns;
-        self.receive_odometry();
-        self.publish_cmd_vel(now_ns);
+        let new_odometry = self.receive_odometry();
+        let new_cmd = self.publish_cmd_vel(now_ns);
         self.board.transmit(now_ns);
-        let now = MonoTime::from_ns(now_ns);
-        let reasons = self.can.poll(now);
-        let inputs = SupervisorInputs {
+        let inputs = TickInputs {
             cmd: self.cmd,
             odometry: self.odometry,
             state: self.state,
-            board: reasons.board_status(),
             hold_request: self.pending_hold.take(),
+            new_input: new_odometry || new_cmd,
         };
-        let decision = self.supervisor.step(now_ns, &inputs);
-        self.can.set_output_enabled(decision.active());
-        self.can.set_board_state(decision.state);
-        // Polled above. The only errors are a wrong count (checked at construction) or use
-        // after shutdown.
-        let _ = self.can.send_due(now, decision.throttles());
+        let board_frames = self.tick_log.as_ref().map(|_| self.arrived_frames());
+        let decision = self.vehicle.step(now_ns, &inputs).decision;
+        if let (Some(log), Some(board_frames)) = (self.tick_log.as_mut(), board_frames) {
+            let bus = self.bus.state();
+            log.push(TickRecord {
+                now_ns,
+                inputs,
+                board_frames,
+                sent_frames: bus.sent.clone(),
+                throttles: decision.throttles().to_vec(),
+            });
+        }
+        self.inbox_left = self.bus.state().inbox.len();
         self.board.receive(&mut self.sim)?;
         if self.tick.is_multiple_of(self.ticks_per_sample) {
             self.record(&decision);
@@ -306,7 +335,25 @@ impl ClosedLoop {
         Ok(decision)
     }
 
-    fn receive_odometry(&mut self) {
+    /// Starts logging every tick ([`TickRecord`]; allocates per tick: for tests).
+    pub fn log_ticks(&mut self) {
+        self.tick_log.get_or_insert_with(Vec::new);
+    }
+
+    /// The ticks logged since [`Self::log_ticks`].
+    pub fn tick_log(&self) -> &[TickRecord] {
+        self.tick_log.as_deref().unwrap_or_default()
+    }
+
+    /// The board's frames that arrived since the last tick.
+    fn arrived_frames(&self) -> Vec<CanFrame> {
+        let bus = self.bus.state();
+        bus.inbox.iter().skip(self.inbox_left).copied().collect()
+    }
+
+    /// Takes in the odometry samples that have arrived; true when one got through.
+    fn receive_odometry(&mut self) -> bool {
+        let mut received = false;
         while let Some(sample) = self.sim.pop_odometry() {
             if !self.odometry_outage {
                 let odometry = Odometry {
@@ -317,11 +364,15 @@ impl ClosedLoop {
                 self.odometry = Stamped::new(odometry, sample.available_ns.max(1));
                 self.odometry_sample = Some(sample);
                 self.trace.odometry.push(sample);
+                received = true;
             }
         }
+        received
     }
 
-    fn publish_cmd_vel(&mut self, now_ns: u64) {
+    /// Publishes cmd_vel when the command changed or the publisher's period passed; true when
+    /// it did.
+    fn publish_cmd_vel(&mut self, now_ns: u64) -> bool {
         let period_ns = (1e9 / CMD_VEL_HZ) as u64;
         let due = self.cmd.received_ns == 0
             || now_ns >= self.cmd.received_ns + period_ns
@@ -329,6 +380,7 @@ impl ClosedLoop {
         if self.cmd_publisher && due {
             self.cmd = Stamped::new(self.command, now_ns.max(1));
         }
+        self.cmd_publisher && due
     }
 
     fn record(&mut self, decision: &Decision) {

@@ -1,5 +1,7 @@
-//! `guppy bench`: the allocator and controller-tick benchmarks, and the workload generator
-//! (the timing and the tables are [`guppy_design::bench`]).
+//! `guppy bench`: every benchmark. The allocator and controller-tick benchmarks and the
+//! workload generator (the timing and the tables are guppy-design's `bench`); the simulator
+//! (`sim`, [`crate::sim_cmd::bench`]); the node's control loop alone and its latency over DDS
+//! (`loop`, `latency`, [`crate::node_cmd`]).
 
 use std::path::{Path, PathBuf};
 
@@ -52,6 +54,14 @@ pub enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// How many times faster than real time the full simulator runs, per vehicle.
+    Sim(crate::sim_cmd::SimBenchArgs),
+    /// The node's control thread alone (no ROS, no CAN) at each rate: wake-up lateness and
+    /// overruns.
+    Loop(crate::node_cmd::LoopBenchArgs),
+    /// The node as a child process, over DDS: odometry -> motor force and cmd_vel ->
+    /// wrench_desired round trips (median, p90, p99, max).
+    Latency(crate::node_cmd::LatencyBenchArgs),
     /// Write a built-in workload's wrenches as CSV lines to stdout.
     ///
     /// The workload is shaped by the geometry and bounds of the params file or vehicle given
@@ -108,6 +118,9 @@ pub fn run(what: BenchCommand) -> anyhow::Result<()> {
             }
             ticks::print_tick_table(&mut out, &rows).map_err(crate::output::write_error)
         }
+        BenchCommand::Sim(args) => crate::sim_cmd::bench(args),
+        BenchCommand::Loop(args) => crate::node_cmd::loop_bench(args),
+        BenchCommand::Latency(args) => crate::node_cmd::latency_bench(args),
         BenchCommand::Workload { vehicles, workload } => {
             let (_, allocator) = allocators(vehicles, false)?
                 .into_iter()

@@ -76,7 +76,8 @@ enum Command {
         #[arg(long, default_value = DEFAULT_NODE_NAME)]
         node_name: String,
     },
-    /// Benchmarks.
+    /// Benchmarks: the allocator, the controller tick, the simulator, the node's loop and its
+    /// latency over DDS.
     Bench {
         #[command(subcommand)]
         what: bench_cmd::BenchCommand,
@@ -85,7 +86,7 @@ enum Command {
     T200(t200_cmd::Args),
     /// The closed-loop scenarios on a simulated vehicle (the main job): metrics table, report,
     /// exit 0 only if every threshold holds. Also open-loop force runs (--open-loop) and the
-    /// simulator benchmark (--bench).
+    /// robustness set (--robust N).
     Sim(sim_cmd::Args),
     /// The scenarios' metrics on a recording of the vehicle (MCAP): hold errors against the
     /// hold target, step responses, saturation, odometry gaps; the same report as `guppy sim`.
@@ -94,10 +95,10 @@ enum Command {
     /// per axis mass, damping; buoyancy; thruster lag. Writes a `guppy sim --model` file.
     Identify(identify_cmd::Args),
     /// Search the gains so that every scenario passes with margin on a simulated vehicle over
-    /// several seeds; writes the params file with only the tuned lines changed.
+    /// several seeds (or on a robustness set, --robust N); writes the params file with only
+    /// the tuned lines changed.
     Tune(tune_cmd::Args),
-    /// The control_chassis ROS 2 node (DDS, real-time control thread, CAN); also its loop
-    /// and latency benchmarks.
+    /// The control_chassis ROS 2 node (DDS, real-time control thread, CAN).
     Node(node_cmd::NodeArgs),
     /// The simulated vehicle as a ROS 2 node (motor forces in, odometry out), playing
     /// Gazebo's part.

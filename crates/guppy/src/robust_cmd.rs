@@ -1,39 +1,15 @@
 //! `guppy sim --robust N`: the scenarios on N perturbed models ([`guppy_lab::robust`]); per
 //! metric the worst case and the pass fraction, the worst models listed and their runs written
 //! as the usual report (one directory per model under DIR), exit 1 unless every model passes.
-//! With `--tune EVALS`, a gain search on the set instead ([`guppy_lab::tune`]).
+//! A gain search on the set is `guppy tune --robust N`.
 
 use std::io::Write;
 use std::path::Path;
 
 use anyhow::Context;
 use guppy_lab::robust::{self, RobustRun, Spread};
-use guppy_lab::tune::{KNOBS, Objective, SearchSettings, coordinate_search, tuned_lines};
 
 use crate::scenarios_cmd::Setup;
-
-/// `--tune`: the coordinate search on `models` models, each evaluation on stderr, the best
-/// parameters' tuned values on stdout as params-file lines.
-pub fn tune(setup: &Setup, models: u64, evaluations: usize) -> anyhow::Result<()> {
-    let settings = SearchSettings {
-        budget: evaluations,
-        factor: 1.25,
-        min_factor: 1.05,
-        follow: false,
-        min_gain: 0.0,
-    };
-    let objective = Objective::Robust {
-        run: robust_run(setup),
-        models,
-    };
-    let (best, score) = coordinate_search(&objective, &setup.params, KNOBS, settings, |step| {
-        eprintln!("{step}")
-    })
-    .context("gain search")?;
-    let mut out = std::io::stdout().lock();
-    write!(out, "{}", tuned_lines(&best, &score, models))?;
-    Ok(())
-}
 
 /// The set around the setup's vehicle, on every core.
 fn robust_run(setup: &Setup) -> RobustRun<'_> {

@@ -64,9 +64,6 @@ pub fn setup(args: &Args) -> anyhow::Result<Setup> {
 /// fails.
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let setup = setup(args)?;
-    if let (Some(models), Some(evaluations)) = (args.robust, args.tune) {
-        return crate::robust_cmd::tune(&setup, models, evaluations);
-    }
     if let Some(models) = args.robust {
         return crate::robust_cmd::run(&setup, models, &args.report, args.json);
     }

@@ -6,8 +6,8 @@
 //!   only if every threshold holds.
 //! - `guppy sim --vehicle NAME --open-loop FILE.csv`: per-motor forces in, true states out
 //!   (see [`guppy_sim::open_loop`] for both CSV formats); `-` reads stdin.
-//! - `guppy sim --bench [--vehicle NAME]`: simulated seconds per wall-clock second of the full
-//!   simulator (1 kHz RK4, thruster chain, current variation, noisy odometry) per vehicle.
+//!
+//! `guppy bench sim [--vehicle NAME]` ([`bench`]) times the simulator alone.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -21,7 +21,7 @@ use crate::InputError;
 /// Options of `guppy sim`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Built-in simulated vehicle: guppy (default) or bluerov2-heavy; for --bench, default all.
+    /// Built-in simulated vehicle: guppy (default) or bluerov2-heavy.
     #[arg(long, value_parser = crate::vehicles::parse)]
     pub(crate) vehicle: Option<SimVehicle>,
     /// Simulated-vehicle file (ROS 2 params YAML, node guppy_sim) instead of a built-in one.
@@ -29,14 +29,8 @@ pub struct Args {
     pub(crate) model: Option<PathBuf>,
     /// Open loop: forces from FILE.csv (header t,f0,...,f{N-1}; N per motor, held from each
     /// row's t to the next; `-` for stdin); states to stdout as t,x,y,z,qx,qy,qz,qw,u,v,w,p,q,r.
-    #[arg(long, value_name = "FILE.csv", conflicts_with = "bench")]
+    #[arg(long, value_name = "FILE.csv")]
     open_loop: Option<PathBuf>,
-    /// Benchmark: how many times faster than real time the full simulator runs.
-    #[arg(long)]
-    bench: bool,
-    /// Simulated seconds per vehicle for --bench.
-    #[arg(long, value_name = "S", default_value_t = 120.0, requires = "bench")]
-    bench_seconds: f64,
     /// Controller params file for the closed-loop scenarios (default: the vehicle's shipped
     /// params, config/guppy.yaml or config/bluerov2_heavy.yaml).
     #[arg(long, value_name = "FILE")]
@@ -57,15 +51,11 @@ pub struct Args {
     /// Monte Carlo: run the scenarios on N models perturbed around the vehicle's file (mass,
     /// added mass, inertia, damping, thruster lag, odometry latency, CoB height, current) and
     /// report per metric the worst case and the pass fraction.
-    #[arg(long, value_name = "N", conflicts_with_all = ["open_loop", "bench", "record"])]
+    #[arg(long, value_name = "N", conflicts_with_all = ["open_loop", "record"])]
     pub(crate) robust: Option<u64>,
-    /// With --robust N: search gains for at most EVALS robustness runs of N models
-    /// ([`guppy_lab::tune`]), then print the best parameters found.
-    #[arg(long, value_name = "EVALS", requires = "robust")]
-    pub(crate) tune: Option<usize>,
     /// Also record the runs as a ROS 2 bag in MCAP (odometry, cmd_vel, motor forces, wrenches;
     /// CDR with the message definitions).
-    #[arg(long, value_name = "FILE.mcap", conflicts_with_all = ["open_loop", "bench"])]
+    #[arg(long, value_name = "FILE.mcap", conflicts_with = "open_loop")]
     pub(crate) record: Option<PathBuf>,
 }
 
@@ -83,30 +73,47 @@ fn parse_scenario(name: &str) -> Result<ScenarioKind, String> {
 
 /// Runs `guppy sim`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    if args.bench {
-        crate::flags::seconds(args.bench_seconds, "--bench-seconds", false)?;
-        let chosen = match (&args.model, args.vehicle) {
-            (None, None) => SimVehicle::ALL.map(Some).to_vec(),
-            (_, vehicle) => vec![vehicle],
-        };
-        let vehicles = chosen
-            .into_iter()
-            .map(|vehicle| vehicle_config(args.model.as_deref(), vehicle))
-            .collect::<anyhow::Result<Vec<_>>>()?;
-        let mut out = std::io::stdout().lock();
-        guppy_sim::bench::write_bench_header(&mut out)?;
-        for (name, config) in &vehicles {
-            let result = guppy_sim::bench::bench_simulator(config, args.bench_seconds)
-                .with_context(|| format!("simulator benchmark of {name}"))?;
-            guppy_sim::bench::write_bench_row(&mut out, name, &result)?;
-        }
-        return Ok(());
-    }
     if let Some(input) = &args.open_loop {
         let (name, config) = vehicle_config(args.model.as_deref(), args.vehicle)?;
         return open_loop(&name, &config, input);
     }
     crate::scenarios_cmd::run(&args)
+}
+
+/// Arguments of `guppy bench sim`.
+#[derive(clap::Args, Debug)]
+pub struct SimBenchArgs {
+    /// Built-in simulated vehicle: guppy or bluerov2-heavy [default: both].
+    #[arg(long, value_parser = crate::vehicles::parse)]
+    vehicle: Option<SimVehicle>,
+    /// Simulated-vehicle file instead of a built-in one.
+    #[arg(long, value_name = "FILE", conflicts_with = "vehicle")]
+    model: Option<PathBuf>,
+    /// Simulated seconds per vehicle.
+    #[arg(long, value_name = "S", default_value_t = 120.0)]
+    seconds: f64,
+}
+
+/// `guppy bench sim`: how many times faster than real time the full simulator (1 kHz RK4,
+/// thruster chain, current variation, noisy odometry) runs, per vehicle.
+pub fn bench(args: SimBenchArgs) -> anyhow::Result<()> {
+    crate::flags::seconds(args.seconds, "--seconds", false)?;
+    let chosen = match (&args.model, args.vehicle) {
+        (None, None) => SimVehicle::ALL.map(Some).to_vec(),
+        (_, vehicle) => vec![vehicle],
+    };
+    let vehicles = chosen
+        .into_iter()
+        .map(|vehicle| vehicle_config(args.model.as_deref(), vehicle))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let mut out = std::io::stdout().lock();
+    guppy_sim::bench::write_bench_header(&mut out)?;
+    for (name, config) in &vehicles {
+        let result = guppy_sim::bench::bench_simulator(config, args.seconds)
+            .with_context(|| format!("simulator benchmark of {name}"))?;
+        guppy_sim::bench::write_bench_row(&mut out, name, &result)?;
+    }
+    Ok(())
 }
 
 /// `--open-loop FILE` (`-` for stdin): the force CSV through the simulator, states to stdout.

@@ -24,15 +24,6 @@ use guppy_sim::scenario::ScenarioKind;
 
 use crate::InputError;
 
-/// Evaluations by default: one costs about 3.2 s for Guppy with 3 seeds on two busy cores, so
-/// a search that spends them all stays within 15 minutes (docs/performance.md).
-pub const DEFAULT_BUDGET: usize = 200;
-/// The first factor of the search: 20000 reaches 312 in three turns.
-const START_FACTOR: f64 = 4.0;
-/// The search stops when the factor has shrunk below this.
-const MIN_FACTOR: f64 = 1.05;
-/// The smallest relative improvement of the shortfall a turn must make to be kept.
-const MIN_GAIN: f64 = 0.01;
 /// The most seeds accepted (each costs a run of every scenario per evaluation).
 const MAX_SEEDS: u64 = 100;
 /// The most perturbed models accepted with --robust.
@@ -64,7 +55,7 @@ pub struct Args {
     #[arg(long, value_name = "S")]
     seed: Option<u64>,
     /// Evaluations at most (one is every scenario on every seed), the start included.
-    #[arg(long, value_name = "EVALS", default_value_t = DEFAULT_BUDGET)]
+    #[arg(long, value_name = "EVALS", default_value_t = SearchSettings::DEFAULT_BUDGET)]
     budget: usize,
     /// Each judged metric must be within this fraction of its threshold (0 to 1).
     #[arg(long, value_name = "M", default_value_t = DEFAULT_MARGIN)]
@@ -205,13 +196,7 @@ fn search(
     start: &ChassisControllerParams,
     budget: usize,
 ) -> anyhow::Result<(ChassisControllerParams, Score)> {
-    let settings = SearchSettings {
-        budget,
-        factor: START_FACTOR,
-        min_factor: MIN_FACTOR,
-        follow: true,
-        min_gain: MIN_GAIN,
-    };
+    let settings = SearchSettings::guppy_tune(budget);
     let mut start_score = None;
     let (best, _) = coordinate_search(objective, start, KNOBS, settings, |step| {
         start_score.get_or_insert(step.score);

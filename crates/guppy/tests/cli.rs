@@ -352,3 +352,45 @@ fn check_prints_the_loop_margins_and_warns_when_poor() {
         let _ = std::fs::remove_file(path);
     }
 }
+
+/// Every command's help is plain text: no rustdoc links or markup (`[`...`]`), and the top
+/// level names what the program is.
+#[test]
+fn help_texts_are_plain() {
+    let top = guppy(&["--help"], "");
+    assert!(top.status.success());
+    assert!(
+        text(&top.stdout).contains("underwater vehicles"),
+        "{}",
+        text(&top.stdout)
+    );
+    let commands: [&[&str]; 18] = [
+        &["check"],
+        &["alloc"],
+        &["replay"],
+        &["bench"],
+        &["bench", "alloc"],
+        &["bench", "tick"],
+        &["bench", "sim"],
+        &["bench", "loop"],
+        &["bench", "latency"],
+        &["bench", "workload"],
+        &["t200"],
+        &["sim"],
+        &["analyze"],
+        &["identify"],
+        &["tune"],
+        &["node"],
+        &["sim-node"],
+        &["excite"],
+    ];
+    for command in commands {
+        let out = guppy(&[command, &["--help"]].concat(), "");
+        let help = text(&out.stdout);
+        assert!(out.status.success(), "{command:?}: {}", text(&out.stderr));
+        assert!(
+            !help.contains("[`"),
+            "{command:?} help has rustdoc markup:\n{help}"
+        );
+    }
+}

@@ -80,8 +80,8 @@ fn overflowing_durations_and_rates_are_exit_2_naming_the_flag() {
             "--duration",
         ),
         (
-            &["node", "--params", &params, "--bench-loop", "1e300"],
-            "--bench-loop",
+            &["bench", "loop", "--params", &params, "--seconds", "1e300"],
+            "--seconds",
         ),
         (&heartbeat, "--heartbeat-timeout"),
         (

@@ -1,5 +1,8 @@
 //! `guppy node` start-up errors: each names what is wrong and exits 2, before any DDS traffic.
 
+mod common;
+
+use common::{guppy, repo_file, text};
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
@@ -46,17 +49,20 @@ fn bad_parameter_override_is_named_with_its_rule() {
 }
 
 #[test]
-fn latency_probe_flags_need_the_probe() {
-    for flag in [
-        ["--bench-can", "vcan0"],
-        ["--bench-flip-log", "/tmp/flips.log"],
-    ] {
-        let out = guppy_node(&[flag[0], flag[1], "--no-can", "--run-for", "1"], &[]);
-        assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
-        let text = stderr(&out);
-        assert!(
-            text.contains(flag[0]) && text.contains("--bench-latency"),
-            "{text}"
-        );
-    }
+fn benchmarks_live_under_guppy_bench() {
+    // The node's old benchmark flags are gone: an unknown argument, exit status 2.
+    let out = guppy_node(&["--bench-latency", "5", "--no-can", "--run-for", "1"], &[]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(stderr(&out).contains("--bench-latency"), "{}", stderr(&out));
+    let params = repo_file("config/guppy.yaml");
+    let out = guppy(
+        &["bench", "latency", "--params", &params, "--samples", "0"],
+        "",
+    );
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stderr).contains("--samples"),
+        "{}",
+        text(&out.stderr)
+    );
 }

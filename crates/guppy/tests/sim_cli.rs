@@ -199,7 +199,7 @@ fn open_loop_bluerov2_verticals_push_straight_up() {
 
 #[test]
 fn bench_reports_each_vehicle() {
-    let out = guppy(&["sim", "--bench", "--bench-seconds", "1"], "");
+    let out = guppy(&["bench", "sim", "--seconds", "1"], "");
     let stdout = text(&out.stdout);
     assert!(out.status.success(), "{}", text(&out.stderr));
     assert!(stdout.contains("x_real_time"), "{stdout}");

@@ -1,4 +1,4 @@
-//! The loop benchmark's table (`guppy node --bench-loop`): a header naming the run, one row per
+//! The loop benchmark's table (`guppy bench loop`): a header naming the run, one row per
 //! rate, a footer saying what the columns measure. Times in microseconds.
 
 use std::io::{self, Write};

@@ -5,7 +5,8 @@ use guppy_control::VehicleState;
 use guppy_control::controller::{ChassisController, Odometry};
 use guppy_control::params::ChassisControllerParams;
 use guppy_control::supervisor::{BoardStatus, SupervisorSettings};
-use guppy_node::control::{ControlLoop, ThrusterOutput};
+use guppy_control::tick::{OutputCommand, ThrusterOutput};
+use guppy_node::control::{ControlLoop, NodeOutput};
 use guppy_node::shared::{CanStatus, LoopOutputs, RosEnds, Stamped, channels};
 use nalgebra::{Quaternion, Vector3, Vector6};
 use std::sync::{Arc, Mutex};
@@ -34,21 +35,18 @@ pub struct Record {
 pub struct Recorder(pub Arc<Mutex<Record>>);
 
 impl ThrusterOutput for Recorder {
+    type Status = Option<CanStatus>;
+
     fn board_status(&mut self, _now_ns: u64) -> BoardStatus {
         BoardStatus::default()
     }
 
-    fn update(
-        &mut self,
-        _now_ns: u64,
-        throttles: &[f64],
-        enabled: bool,
-        state: VehicleState,
-        new_input: bool,
-    ) -> Option<CanStatus> {
+    fn update(&mut self, _now_ns: u64, command: &OutputCommand<'_>) -> Option<CanStatus> {
         let mut record = self.0.lock().expect("recorder");
-        record.updates.push((throttles.to_vec(), enabled, state));
-        record.new_input_updates += usize::from(new_input);
+        record
+            .updates
+            .push((command.throttles.to_vec(), command.enabled, command.state));
+        record.new_input_updates += usize::from(command.new_input);
         None
     }
 
@@ -59,10 +57,7 @@ impl ThrusterOutput for Recorder {
 }
 
 /// A loop on Guppy's parameters with 0.5 s / 0.25 s timeouts and the given initial state.
-pub fn make_loop<T: ThrusterOutput>(
-    thrusters: T,
-    initial: VehicleState,
-) -> (ControlLoop<T>, RosEnds) {
+pub fn make_loop<T: NodeOutput>(thrusters: T, initial: VehicleState) -> (ControlLoop<T>, RosEnds) {
     let params = guppy_params();
     let controller = ChassisController::new(&params).expect("controller");
     let (ros, control) = channels(LoopOutputs::initial(8, initial, 1_000_000)).expect("channels");
