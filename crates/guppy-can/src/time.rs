@@ -21,12 +21,6 @@ impl MonoTime {
         MonoTime { ns }
     }
 
-    /// Nanoseconds since the origin.
-    #[must_use]
-    pub const fn as_ns(self) -> u64 {
-        self.ns
-    }
-
     /// Time from `earlier` to `self`, zero if `earlier` is later.
     #[must_use]
     pub fn saturating_duration_since(self, earlier: MonoTime) -> Duration {

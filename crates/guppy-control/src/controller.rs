@@ -285,16 +285,6 @@ impl ChassisController {
         Ok(controller)
     }
 
-    /// Replaces the parameters between ticks, keeping the controller's state (integrals, hold
-    /// target). On error nothing changes. Allocates (it builds a new allocator): a real-time
-    /// loop should build the new controller elsewhere and call [`Self::adopt_state`].
-    pub fn set_params(&mut self, params: &ChassisControllerParams) -> Result<(), ControllerError> {
-        let mut next = Self::new(params)?;
-        next.adopt_state(self);
-        *self = next;
-        Ok(())
-    }
-
     /// Takes over `previous`'s state: PID integrals and filters, the hold target and each
     /// axis's mode, the saturation flags and whether it was enabled. A controller built from
     /// new parameters off the control thread can then replace the running one between ticks

@@ -5,8 +5,9 @@
 //! The simulator's loop is run on Guppy through a script that touches every path of the tick
 //! (driving, a surge command, a hold request, DISABLED and back, the board's e-stop, an
 //! odometry outage past the watchdog) with its ticks logged; each logged tick is then fed to
-//! the node's `ControlLoop` (its cells written, its wake-up notified on new input, the board's
-//! frames injected into its own in-memory bus) and stepped at the logged time.
+//! the node's `ControlLoop` as its ROS side would feed it (each message that arrived written to
+//! its cell and the control thread woken; the board's frames injected into its own in-memory
+//! bus) and stepped at the logged time.
 
 use guppy_can::{LoopbackBus, MonoTime, T200Interface};
 use guppy_control::VehicleState;
@@ -78,12 +79,18 @@ fn node_and_simulator_send_the_same_frames_at_the_same_ticks() {
     let mut node = ControlLoop::new(controller, ends, Some(interface), settings.supervisor);
 
     let mut hold_id = 0;
+    let mut last = guppy_control::tick::TickInputs::default();
     let (mut frames, mut off_grid_rounds) = (0, 0);
     for tick in &ticks {
         for frame in &tick.board_frames {
             bus.inject(*frame);
         }
+        // As the node's ROS side does: a message that arrived is written to its cell and wakes
+        // the control thread (the simulator decides "new input" on its own; not read here).
         let inputs = &tick.inputs;
+        let new_message = inputs.cmd.received_ns != last.cmd.received_ns
+            || inputs.odometry.received_ns != last.odometry.received_ns;
+        last = *inputs;
         ros.cmd.write(inputs.cmd);
         ros.odom.write(inputs.odometry);
         ros.state
@@ -99,7 +106,7 @@ fn node_and_simulator_send_the_same_frames_at_the_same_ticks() {
                     .is_ok()
             );
         }
-        if inputs.new_input {
+        if new_message {
             ros.wake.notify();
         }
         let out = *node.step(tick.now_ns);
@@ -116,6 +123,10 @@ fn node_and_simulator_send_the_same_frames_at_the_same_ticks() {
             off_grid_rounds += 1;
         }
     }
+    eprintln!(
+        "{} ticks, {frames} frames compared, {off_grid_rounds} early rounds",
+        ticks.len()
+    );
     assert_eq!(hold_id, 1, "the hold request was replayed");
     // The script must have exercised the paths it claims: rounds went out, some of them early
     // on new input (off the 10 ms grid), and the e-stop and DISABLED zeroed the output.

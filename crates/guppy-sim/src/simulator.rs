@@ -173,11 +173,6 @@ impl Simulator {
         &self.dynamics
     }
 
-    /// The thruster chain's constants (the T200 curve at the simulated voltage).
-    pub fn thruster_bank(&self) -> &ThrusterBank {
-        &self.thrusters
-    }
-
     /// Number of motors.
     pub fn motor_count(&self) -> usize {
         self.thrusters.motor_count()
@@ -208,19 +203,6 @@ impl Simulator {
         &self.state.body
     }
 
-    /// Replaces the true vehicle state (e.g. a scenario's start pose). Takes no odometry
-    /// sample: the next one is taken when due.
-    pub fn set_body(&mut self, body: RigidBodyState) -> Result<(), SimError> {
-        if let Some(what) = body.non_finite_part() {
-            return Err(SimError::NonFiniteState {
-                time_s: self.time_s(),
-                what,
-            });
-        }
-        self.state.body = body;
-        Ok(())
-    }
-
     /// The thrusters' state: PWM, target and lagged thrust, applied thrust per motor.
     pub fn thrusters(&self) -> &ThrusterState {
         &self.state.thrusters
@@ -239,13 +221,6 @@ impl Simulator {
     /// The water current now, world ENU (m/s).
     pub fn current_world_m_s(&self) -> Vector3<f64> {
         self.state.current.velocity_world_m_s(&self.config.current)
-    }
-
-    /// Changes the current's settings from now on (e.g. a scenario's cross current).
-    pub fn set_current(&mut self, settings: CurrentSettings) -> Result<(), SimError> {
-        settings.validate()?;
-        self.config.current = settings;
-        Ok(())
     }
 
     /// One CAN throttle frame for `motor` arriving now (throttle nominally in [-1, 1]; the
@@ -351,15 +326,6 @@ impl Simulator {
         };
         self.state.time_ns += self.dt_ns;
         self.observe();
-        Ok(())
-    }
-
-    /// Steps until the simulated time has advanced by at least `duration_ns`.
-    pub fn run_for_ns(&mut self, duration_ns: u64) -> Result<(), SimError> {
-        let end = self.state.time_ns + duration_ns;
-        while self.state.time_ns < end {
-            self.step()?;
-        }
         Ok(())
     }
 
