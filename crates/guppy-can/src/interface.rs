@@ -15,8 +15,9 @@ use std::time::Duration;
 
 use crate::time::MonoTime;
 
-/// Slowest rate accepted for throttle rounds and board state frames (Hz).
-pub const MIN_RATE_HZ: f64 = 0.1;
+/// The rates accepted for throttle rounds and board state frames (Hz): the project's one
+/// range.
+pub use guppy_control::{MAX_RATE_HZ, MIN_RATE_HZ};
 
 /// The rule text for `ids` names the controller's motor limit, which must stay 16 for it.
 const _: () = assert!(
@@ -110,7 +111,7 @@ impl T200Config {
             }
         }
         // A rate's period becomes a Duration: a tiny rate would overflow it.
-        if !(MIN_RATE_HZ..=10_000.0).contains(&self.tx_hz) {
+        if !(MIN_RATE_HZ..=MAX_RATE_HZ).contains(&self.tx_hz) {
             return config(
                 "can_tx_hz",
                 self.tx_hz.to_string(),
@@ -139,9 +140,9 @@ impl T200Config {
             );
         }
         if let Some(hz) = self.board_state_hz
-            && !(MIN_RATE_HZ..=1000.0).contains(&hz)
+            && !(MIN_RATE_HZ..=MAX_RATE_HZ).contains(&hz)
         {
-            return config("board_state_hz", hz.to_string(), "a rate in [0.1, 1000] Hz");
+            return config("board_state_hz", hz.to_string(), "a rate in [0.1, 10000] Hz");
         }
         if self.heartbeat_timeout.is_some_and(|t| t.is_zero()) {
             return config(

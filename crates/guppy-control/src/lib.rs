@@ -47,5 +47,12 @@ pub use vehicle_state::VehicleState;
 /// Most motors a vehicle may have; fixed so the allocator needs no heap.
 pub const MAX_MOTORS: usize = 16;
 
+/// The slowest rate any rate setting accepts (Hz): a 10 s period. Slower is no use to a
+/// control loop, and 1e-300 Hz would make a period no `Duration` can hold. The node's `*_hz`
+/// parameters, the CAN interface's rates and every `--*-hz` flag check against this range.
+pub const MIN_RATE_HZ: f64 = 0.1;
+/// The fastest rate any rate setting accepts (Hz).
+pub const MAX_RATE_HZ: f64 = 10_000.0;
+
 /// Names of the six wrench axes, in order.
 pub const AXIS_NAMES: [&str; 6] = ["Fx", "Fy", "Fz", "Tx", "Ty", "Tz"];

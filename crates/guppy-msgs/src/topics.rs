@@ -11,6 +11,8 @@ pub const DEFAULT_ODOM_TOPIC: &str = "/odometry/filtered";
 pub const WRENCH_DESIRED_TOPIC: &str = "wrench_desired";
 /// The node's achieved wrench topic, relative to its name (geometry_msgs/WrenchStamped).
 pub const WRENCH_ACHIEVED_TOPIC: &str = "wrench_achieved";
+/// The simulated vehicle's true state (nav_msgs/Odometry), published by `guppy sim-node`.
+pub const GROUND_TRUTH_TOPIC: &str = "/sim/ground_truth";
 /// Prefix of the motor force topics (`/sim/motor_forces/m_0`, ...; std_msgs/Float32, N).
 pub const MOTOR_FORCE_PREFIX: &str = "/sim/motor_forces/m_";
 /// The node's hold target topic, relative to its name (geometry_msgs/PoseStamped, `odom`: the

@@ -137,11 +137,8 @@ fn positive_seconds(name: &str, value: &ParamValue, allow_zero: bool) -> Result<
     }
 }
 
-/// The slowest rate any `*_hz` parameter accepts (Hz): a 10 s period. Slower is no use to a
-/// control loop, and 1e-300 Hz would make a period no `Duration` can hold.
-pub const MIN_RATE_HZ: f64 = 0.1;
-/// The fastest rate any `*_hz` parameter accepts (Hz).
-pub const MAX_RATE_HZ: f64 = 10_000.0;
+/// The range any `*_hz` parameter accepts (Hz), the project's one rate range.
+pub use guppy_control::{MAX_RATE_HZ, MIN_RATE_HZ};
 
 fn rate_hz(name: &str, value: &ParamValue, allow_zero: bool) -> Result<f64, NodeError> {
     let rule = if allow_zero {

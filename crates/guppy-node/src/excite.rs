@@ -62,11 +62,11 @@ pub struct ExciteSummary {
 
 /// Plays `options.excitation` on the command topic; see the module documentation.
 pub fn run_excite(options: ExciteOptions, env: RosEnv) -> Result<ExciteSummary, NodeError> {
-    if !(options.rate_hz.is_finite() && (1.0..=1000.0).contains(&options.rate_hz)) {
+    if !(guppy_control::MIN_RATE_HZ..=guppy_control::MAX_RATE_HZ).contains(&options.rate_hz) {
         return Err(NodeError::Parameter {
             name: "--rate-hz".to_owned(),
             value: options.rate_hz.to_string(),
-            rule: "must be between 1 and 1000 Hz".to_owned(),
+            rule: "must be a rate in Hz in [0.1, 10000]".to_owned(),
         });
     }
     tracing::info!("ROS 2: {}", env.describe());

@@ -51,7 +51,7 @@ pub struct ExciteArgs {
     #[arg(long, value_name = "HZ", default_value_t = 20.0)]
     rate_hz: f64,
     /// The command topic.
-    #[arg(long, default_value = "/cmd_vel")]
+    #[arg(long, default_value = guppy_msgs::topics::CMD_VEL_TOPIC)]
     cmd_topic: String,
     /// Seconds to wait for a subscriber (the node) before giving up.
     #[arg(long, value_name = "S", default_value_t = 10.0)]

@@ -27,10 +27,8 @@ pub fn seconds(value: f64, flag: &str, zero_ok: bool) -> Result<Duration, InputE
     Duration::try_from_secs_f64(value).map_err(|e| InputError(format!("{flag} {value}: {e}")))
 }
 
-/// The slowest rate a rate flag accepts (Hz): a 10 s period (as the node's rate parameters).
-pub const MIN_FLAG_HZ: f64 = 0.1;
-/// The fastest rate a rate flag accepts (Hz).
-pub const MAX_FLAG_HZ: f64 = 10_000.0;
+/// The rates a rate flag accepts (Hz): the project's one range, as the node's parameters.
+use guppy_control::{MAX_RATE_HZ as MAX_FLAG_HZ, MIN_RATE_HZ as MIN_FLAG_HZ};
 
 /// Checks rate `value` (Hz) of flag `flag`: within [[`MIN_FLAG_HZ`], [`MAX_FLAG_HZ`]], so that
 /// its period fits a `Duration` (1e-300 Hz does not); otherwise an input error naming the flag.

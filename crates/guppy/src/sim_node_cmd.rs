@@ -26,16 +26,16 @@ pub struct SimNodeArgs {
     #[arg(long, value_name = "FILE")]
     model: Option<PathBuf>,
     /// Node name.
-    #[arg(long, default_value = "guppy_sim")]
+    #[arg(long, default_value = guppy_sim::SIM_NODE_NAME)]
     node_name: String,
     /// Node namespace.
     #[arg(long, default_value = "/")]
     namespace: String,
     /// Odometry topic.
-    #[arg(long, default_value = "/odometry/filtered")]
+    #[arg(long, default_value = guppy_msgs::topics::DEFAULT_ODOM_TOPIC)]
     odom_topic: String,
     /// Ground-truth topic (nav_msgs/Odometry of the true state).
-    #[arg(long, default_value = "/sim/ground_truth")]
+    #[arg(long, default_value = guppy_msgs::topics::GROUND_TRUTH_TOPIC)]
     truth_topic: String,
     /// Seed of the noise and current.
     #[arg(long)]
