@@ -206,15 +206,19 @@ impl Recording {
         }
     }
 
-    /// One line per skipped topic: `topic (type): N messages: reason`.
+    /// One line per skipped topic: `topic (type): N messages: reason`, control characters
+    /// escaped.
     pub fn skipped_lines(&self) -> Vec<String> {
         self.skipped
             .iter()
             .map(|(topic, s)| {
-                format!(
+                let line = format!(
                     "{topic} ({}): {} messages not used: {}",
                     s.type_name, s.count, s.reason
-                )
+                );
+                // Topic and type names come from the file: escaped, so none acts on a
+                // terminal or breaks a line.
+                guppy_msgs::printable::printable(&line).into_owned()
             })
             .collect()
     }

@@ -142,7 +142,11 @@ impl T200Config {
         if let Some(hz) = self.board_state_hz
             && !(MIN_RATE_HZ..=MAX_RATE_HZ).contains(&hz)
         {
-            return config("board_state_hz", hz.to_string(), "a rate in [0.1, 10000] Hz");
+            return config(
+                "board_state_hz",
+                hz.to_string(),
+                "a rate in [0.1, 10000] Hz",
+            );
         }
         if self.heartbeat_timeout.is_some_and(|t| t.is_zero()) {
             return config(

@@ -35,7 +35,8 @@
 //!
 //! The line-oriented inputs are here too: [`lines`] (the one line reader and number parser)
 //! and [`replay`] (`guppy replay`'s JSON lines in and out); [`rewrite`] replaces parameters'
-//! values in a params file line by line, keeping the rest (`guppy tune`).
+//! values in a params file line by line, keeping the rest (`guppy tune`); [`output_file`]
+//! checks a tool's output path before its work and writes it atomically.
 //!
 //! No logging: warnings come back in [`LoadedParams::warnings`] for the caller to report.
 
@@ -44,6 +45,7 @@ mod error;
 mod guard;
 pub mod lines;
 mod node;
+pub mod output_file;
 pub mod param_map;
 pub mod replay;
 pub mod rewrite;

@@ -27,6 +27,7 @@ pub mod diagnostic_msgs;
 pub mod geometry_msgs;
 pub mod guppy_msgs;
 pub mod nav_msgs;
+pub mod printable;
 pub mod std_msgs;
 pub mod topics;
 pub mod type_hashes;

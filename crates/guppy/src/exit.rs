@@ -48,6 +48,9 @@ fn kind_is_input(error: &(dyn std::error::Error + 'static)) -> Option<bool> {
     if let Some(e) = error.downcast_ref::<ReplayError>() {
         return Some(e.kind().is_input());
     }
+    if let Some(e) = error.downcast_ref::<guppy_config::output_file::OutputFileError>() {
+        return Some(e.is_input());
+    }
     if let Some(e) = error.downcast_ref::<guppy_node::NodeError>() {
         return Some(e.kind().is_input());
     }

@@ -7,6 +7,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use guppy_config::DEFAULT_NODE_NAME;
+use guppy_config::output_file::OutputFile;
 use guppy_lab::identify::{self, IdentifyOptions, Setup};
 
 /// Options of `guppy identify`.
@@ -43,6 +44,10 @@ pub struct Args {
 
 /// Runs `guppy identify`.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    let mut inputs = vec![args.recording.as_path(), args.params.as_path()];
+    inputs.extend(args.prior.as_deref());
+    let output = OutputFile::check(&args.out, &inputs)
+        .with_context(|| format!("--out {}", args.out.display()))?;
     let loaded = crate::vehicles::load(&args.params, &args.node_name)?;
     let params = &loaded.params;
     let prior = match &args.prior {
@@ -83,8 +88,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "See the fit report for each figure's uncertainty and source.".to_owned(),
     ];
     let model = identify::model_yaml(&identified.config, &comment);
-    std::fs::write(&args.out, model)
-        .with_context(|| format!("cannot write {}", args.out.display()))?;
+    output.write(model.as_bytes())?;
     let markdown = identify::report_markdown(&identified, &title);
     if let Some(dir) = &args.report {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;

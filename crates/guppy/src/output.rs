@@ -19,7 +19,9 @@ pub const MAX_WARNING_LINES: usize = 20;
 
 /// Logs `warnings` about `source` (a file, `params`, `vehicle`) at warn level: the first
 /// [`MAX_WARNING_LINES`] one per line, then one line counting the rest, so that a file of
-/// thousands of unknown names does not flood stderr. Returns how many there were.
+/// thousands of unknown names does not flood stderr; control characters in them (a topic name
+/// from a recording, a file name) are escaped, so none acts on the terminal or forges a log
+/// line. Returns how many there were.
 pub fn warn_each<T: std::fmt::Display>(
     source: &str,
     warnings: impl IntoIterator<Item = T>,
@@ -27,7 +29,8 @@ pub fn warn_each<T: std::fmt::Display>(
     let mut count = 0;
     for warning in warnings {
         if count < MAX_WARNING_LINES {
-            tracing::warn!("{source}: {warning}");
+            let line = format!("{source}: {warning}");
+            tracing::warn!("{}", guppy_msgs::printable::printable(&line));
         }
         count += 1;
     }

@@ -8,11 +8,12 @@
 //! Exit status 1 if the tuned gains still fail a scenario on the model.
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::Context;
 use guppy_config::DEFAULT_NODE_NAME;
+use guppy_config::output_file::OutputFile;
 use guppy_control::params::ChassisControllerParams;
 use guppy_lab::robust::{RobustRun, Spread};
 use guppy_lab::tune::seeds::{self, DEFAULT_MARGIN, SeedsRun};
@@ -90,29 +91,31 @@ fn check_args(args: &Args) -> Result<(), InputError> {
             args.margin
         )));
     }
-    if same_file(&args.params, &args.out) {
-        return Err(InputError(format!(
-            "--out {}: is the params file itself; write the tuned file elsewhere",
-            args.out.display()
-        )));
-    }
     Ok(())
 }
 
-/// Whether `a` and `b` name one file (an `out` that does not exist yet is another file).
-fn same_file(a: &Path, b: &Path) -> bool {
-    match (a.canonicalize(), b.canonicalize()) {
-        (Ok(a), Ok(b)) => a == b,
-        _ => a == b,
-    }
+/// `--out`, checked before the search: writable, and neither the params file nor the model
+/// (by device and inode, so a hard link or symlink to either is refused too).
+fn output_file(args: &Args) -> anyhow::Result<OutputFile> {
+    let mut inputs = vec![args.params.as_path()];
+    inputs.extend(args.model.as_deref());
+    OutputFile::check(&args.out, &inputs).with_context(|| format!("--out {}", args.out.display()))
 }
 
 /// Runs `guppy tune`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     check_args(&args)?;
+    let output = output_file(&args)?;
     let started = Instant::now();
     let text = guppy_config::read_yaml_file(&args.params)?;
     let start = crate::vehicles::load(&args.params, &args.node_name)?.params;
+    // The file must take the tuned values line by line: found now, not after the search.
+    guppy_config::rewrite::rewrite_params(
+        &text,
+        &args.node_name,
+        &args.params.display().to_string(),
+        &start,
+    )?;
     let node = crate::vehicles::load_node_params(&args.params, &args.node_name)?;
     let settings = crate::vehicles::loop_settings(&node, start.motor_count())?;
     let (vehicle_name, model) =
@@ -172,7 +175,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             after.pass_fraction() * 100.0
         )?;
     }
-    write_tuned(&args, &text, &tuned, &mut out)?;
+    write_tuned(&args, &output, &text, &tuned, &mut out)?;
     let score = seeds_score(&after, args.margin);
     writeln!(
         out,
@@ -211,14 +214,14 @@ fn search(
 /// the `ros2 param set` line of each for a running node.
 fn write_tuned(
     args: &Args,
+    output: &OutputFile,
     text: &str,
     tuned: &ChassisControllerParams,
     out: &mut impl Write,
 ) -> anyhow::Result<()> {
     let source = args.params.display().to_string();
     let rewritten = guppy_config::rewrite::rewrite_params(text, &args.node_name, &source, tuned)?;
-    std::fs::write(&args.out, &rewritten.text)
-        .with_context(|| format!("cannot write {}", args.out.display()))?;
+    output.write(rewritten.text.as_bytes())?;
     let lines: Vec<String> = rewritten
         .lines
         .iter()

@@ -92,5 +92,26 @@ fn unusable_recordings_are_input_errors() {
         assert_input_error(&out, &format!("{args:?}"), expected);
     }
     assert!(!Path::new(&model).exists());
+    // The output may be neither input: refused before anything is read, both left whole.
+    let params_copy = path(&dir, "params.yaml");
+    std::fs::copy(&params, &params_copy).expect("copy");
+    let before = (std::fs::read(&recording), std::fs::read(&params_copy));
+    for out_path in [&recording, &params_copy] {
+        let out = guppy(
+            &[
+                "identify",
+                &recording,
+                "--params",
+                &params_copy,
+                "--out",
+                out_path,
+            ],
+            "",
+        );
+        assert_input_error(&out, out_path, "is the same file as the input");
+    }
+    let after = (std::fs::read(&recording), std::fs::read(&params_copy));
+    assert_eq!(before.0.ok(), after.0.ok(), "the recording is unchanged");
+    assert_eq!(before.1.ok(), after.1.ok(), "the params file is unchanged");
     let _ = std::fs::remove_dir_all(&dir);
 }

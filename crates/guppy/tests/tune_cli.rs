@@ -124,11 +124,20 @@ fn bad_tune_arguments_are_input_errors() {
     let params = repo_file("config/guppy.yaml");
     let out_file = path(&dir, "out.yaml");
     let missing = path(&dir, "missing.yaml");
-    let cases: [(&[&str], &str); 5] = [
+    // A hard link to the params file is the params file; a missing directory takes nothing.
+    let linked = path(&dir, "linked.yaml");
+    std::fs::hard_link(&params, &linked).expect("hard link");
+    let nowhere = path(&dir, "no-such-dir/out.yaml");
+    let cases: [(&[&str], &str); 7] = [
         (
             &["--params", &params, "--out", &params],
-            "is the params file itself",
+            "is the same file as the input",
         ),
+        (
+            &["--params", &linked, "--out", &params],
+            "is the same file as the input",
+        ),
+        (&["--params", &params, "--out", &nowhere], "cannot write in"),
         (
             &["--params", &params, "--out", &out_file, "--seeds", "0"],
             "--seeds 0",

@@ -31,7 +31,9 @@ fn matrix6(m: &Matrix6<f64>) -> String {
 pub fn model_yaml(config: &SimConfig, comment: &[String]) -> String {
     let mut s = String::new();
     for line in comment {
-        let _ = writeln!(s, "# {line}");
+        // A comment holds file names: a newline in one must not end the comment and start
+        // YAML of its own, so control characters are written escaped.
+        let _ = writeln!(s, "# {}", guppy_msgs::printable::printable(line));
     }
     let _ = writeln!(s, "{SIM_NODE_NAME}:\n  ros__parameters:");
     for (name, value) in vehicle_parameters(config)
