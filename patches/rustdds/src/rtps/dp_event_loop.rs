@@ -1350,6 +1350,7 @@ mod tests {
         None,
         None,
         0,
+        crate::DomainParticipantBuilder::DEFAULT_MAX_FRAGMENTED_SAMPLE_SIZE,
         true,
         reader_ready,
         writer_ready,
