@@ -182,8 +182,9 @@ impl DomainParticipantBuilder {
   /// allocates that much up front, so without a cap one small packet declaring
   /// a sample of up to 4 GiB makes the participant allocate it. Fragments of a
   /// larger sample are dropped (and logged). Readers of user topics also
-  /// reassemble only for matched Writers; up to 128 incomplete samples are kept
-  /// per Writer.
+  /// reassemble only for matched Writers. A Reader keeps up to 128 incomplete
+  /// samples per matched Writer and 4 per unmatched one (built-in readers),
+  /// from at most 64 Writers at once.
   pub fn max_fragmented_sample_size(mut self, size: usize) -> Self {
     self.max_fragmented_sample_size = size;
     self
