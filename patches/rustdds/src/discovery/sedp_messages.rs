@@ -1524,6 +1524,86 @@ mod tests {
     assert_eq!(sdata, sdata2);
   }
 
+  #[test]
+  fn td_discovered_endpoint_data_user_data_round_trip() {
+    // Five bytes: the sequence is padded to a multiple of 4 in the parameter.
+    let user_data = b"hash;".to_vec();
+    for rep in [
+      RepresentationIdentifier::PL_CDR_LE,
+      RepresentationIdentifier::PL_CDR_BE,
+    ] {
+      let mut writer_proxy = writer_proxy_data().unwrap();
+      let pub_topic_data = publication_builtin_topic_data().unwrap();
+      writer_proxy.remote_writer_guid = pub_topic_data.key;
+      let dwd = DiscoveredWriterData {
+        last_updated: Instant::now(),
+        writer_proxy,
+        publication_topic_data: pub_topic_data,
+        user_data: user_data.clone(),
+      };
+      let sdata = dwd.to_pl_cdr_bytes(rep).unwrap();
+      let dwd2: DiscoveredWriterData = PlCdrDeserializerAdapter::from_bytes(&sdata, rep).unwrap();
+      assert_eq!(dwd2.user_data, user_data);
+
+      let mut reader_proxy = reader_proxy_data().unwrap();
+      let sub_topic_data = subscription_builtin_topic_data().unwrap();
+      reader_proxy.remote_reader_guid = sub_topic_data.key;
+      let drd = DiscoveredReaderData {
+        reader_proxy,
+        subscription_topic_data: sub_topic_data,
+        content_filter: None,
+        user_data: user_data.clone(),
+      };
+      let sdata = drd.to_pl_cdr_bytes(rep).unwrap();
+      let drd2: DiscoveredReaderData = PlCdrDeserializerAdapter::from_bytes(&sdata, rep).unwrap();
+      assert_eq!(drd2.user_data, user_data);
+
+      // Empty USER_DATA is not sent at all.
+      let without = DiscoveredReaderData {
+        user_data: Vec::new(),
+        ..drd
+      };
+      let sdata_without = without.to_pl_cdr_bytes(rep).unwrap();
+      assert_eq!(sdata.len() - sdata_without.len(), 4 + 4 + 8);
+    }
+  }
+
+  #[test]
+  fn user_data_parameter_decoding() {
+    let decode = |value: Vec<u8>| {
+      let parameter = Parameter::new(ParameterId::PID_USER_DATA, value);
+      let pl_map =
+        std::collections::BTreeMap::from([(ParameterId::PID_USER_DATA, vec![&parameter])]);
+      user_data_from_pl_map(speedy::Endianness::LittleEndian, &pl_map)
+    };
+    assert_eq!(decode(vec![3, 0, 0, 0, b'a', b'b', b'c', 0]), b"abc");
+    assert_eq!(decode(vec![0, 0, 0, 0]), b"");
+    // Declared longer than the parameter, or no length at all: read as empty.
+    assert_eq!(decode(vec![9, 0, 0, 0, b'a', b'b', b'c', 0]), b"");
+    assert_eq!(decode(vec![1, 0]), b"");
+    assert_eq!(
+      user_data_from_pl_map(
+        speedy::Endianness::LittleEndian,
+        &std::collections::BTreeMap::new()
+      ),
+      b""
+    );
+
+    let mut pl = ParameterList::new();
+    assert!(emit_user_data(
+      &mut pl,
+      &vec![0; MAX_USER_DATA_BYTES],
+      speedy::Endianness::LittleEndian
+    )
+    .is_ok());
+    assert!(emit_user_data(
+      &mut pl,
+      &vec![0; MAX_USER_DATA_BYTES + 1],
+      speedy::Endianness::LittleEndian
+    )
+    .is_err());
+  }
+
   // Do not test ser/deser. This is never seen on the wire out of
   // DiscoveredTopicData #[test]
   // fn td_topic_data_ser_deser() {

@@ -318,7 +318,8 @@ mod tests {
 
   use super::{
     build_ifindex_map_inner, get_local_multicast_ip_addrs_inner, get_local_unicast_locators_inner,
-    localhost_spdp_peer_locators, path_mtu_payload_for_peer, IfAddr, InterfaceSelector,
+    is_loopback_only, localhost_spdp_peer_locators, multicast_bind_host, path_mtu_payload_for_peer,
+    unicast_bind_host, IfAddr, InterfaceSelector,
   };
   use crate::{
     network::constant::spdp_well_known_unicast_port,
@@ -581,5 +582,26 @@ mod tests {
     assert!(peers
       .iter()
       .all(|l| SocketAddr::from(*l).ip().is_loopback()));
+  }
+
+  #[test]
+  fn loopback_only_participant_binds_to_loopback() {
+    let loopback = [v4(127, 0, 0, 1)];
+    let mixed = [v4(127, 0, 0, 1), v4(192, 168, 1, 2)];
+    assert!(is_loopback_only(Some(&loopback)));
+    assert!(is_loopback_only(Some(&[IpAddr::V6(Ipv6Addr::LOCALHOST)])));
+    assert!(!is_loopback_only(Some(&mixed)));
+    assert!(!is_loopback_only(Some(&[])));
+    assert!(!is_loopback_only(None));
+
+    assert_eq!(unicast_bind_host(Some(&loopback)), "127.0.0.1");
+    assert_eq!(unicast_bind_host(Some(&mixed)), "0.0.0.0");
+    assert_eq!(unicast_bind_host(None), "0.0.0.0");
+
+    let group = Ipv4Addr::new(239, 255, 0, 1);
+    let loopback_group = if cfg!(unix) { "239.255.0.1" } else { "0.0.0.0" };
+    assert_eq!(multicast_bind_host(Some(&loopback), group), loopback_group);
+    assert_eq!(multicast_bind_host(Some(&mixed), group), "0.0.0.0");
+    assert_eq!(multicast_bind_host(None, group), "0.0.0.0");
   }
 }

@@ -1751,6 +1751,92 @@ mod tests {
   }
 
   #[test]
+  fn reader_reassembles_only_from_matched_writers_up_to_the_maximum() {
+    let dds_cache = Arc::new(RwLock::new(DDSCache::new()));
+    let topic_name = "test_name";
+    let qos_policy = QosPolicies::qos_none();
+    let topic_cache_handle = dds_cache.write().unwrap().add_new_topic(
+      topic_name.to_string(),
+      TypeDesc::new("test_type".to_string()),
+      &qos_policy,
+    );
+    let (notification_sender, _notification_receiver) =
+      crate::mio_source::notification_channel(100);
+    let (_notification_event_source, notification_event_sender) =
+      mio_source::make_poll_channel().unwrap();
+    let (status_sender, _status_receiver) = sync_status_channel::<DataReaderStatus>(4).unwrap();
+    let (participant_status_sender, _participant_status_receiver) =
+      sync_status_channel(16).unwrap();
+    let (_reader_command_sender, reader_command_receiver) =
+      wake_channel::<ReaderCommand>(10, &LoopWaker::new());
+    let reader_guid = GUID::dummy_test_guid(EntityKind::READER_NO_KEY_USER_DEFINED);
+    let reader_ing = ReaderIngredients {
+      guid: reader_guid,
+      notification_sender,
+      status_sender,
+      topic_name: topic_name.to_string(),
+      topic_cache_handle,
+      like_stateless: false,
+      qos_policy,
+      data_reader_command_receiver: reader_command_receiver,
+      data_reader_waker: Arc::new(Mutex::new(None)),
+      poll_event_sender: notification_event_sender,
+      security_plugins: None,
+      discovery_notify: None,
+    };
+    let mut reader = Reader::new(
+      reader_ing,
+      Rc::new(UDPSender::new(0).unwrap()),
+      new_shared_timer(),
+      participant_status_sender,
+    );
+    reader.set_max_fragmented_sample_size(1000);
+
+    let matched = GUID::dummy_test_guid(EntityKind::WRITER_NO_KEY_USER_DEFINED);
+    let unmatched = GUID::new_with_prefix_and_id(
+      GuidPrefix::new(&[7; 12]),
+      EntityId::new([1, 2, 3], EntityKind::WRITER_NO_KEY_USER_DEFINED),
+    );
+    reader.matched_writer_add(
+      matched,
+      EntityId::UNKNOWN,
+      vec![],
+      vec![],
+      &QosPolicies::qos_none(),
+    );
+
+    // The first of two fragments of a sample of `data_size` bytes.
+    let send_first_fragment = |reader: &mut Reader, writer: GUID, sn: i64, data_size: u32| {
+      let datafrag = DataFrag {
+        reader_id: reader_guid.entity_id,
+        writer_id: writer.entity_id,
+        writer_sn: SequenceNumber::new(sn),
+        fragment_starting_num: FragmentNumber::new(1),
+        fragments_in_submessage: 1,
+        data_size,
+        fragment_size: (data_size / 2) as u16,
+        serialized_payload: bytes::Bytes::from(vec![0; (data_size / 2) as usize]),
+        ..DataFrag::default()
+      };
+      let mr_state = MessageReceiverState {
+        source_guid_prefix: writer.prefix,
+        ..Default::default()
+      };
+      reader.handle_datafrag_msg(
+        &datafrag,
+        BitFlags::<DATAFRAG_Flags>::from_flag(DATAFRAG_Flags::Endianness),
+        &mr_state,
+      );
+      reader.is_frag_partially_received(writer, SequenceNumber::new(sn))
+    };
+
+    assert!(send_first_fragment(&mut reader, matched, 1, 1000));
+    assert!(!send_first_fragment(&mut reader, matched, 2, 1002));
+    assert!(!send_first_fragment(&mut reader, unmatched, 1, 1000));
+    assert!(!reader.fragment_assemblers.contains_key(&unmatched));
+  }
+
+  #[test]
   fn reader_handles_heartbeats() {
     // 1. Create a reader for a topic with Reliable QoS
     // Create the DDS cache and the topic
