@@ -298,15 +298,31 @@ def vendored_published(crate: Crate, archive: bytes) -> dict[str, File]:
 # -- 3. The tree in use -----------------------------------------------------------------
 
 
+def tree_paths(crate: Crate) -> list[Path]:
+    """The files of patches/<crate>/ as the repository sees them: tracked or not yet added,
+    less what .gitignore ignores (a build directory); every file outside a git checkout."""
+    result = subprocess.run(
+        ["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard", "--", "."],
+        cwd=crate.tree,
+        env=GIT_ENV,
+        capture_output=True,
+    )
+    if result.returncode != 0:
+        return sorted(p for p in crate.tree.rglob("*") if not p.is_dir())
+    names = {name for name in result.stdout.decode("utf-8").split("\0") if name}
+    # A tracked file deleted from the work tree is missing, which the comparison reports.
+    return sorted(crate.tree / name for name in names if (crate.tree / name).exists())
+
+
 def tree_files(crate: Crate) -> dict[str, File]:
     if not crate.tree.is_dir():
         raise CheckError(f"{crate.tree.relative_to(REPO)} does not exist")
     files: dict[str, File] = {}
-    for path in sorted(crate.tree.rglob("*")):
+    for path in tree_paths(crate):
         relative = path.relative_to(crate.tree).as_posix()
         if path.is_symlink():
             raise CheckError(f"{path.relative_to(REPO)} is a symbolic link")
-        if path.is_dir() or relative in crate.ours:
+        if relative in crate.ours:
             continue
         files[relative] = File(path.read_bytes(), os.access(path, os.X_OK))
     for own in crate.ours:
@@ -411,7 +427,8 @@ def check_crate(crate: Crate, write: bool) -> None:
             "after changing the tree, tests/patches/check.py --write)"
         )
     if problems:
-        raise CheckError(f"{crate.name}:\n  " + "\n  ".join(problems))
+        shown = problems[:20] + ([f"... and {len(problems) - 20} more"] if len(problems) > 20 else [])
+        raise CheckError(f"{crate.name}:\n  " + "\n  ".join(shown))
 
     changed = sum(1 for line in canonical.splitlines() if line.startswith("diff --git "))
     added = sum(
