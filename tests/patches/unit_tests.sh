@@ -2,7 +2,7 @@
 # The patched crates' own unit tests (`--lib`): patches/rustdds and patches/ros2-client, each a
 # package of its own (not a workspace member) with its own lock file, built with the features
 # guppy builds them with (rustdds: mio_1; ros2-client: dds, mio_1, jazzy) and ros2-client
-# against the patched rustdds. Dev profile, in the workspace's target directory.
+# against the patched rustdds. In the workspace's target directory (target/patches/).
 #
 # Built outside (the dev-dependencies come from the crate registry the first time), run
 # inside a network namespace with only loopback up (unshare -n): many of the tests open DDS
@@ -15,9 +15,13 @@ started=$(date +%s)
 # A package outside the workspace would otherwise build in its own patches/<crate>/target.
 export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$PWD/target}"
 
-rustdds_args=(--manifest-path patches/rustdds/Cargo.toml --lib --locked
+# The `patches` profile: the dev profile without debug information or incremental state,
+# which only slow a build that runs once (CI builds from scratch; the tests run in seconds).
+profile=(--config 'profile.patches.inherits="dev"' --config 'profile.patches.debug=false'
+    --config 'profile.patches.incremental=false' --profile patches)
+rustdds_args=(--manifest-path patches/rustdds/Cargo.toml --lib --locked "${profile[@]}"
     --no-default-features --features mio_1)
-ros2_client_args=(--manifest-path patches/ros2-client/Cargo.toml --lib --locked
+ros2_client_args=(--manifest-path patches/ros2-client/Cargo.toml --lib --locked "${profile[@]}"
     --no-default-features --features dds,mio_1,jazzy
     --config 'patch.crates-io.rustdds.path="patches/rustdds"')
 # How many tests each runs: a change here means tests were added, lost or not built.
