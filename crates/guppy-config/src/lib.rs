@@ -59,7 +59,8 @@ pub use guard::{
     MAX_DEPTH, MAX_EXPANDED_NODES, MAX_FILE_BYTES, check_structure, check_text, read_yaml_file,
 };
 pub use param_map::{
-    ParamMap, ParamMapExt, ParamReadError, ParamReadErrorKind, ParamValue, ReadWarning, names,
+    ParamMap, ParamMapExt, ParamReadError, ParamReadErrorKind, ParamValue, ReadWarning,
+    markdown_table, names, read_field, write_fields,
 };
 pub use vehicles::Vehicle;
 

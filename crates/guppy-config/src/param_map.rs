@@ -1,7 +1,9 @@
 //! The ROS 2 parameter-map layer of the chassis controller's parameters: typed values
-//! ([`ParamValue`], [`ParamMap`]), the flat-list readers, the list of known names with "did
-//! you mean" for unknown ones, and [`ParamMapExt`], which reads a map into a validated
-//! [`ChassisControllerParams`] and writes one back.
+//! ([`ParamValue`], [`ParamMap`]), the reader and writer of any parameter table's fields
+//! ([`read_field`], [`write_fields`]), the list of known names with "did you mean" for
+//! unknown ones, the docs' Markdown table ([`markdown_table`]), and [`ParamMapExt`], which
+//! reads a map into a validated [`ChassisControllerParams`] and writes one back, both through
+//! the control crate's table ([`guppy_control::params::table::CONTROLLER`]).
 //!
 //! Parameter names and flat-list layouts are those of the team's params file (see [`names`]):
 //! matrices are flattened row-major, motor poses 5 per motor. The motor geometry
@@ -9,6 +11,7 @@
 //! every other parameter has a default, documented on its field of
 //! [`ChassisControllerParams`].
 
+mod docs;
 mod error;
 pub mod names;
 mod read;
@@ -16,16 +19,13 @@ mod value;
 
 use guppy_control::MAX_MOTORS;
 use guppy_control::geometry::{MotorPose, motor_coefficients};
-use guppy_control::params::{
-    ChassisControllerParams, DEFAULT_DERIVATIVE_FILTER_S, DEFAULT_DT_US, DEFAULT_GRAVITY,
-    DEFAULT_HOLD_CAPTURE_SPEED, DEFAULT_HOLD_CAPTURE_TIMEOUT_S, DEFAULT_INTEGRAL_LIMIT,
-    DEFAULT_QP_EPSILON, DEFAULT_RESTORING_TORQUE_FRACTION, DEFAULT_SUPPLY_VOLTAGE,
-    DEFAULT_THRUST_REGULARIZATION, DEFAULT_WATER_DENSITY, ParamError, dt_us_in_range,
-    flatten_poses, row_major,
-};
-use nalgebra::{DVector, Matrix6, Matrix6xX, Vector3, Vector6};
+use guppy_control::params::table::CONTROLLER;
+use guppy_control::params::{ChassisControllerParams, ParamError};
+use nalgebra::{DVector, Matrix6xX};
 
+pub use docs::markdown_table;
 pub use error::{ParamReadError, ParamReadErrorKind, ReadWarning};
+pub use read::{read_field, write_fields};
 pub use value::{ParamMap, ParamValue};
 
 /// Reading [`ChassisControllerParams`] from a ROS 2 parameter map and writing them back.
@@ -62,91 +62,17 @@ impl ParamMapExt for ChassisControllerParams {
     }
 
     fn to_param_map(&self) -> ParamMap {
-        let mut map = ParamMap::new();
-        match &self.motor_poses {
-            Some(poses) => map.insert(names::MOTOR_POSITIONS, flatten_poses(poses)),
-            None => map.insert(
-                names::MOTOR_COEFFICIENTS,
-                row_major(&self.motor_coefficients),
-            ),
-        };
-        map.insert(
-            names::MOTOR_LOWER_BOUNDS,
-            self.motor_lower_bounds.as_slice(),
-        );
-        map.insert(
-            names::MOTOR_UPPER_BOUNDS,
-            self.motor_upper_bounds.as_slice(),
-        );
-        map.insert(
-            names::AXIS_WEIGHT_MATRIX,
-            row_major(&self.axis_weight_matrix),
-        );
-        for (name, gains) in self.pid_gains() {
-            map.insert(name, gains.to_array().to_vec());
-        }
-        map.insert(
-            names::POSE_LOCK_DEADBAND,
-            self.pose_lock_deadband.as_slice(),
-        );
-        map.insert(names::DRAG_COEFFICIENTS, self.drag_coefficients.as_slice());
-        map.insert(names::DRAG_AREAS, self.drag_areas.as_slice());
-        map.insert(
-            names::DRAG_EFFECT_MATRIX,
-            row_major(&self.drag_effect_matrix),
-        );
-        map.insert(names::WATER_DENSITY, self.water_density);
-        map.insert(names::ROBOT_VOLUME, self.robot_volume);
-        map.insert(names::ROBOT_MASS, self.robot_mass);
-        map.insert(
-            names::CENTER_OF_BUOYANCY,
-            self.center_of_buoyancy.as_slice(),
-        );
-        map.insert(names::QP_EPSILON, self.qp_epsilon);
-        map.insert(names::THRUST_REGULARIZATION, self.thrust_regularization);
-        map.insert(names::DT_US, i64::from(self.dt_us));
-        map.insert(names::GRAVITY, self.gravity);
-        map.insert(names::SUPPLY_VOLTAGE, self.supply_voltage);
-        map.insert(
-            names::THRUSTER_MODEL,
-            ParamValue::String(self.thruster_model.name().to_owned()),
-        );
-        map.insert(
-            names::DISABLED_MOTORS,
-            ParamValue::IntegerArray(self.disabled_motors.iter().map(|&m| m as i64).collect()),
-        );
-        map.insert(
-            names::VELOCITY_INTEGRAL_LIMIT,
-            self.velocity_integral_limit.as_slice(),
-        );
-        map.insert(
-            names::POSE_INTEGRAL_LIMIT,
-            self.pose_integral_limit.as_slice(),
-        );
-        map.insert(names::DERIVATIVE_FILTER_S, self.derivative_filter_s);
-        for (name, values) in [
-            (
-                names::VELOCITY_ACCELERATION_LIMIT,
-                &self.velocity_acceleration_limit,
-            ),
-            (names::VELOCITY_JERK_LIMIT, &self.velocity_jerk_limit),
-            (names::TOTAL_MASS_INERTIA, &self.total_mass_inertia),
-        ] {
-            map.insert(name, values.as_slice());
-        }
-        map.insert(
-            names::HOLD_CAPTURE_SPEED,
-            self.hold_capture_speed.as_slice(),
-        );
-        map.insert(names::HOLD_CAPTURE_TIMEOUT_S, self.hold_capture_timeout_s);
-        map.insert(names::POSE_ERROR_LIMIT, self.pose_error_limit.as_slice());
-        map.insert(
-            names::RESTORING_TORQUE_FRACTION,
-            self.restoring_torque_fraction,
-        );
-        map
+        write_fields(CONTROLLER, self)
     }
 }
+
+/// The parameters the geometry reader reads itself: the motor count comes from them.
+const READ_FIRST: [&str; 4] = [
+    names::MOTOR_POSITIONS,
+    names::MOTOR_COEFFICIENTS,
+    names::MOTOR_LOWER_BOUNDS,
+    names::MOTOR_UPPER_BOUNDS,
+];
 
 /// Shapes the map into the struct: types, lengths, defaults. No value checks.
 fn read_params(map: &ParamMap) -> Result<ChassisControllerParams, ParamReadError> {
@@ -168,92 +94,12 @@ fn read_params(map: &ParamMap) -> Result<ChassisControllerParams, ParamReadError
     )?;
     let mut params = ChassisControllerParams::new(geometry.coefficients, lower, upper);
     params.motor_poses = geometry.poses;
-
-    params.axis_weight_matrix = read::matrix6(map, names::AXIS_WEIGHT_MATRIX, Matrix6::identity())?;
-    params.pid_gains_vel_linear = read::pid_gains(map, names::PID_GAINS_VEL_LINEAR)?;
-    params.pid_gains_vel_angular = read::pid_gains(map, names::PID_GAINS_VEL_ANGULAR)?;
-    params.pid_gains_pose_linear = read::pid_gains(map, names::PID_GAINS_POSE_LINEAR)?;
-    params.pid_gains_pose_angular = read::pid_gains(map, names::PID_GAINS_POSE_ANGULAR)?;
-    let per_axis = "one value per axis Fx, Fy, Fz, Tx, Ty, Tz";
-    params.pose_lock_deadband =
-        read::vector6(map, names::POSE_LOCK_DEADBAND, Vector6::zeros(), per_axis)?;
-    params.drag_coefficients =
-        read::vector6(map, names::DRAG_COEFFICIENTS, Vector6::zeros(), per_axis)?;
-    params.drag_areas = read::vector6(map, names::DRAG_AREAS, Vector6::repeat(1.0), per_axis)?;
-    params.drag_effect_matrix = read::matrix6(map, names::DRAG_EFFECT_MATRIX, Matrix6::identity())?;
-    params.water_density = read::double(map, names::WATER_DENSITY, DEFAULT_WATER_DENSITY)?;
-    params.robot_volume = read::double(map, names::ROBOT_VOLUME, 0.0)?;
-    params.robot_mass = read::double(map, names::ROBOT_MASS, 0.0)?;
-    params.center_of_buoyancy = read::vector3(
-        map,
-        names::CENTER_OF_BUOYANCY,
-        Vector3::zeros(),
-        "x, y, z in metres from the centre of mass, body FLU",
-    )?;
-    params.qp_epsilon = read::double(map, names::QP_EPSILON, DEFAULT_QP_EPSILON)?;
-    params.thrust_regularization = read::double(
-        map,
-        names::THRUST_REGULARIZATION,
-        DEFAULT_THRUST_REGULARIZATION,
-    )?;
-    params.dt_us = read_dt_us(map)?;
-    params.gravity = read::double(map, names::GRAVITY, DEFAULT_GRAVITY)?;
-    params.supply_voltage = read::double(map, names::SUPPLY_VOLTAGE, DEFAULT_SUPPLY_VOLTAGE)?;
-    params.thruster_model = read::thruster_model(map)?;
-    params.disabled_motors = read::motor_indices(map, names::DISABLED_MOTORS, motors)?;
-    read_loop_settings(map, &mut params)?;
-    Ok(params)
-}
-
-/// The settings added beyond the seed's struct: PID limits, command shaping, hold capture.
-fn read_loop_settings(
-    map: &ParamMap,
-    params: &mut ChassisControllerParams,
-) -> Result<(), ParamReadError> {
-    let per_axis = "one value per axis Fx, Fy, Fz, Tx, Ty, Tz";
-    params.velocity_integral_limit = read::vector6(
-        map,
-        names::VELOCITY_INTEGRAL_LIMIT,
-        Vector6::from(DEFAULT_INTEGRAL_LIMIT),
-        per_axis,
-    )?;
-    params.pose_integral_limit = read::vector6(
-        map,
-        names::POSE_INTEGRAL_LIMIT,
-        Vector6::from(DEFAULT_INTEGRAL_LIMIT),
-        per_axis,
-    )?;
-    params.derivative_filter_s =
-        read::double(map, names::DERIVATIVE_FILTER_S, DEFAULT_DERIVATIVE_FILTER_S)?;
-    for (name, field) in [
-        (
-            names::VELOCITY_ACCELERATION_LIMIT,
-            &mut params.velocity_acceleration_limit,
-        ),
-        (names::VELOCITY_JERK_LIMIT, &mut params.velocity_jerk_limit),
-        (names::TOTAL_MASS_INERTIA, &mut params.total_mass_inertia),
-    ] {
-        *field = read::vector6(map, name, Vector6::zeros(), per_axis)?;
+    for spec in CONTROLLER {
+        if !READ_FIRST.contains(&spec.name) {
+            read_field(map, spec, motors, &mut params)?;
+        }
     }
-    params.hold_capture_speed = read::vector6(
-        map,
-        names::HOLD_CAPTURE_SPEED,
-        Vector6::from(DEFAULT_HOLD_CAPTURE_SPEED),
-        per_axis,
-    )?;
-    params.hold_capture_timeout_s = read::double(
-        map,
-        names::HOLD_CAPTURE_TIMEOUT_S,
-        DEFAULT_HOLD_CAPTURE_TIMEOUT_S,
-    )?;
-    params.pose_error_limit =
-        read::vector6(map, names::POSE_ERROR_LIMIT, Vector6::zeros(), per_axis)?;
-    params.restoring_torque_fraction = read::double(
-        map,
-        names::RESTORING_TORQUE_FRACTION,
-        DEFAULT_RESTORING_TORQUE_FRACTION,
-    )?;
-    Ok(())
+    Ok(params)
 }
 
 /// The motor geometry as read: the coefficient matrix, the poses if given, and which
@@ -363,11 +209,6 @@ fn read_bounds(
     let values = read::sized_list(map, name, motors, &layout)?
         .ok_or(ParamReadError::Missing { name, meaning })?;
     Ok(DVector::from_vec(values))
-}
-
-fn read_dt_us(map: &ParamMap) -> Result<u32, ParamReadError> {
-    let value = read::integer(map, names::DT_US, i64::from(DEFAULT_DT_US))?;
-    Ok(dt_us_in_range(value)?)
 }
 
 fn unknown_parameter_warnings(map: &ParamMap) -> Vec<ReadWarning> {

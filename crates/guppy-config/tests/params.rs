@@ -505,7 +505,7 @@ fn lower_bound_above_upper_bound_is_rejected() {
 fn negative_mass_is_rejected() {
     assert_rejected(
         &with(minimal_guppy_map(), names::ROBOT_MASS, -35.0),
-        &["robot_mass = -35.0 is negative", ">= 0"],
+        &["robot_mass = -35.0 is negative", "must be in [0, 10000] kg"],
     );
 }
 
@@ -513,7 +513,10 @@ fn negative_mass_is_rejected() {
 fn negative_volume_is_rejected() {
     assert_rejected(
         &with(minimal_guppy_map(), names::ROBOT_VOLUME, -0.03963),
-        &["robot_volume = -0.03963 is negative", ">= 0"],
+        &[
+            "robot_volume = -0.03963 is negative",
+            "must be in [0, 10] m^3",
+        ],
     );
 }
 
@@ -521,7 +524,10 @@ fn negative_volume_is_rejected() {
 fn negative_water_density_is_rejected() {
     assert_rejected(
         &with(minimal_guppy_map(), names::WATER_DENSITY, -1000.0),
-        &["water_density = -1000.0 is negative", ">= 0"],
+        &[
+            "water_density = -1000.0 is negative",
+            "must be in [0, 1500] kg/m^3",
+        ],
     );
 }
 
@@ -540,7 +546,13 @@ fn negative_deadband_is_rejected() {
         names::POSE_LOCK_DEADBAND,
         vec![0.1, 0.1, 0.1, 0.1, -0.1, 0.1],
     );
-    assert_rejected(&map, &["pose_lock_deadband[4] = -0.1 is negative", ">= 0"]);
+    assert_rejected(
+        &map,
+        &[
+            "pose_lock_deadband[4] = -0.1 is negative",
+            "must be in [0, 10]",
+        ],
+    );
 }
 
 #[test]
@@ -550,7 +562,13 @@ fn negative_drag_coefficient_is_rejected() {
         names::DRAG_COEFFICIENTS,
         vec![-0.5, 0.0, 0.0, 0.0, 0.0, 0.0],
     );
-    assert_rejected(&map, &["drag_coefficients[0] = -0.5 is negative", ">= 0"]);
+    assert_rejected(
+        &map,
+        &[
+            "drag_coefficients[0] = -0.5 is negative",
+            "must be in [0, 10]",
+        ],
+    );
 }
 
 #[test]
@@ -560,7 +578,10 @@ fn negative_drag_area_is_rejected() {
         names::DRAG_AREAS,
         vec![1.0, 1.0, 1.0, 1.0, 1.0, -2.0],
     );
-    assert_rejected(&map, &["drag_areas[5] = -2.0 is negative", ">= 0"]);
+    assert_rejected(
+        &map,
+        &["drag_areas[5] = -2.0 is negative", "must be in [0, 10]"],
+    );
 }
 
 #[test]

@@ -5,11 +5,15 @@
 //! mass; wrench axes ordered `[Fx, Fy, Fz, Tx, Ty, Tz]` (N, N m); SI units except motor angles,
 //! which the params file gives in degrees.
 //!
-//! This module knows no file format and no ROS parameter map (reading those is the
-//! configuration crate's job); it only keeps the parameter names ([`names`]) so that
-//! [`ChassisControllerParams::validate`]'s errors can name what is wrong, with list indices in
-//! the params-file layout (matrices row-major, motor poses 5 per motor). The motor geometry
-//! and both bound lists have no default; every other field's default is documented on it.
+//! Every parameter is declared once, in [`table::CONTROLLER`] (name, type, unit, default,
+//! limits and rule, runtime-settable or not, description, and the field it fills): the name
+//! constants ([`names`]), the defaults [`ChassisControllerParams::new`] fills in and the value
+//! checks of [`ChassisControllerParams::validate`] come from it, and so do the configuration
+//! crate's reader and writer, the node's parameter descriptors and the docs' table. This
+//! module knows no file format and no ROS parameter map (reading those is the configuration
+//! crate's job); errors name what is wrong with list indices in the params-file layout
+//! (matrices row-major, motor poses 5 per motor). The motor geometry and both bound lists
+//! have no default; every other field's default is documented on it.
 //!
 //! [`ChassisControllerParams::validate`] returns warnings for what looks wrong but is usable
 //! (wrench directions the motors cannot produce, a centre of buoyancy below the centre of
@@ -17,8 +21,11 @@
 
 mod error;
 pub mod limits;
-pub mod names;
+pub mod spec;
+pub mod table;
 mod validate;
+
+pub use table::names;
 
 use nalgebra::{DVector, Dim, Matrix, Matrix6, Matrix6xX, RawStorage, Vector3, Vector6};
 
@@ -222,42 +229,47 @@ impl ChassisControllerParams {
         motor_lower_bounds: DVector<f64>,
         motor_upper_bounds: DVector<f64>,
     ) -> Self {
-        Self {
+        // Neutral values, then each table entry's default: the defaults live in the table.
+        let mut params = Self {
             motor_coefficients,
             motor_lower_bounds,
             motor_upper_bounds,
-            axis_weight_matrix: Matrix6::identity(),
-            pid_gains_vel_linear: PidGains::default(),
-            pid_gains_vel_angular: PidGains::default(),
-            pid_gains_pose_linear: PidGains::default(),
-            pid_gains_pose_angular: PidGains::default(),
+            axis_weight_matrix: Matrix6::zeros(),
+            pid_gains_vel_linear: PidGains::new(0.0, 0.0, 0.0),
+            pid_gains_vel_angular: PidGains::new(0.0, 0.0, 0.0),
+            pid_gains_pose_linear: PidGains::new(0.0, 0.0, 0.0),
+            pid_gains_pose_angular: PidGains::new(0.0, 0.0, 0.0),
             pose_lock_deadband: Vector6::zeros(),
             drag_coefficients: Vector6::zeros(),
-            drag_areas: Vector6::repeat(1.0),
-            drag_effect_matrix: Matrix6::identity(),
-            water_density: DEFAULT_WATER_DENSITY,
+            drag_areas: Vector6::zeros(),
+            drag_effect_matrix: Matrix6::zeros(),
+            water_density: 0.0,
             robot_volume: 0.0,
             robot_mass: 0.0,
             center_of_buoyancy: Vector3::zeros(),
-            qp_epsilon: DEFAULT_QP_EPSILON,
+            qp_epsilon: 0.0,
             motor_poses: None,
-            thrust_regularization: DEFAULT_THRUST_REGULARIZATION,
+            thrust_regularization: 0.0,
             dt_us: DEFAULT_DT_US,
-            gravity: DEFAULT_GRAVITY,
-            supply_voltage: DEFAULT_SUPPLY_VOLTAGE,
+            gravity: 0.0,
+            supply_voltage: 0.0,
             thruster_model: ThrusterModel::T200,
             disabled_motors: Vec::new(),
-            velocity_integral_limit: Vector6::from(DEFAULT_INTEGRAL_LIMIT),
-            pose_integral_limit: Vector6::from(DEFAULT_INTEGRAL_LIMIT),
-            derivative_filter_s: DEFAULT_DERIVATIVE_FILTER_S,
+            velocity_integral_limit: Vector6::zeros(),
+            pose_integral_limit: Vector6::zeros(),
+            derivative_filter_s: 0.0,
             velocity_acceleration_limit: Vector6::zeros(),
             velocity_jerk_limit: Vector6::zeros(),
             total_mass_inertia: Vector6::zeros(),
-            hold_capture_speed: Vector6::from(DEFAULT_HOLD_CAPTURE_SPEED),
-            hold_capture_timeout_s: DEFAULT_HOLD_CAPTURE_TIMEOUT_S,
-            restoring_torque_fraction: DEFAULT_RESTORING_TORQUE_FRACTION,
+            hold_capture_speed: Vector6::zeros(),
+            hold_capture_timeout_s: 0.0,
+            restoring_torque_fraction: 0.0,
             pose_error_limit: Vector6::zeros(),
+        };
+        for spec in table::CONTROLLER {
+            spec.reset(&mut params);
         }
+        params
     }
 
     /// Like [`Self::new`], with the coefficients computed from motor poses (kept in

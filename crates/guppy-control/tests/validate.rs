@@ -1,12 +1,15 @@
 //! `ChassisControllerParams` built in code and checked by `validate()`: defaults, crossed
-//! bounds, lengths, the control period, poses that disagree with the coefficients, no motors.
+//! bounds, lengths, the control period, poses that disagree with the coefficients, no motors,
+//! and lambda: a warning with the delivered fraction above A'WA's weakest eigenvalue, an error
+//! only where the allocation means nothing.
 //! (Reading a parameter map is the configuration crate's and is tested there.)
 
 mod common;
 
-use common::guppy_poses;
-use guppy_control::params::{ChassisControllerParams, ParamError};
-use nalgebra::{DVector, Matrix6xX};
+use common::{guppy_params, guppy_poses};
+use guppy_control::allocation::Allocator;
+use guppy_control::params::{ChassisControllerParams, ParamError, ParamWarning};
+use nalgebra::{DMatrix, DVector, Matrix6xX, Vector6};
 
 #[test]
 fn new_fills_defaults_and_validate_checks_it() {
@@ -71,4 +74,88 @@ fn empty_programmatic_geometry_is_rejected() {
         params.validate(),
         Err(ParamError::MotorCount { count: 0, .. })
     ));
+}
+
+/// The smallest non-zero eigenvalue of A'WA.
+fn weakest_eigenvalue(params: &ChassisControllerParams) -> f64 {
+    let a = &params.motor_coefficients;
+    let gram: DMatrix<f64> = a.transpose() * params.axis_weight_matrix * a;
+    let eigenvalues = gram.symmetric_eigenvalues();
+    let largest = eigenvalues.max();
+    eigenvalues
+        .iter()
+        .copied()
+        .filter(|&mu| mu > 1e-9 * largest)
+        .fold(f64::INFINITY, f64::min)
+}
+
+#[test]
+fn lambda_above_the_weakest_eigenvalue_warns_with_the_fraction_the_allocator_delivers() {
+    let mut params = guppy_params();
+    params.thrust_regularization = 3.0 * weakest_eigenvalue(&params);
+    let warnings = params.validate().expect("a warning, not an error");
+    let (delivered, direction) = warnings
+        .iter()
+        .find_map(|warning| match warning {
+            ParamWarning::WeakAxisRegularization {
+                delivered,
+                direction,
+                ..
+            } => Some((*delivered, *direction)),
+            _ => None,
+        })
+        .expect("the weak-axis warning");
+    assert!(
+        (delivered - 0.25).abs() < 1e-9,
+        "mu / (mu + 3 mu) = 1/4, not {delivered}"
+    );
+    let text = warnings
+        .iter()
+        .map(ToString::to_string)
+        .find(|text| text.starts_with("thrust_regularization"))
+        .expect("printed");
+    assert!(text.contains("25.0 %"), "{text}");
+
+    // The allocator delivers that fraction of a small wrench along that direction.
+    let mut allocator = Allocator::new(
+        &params.motor_coefficients,
+        &params.axis_weight_matrix,
+        params.thrust_regularization,
+        params.motor_lower_bounds.as_slice(),
+        params.motor_upper_bounds.as_slice(),
+    )
+    .expect("allocator");
+    let wrench: Vector6<f64> = direction * 0.5;
+    let achieved = allocator.solve(&wrench).achieved;
+    let fraction = achieved.dot(&direction) / 0.5;
+    assert!(
+        (fraction - delivered).abs() < 1e-6,
+        "{fraction} vs {delivered}"
+    );
+
+    // At the weakest eigenvalue itself (half delivered) there is no warning.
+    params.thrust_regularization = weakest_eigenvalue(&params);
+    let warnings = params.validate().expect("valid");
+    assert!(
+        !warnings
+            .iter()
+            .any(|w| matches!(w, ParamWarning::WeakAxisRegularization { .. })),
+        "{warnings:?}"
+    );
+}
+
+#[test]
+fn lambda_that_makes_the_allocation_meaningless_is_an_error() {
+    for (lambda, rule) in [
+        (-0.1, "is negative"),
+        (f64::NAN, "is not finite"),
+        (f64::INFINITY, "is not finite"),
+        (1e308, "less than 1 %"),
+    ] {
+        let mut params = guppy_params();
+        params.thrust_regularization = lambda;
+        let message = params.validate().expect_err("refused").to_string();
+        assert!(message.starts_with("thrust_regularization"), "{message}");
+        assert!(message.contains(rule), "{lambda}: {message}");
+    }
 }

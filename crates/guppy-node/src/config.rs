@@ -12,51 +12,11 @@ use std::path::{Path, PathBuf};
 
 use guppy_config::{ParamMap, ParamMapExt, ParamValue, ReadWarning};
 use guppy_control::params::ChassisControllerParams;
+use guppy_control::params::spec::{Limits, Spec, Value};
 
 use crate::error::NodeError;
 use guppy_control::VehicleState;
 use guppy_control::supervisor::{SupervisorSettings, seconds_to_ns};
-
-/// Parameter names of the node itself (not the controller's).
-pub mod names {
-    /// cmd_vel older than this (s) counts as a zero command.
-    pub const CMD_TIMEOUT: &str = "cmd_timeout";
-    /// Odometry older than this (s) zeroes the thrust.
-    pub const ODOM_TIMEOUT: &str = "odom_timeout";
-    /// Topic of the odometry subscription.
-    pub const ODOM_TOPIC: &str = "odom_topic";
-    /// Rate of the `/sim/motor_forces/m_i` and wrench topics (Hz).
-    pub const SIM_PUBLISH_HZ: &str = "sim_publish_hz";
-    /// State until a `/state` message arrives.
-    pub const INITIAL_STATE: &str = "initial_state";
-    /// SocketCAN interface.
-    pub const CAN_INTERFACE: &str = "can_interface";
-    /// Throttle rounds per second on CAN (Hz).
-    pub const CAN_TX_HZ: &str = "can_tx_hz";
-    /// CAN bit rate (bit/s), for the bus budget.
-    pub const CAN_BITRATE: &str = "can_bitrate";
-    /// Board heartbeat timeout (s); 0 ignores the heartbeat.
-    pub const CAN_HEARTBEAT_TIMEOUT: &str = "can_heartbeat_timeout";
-    /// Board state frames (0x201) per second; 0 sends none.
-    pub const CAN_BOARD_STATE_HZ: &str = "can_board_state_hz";
-
-    /// Every node parameter.
-    pub const ALL: [&str; 10] = [
-        CMD_TIMEOUT,
-        ODOM_TIMEOUT,
-        ODOM_TOPIC,
-        SIM_PUBLISH_HZ,
-        INITIAL_STATE,
-        CAN_INTERFACE,
-        CAN_TX_HZ,
-        CAN_BITRATE,
-        CAN_HEARTBEAT_TIMEOUT,
-        CAN_BOARD_STATE_HZ,
-    ];
-
-    /// Those that `ros2 param set` may change while the node runs.
-    pub const RUNTIME: [&str; 3] = [CMD_TIMEOUT, ODOM_TIMEOUT, SIM_PUBLISH_HZ];
-}
 
 /// Default `cmd_timeout` (s).
 pub const DEFAULT_CMD_TIMEOUT_S: f64 = 0.5;
@@ -68,98 +28,221 @@ pub const DEFAULT_SIM_PUBLISH_HZ: f64 = 100.0;
 /// Default `can_interface`.
 pub const DEFAULT_CAN_INTERFACE: &str = "can0";
 
-/// The node's own parameters, validated.
-#[derive(Clone, Debug, PartialEq)]
-pub struct NodeParams {
-    /// `cmd_timeout` (s, > 0, default 0.5): a `/cmd_vel` older than this is a zero command,
-    /// so the vehicle holds.
-    pub cmd_timeout_s: f64,
-    /// `odom_timeout` (s, > 0, default 0.25): odometry older than this gives zero thrust and
-    /// ERROR diagnostics until fresh odometry returns.
-    pub odom_timeout_s: f64,
-    /// `odom_topic` (default `/odometry/filtered`): the nav_msgs/Odometry subscription.
-    pub odom_topic: String,
-    /// `sim_publish_hz` (Hz, in [0.1, 10000], default 100): keep-alive rate of the motor-force
-    /// and wrench topics. They are published right after each tick that used a new `/cmd_vel`
-    /// or odometry sample, and again `1 / sim_publish_hz` after the last publication while no
-    /// new input comes; never more than 2000 publications a second (one per 0.5 ms).
-    pub sim_publish_hz: f64,
-    /// `initial_state` (a State name such as `"DISABLED"` or its value, default DISABLED): the
-    /// state until a `/state` message arrives.
-    pub initial_state: VehicleState,
-    /// `can_interface` (default `can0`): SocketCAN interface of the thruster board.
-    pub can_interface: String,
-    /// `can_tx_hz` (Hz, in [0.1, 10000], default 100): throttle rounds per second on CAN.
-    pub can_tx_hz: f64,
-    /// `can_bitrate` (bit/s, default 500000), for the bus budget.
-    pub can_bitrate: u32,
-    /// `can_heartbeat_timeout` (s, >= 0, default 2; 0 = ignore the board's heartbeat).
-    pub can_heartbeat_timeout_s: f64,
-    /// `can_board_state_hz` (Hz, 0 or in [0.1, 10000], default 10; 0 = send no board state
-    /// frames).
-    pub can_board_state_hz: f64,
-}
-
-impl Default for NodeParams {
-    fn default() -> Self {
-        Self {
-            cmd_timeout_s: DEFAULT_CMD_TIMEOUT_S,
-            odom_timeout_s: DEFAULT_ODOM_TIMEOUT_S,
-            odom_topic: DEFAULT_ODOM_TOPIC.to_owned(),
-            sim_publish_hz: DEFAULT_SIM_PUBLISH_HZ,
-            initial_state: VehicleState::Disabled,
-            can_interface: DEFAULT_CAN_INTERFACE.to_owned(),
-            can_tx_hz: 100.0,
-            can_bitrate: 500_000,
-            can_heartbeat_timeout_s: 2.0,
-            can_board_state_hz: 10.0,
-        }
-    }
-}
-
-fn invalid(name: &str, value: &ParamValue, rule: &str) -> NodeError {
-    NodeError::Parameter {
-        name: name.to_owned(),
-        value: value.to_string(),
-        rule: rule.to_owned(),
-    }
-}
-
-fn positive_seconds(name: &str, value: &ParamValue, allow_zero: bool) -> Result<f64, NodeError> {
-    let rule = if allow_zero {
-        "must be a number of seconds >= 0 and at most 3600"
-    } else {
-        "must be a number of seconds > 0 and at most 3600"
-    };
-    match value.as_f64() {
-        Some(v) if v.is_finite() && (v > 0.0 || (allow_zero && v == 0.0)) && v <= 3600.0 => Ok(v),
-        _ => Err(invalid(name, value, rule)),
-    }
-}
-
 /// The slowest rate any `*_hz` parameter accepts (Hz): a 10 s period. Slower is no use to a
 /// control loop, and 1e-300 Hz would make a period no `Duration` can hold.
 pub const MIN_RATE_HZ: f64 = 0.1;
 /// The fastest rate any `*_hz` parameter accepts (Hz).
 pub const MAX_RATE_HZ: f64 = 10_000.0;
+/// Longest timeout, s.
+const MAX_TIMEOUT_S: f64 = 3600.0;
 
-fn rate_hz(name: &str, value: &ParamValue, allow_zero: bool) -> Result<f64, NodeError> {
-    let rule = if allow_zero {
-        "must be a rate in Hz, 0 (off) or in [0.1, 10000]"
-    } else {
-        "must be a rate in Hz in [0.1, 10000]"
-    };
-    let in_range = |v: f64| (MIN_RATE_HZ..=MAX_RATE_HZ).contains(&v) || (allow_zero && v == 0.0);
-    match value.as_f64() {
-        Some(v) if in_range(v) => Ok(v),
-        _ => Err(invalid(name, value, rule)),
-    }
+const RATE: Limits = Limits::between(MIN_RATE_HZ, MAX_RATE_HZ);
+const RATE_WHY: &str = "a rate in Hz";
+const TIMEOUT_WHY: &str = "a number of seconds";
+
+/// The State names in value order (0..6): `initial_state`'s choices (a test checks them
+/// against [`VehicleState::ALL`]).
+const STATE_NAMES: &[&str] = &[
+    "STARTUP", "HOLDING", "NAV", "TASK", "TELEOP", "DISABLED", "FAULT",
+];
+
+fn set_state(params: &mut NodeParams, name: &str) -> bool {
+    VehicleState::from_name(name)
+        .map(|state| params.initial_state = state)
+        .is_some()
 }
 
-fn text(name: &str, value: &ParamValue, rule: &str) -> Result<String, NodeError> {
-    match value {
-        ParamValue::String(s) if !s.trim().is_empty() => Ok(s.trim().to_owned()),
-        _ => Err(invalid(name, value, rule)),
+guppy_control::parameter_table! {
+    /// The node's own parameters (not the controller's), declared once.
+    pub const NODE: [Spec<NodeParams>];
+
+    CMD_TIMEOUT = "cmd_timeout" {
+        description: "A /cmd_vel older than this is a zero command, so the vehicle holds",
+        unit: "s",
+        runtime: true,
+        why: TIMEOUT_WHY,
+        value: Value::Real {
+            get: |p| p.cmd_timeout_s,
+            set: |p, v| p.cmd_timeout_s = v,
+            default: DEFAULT_CMD_TIMEOUT_S,
+            limits: Limits::positive_up_to(MAX_TIMEOUT_S),
+        },
+        rule: None,
+    },
+    ODOM_TIMEOUT = "odom_timeout" {
+        description: "Odometry older than this gives zero thrust and ERROR diagnostics until fresh odometry returns",
+        unit: "s",
+        runtime: true,
+        why: TIMEOUT_WHY,
+        value: Value::Real {
+            get: |p| p.odom_timeout_s,
+            set: |p, v| p.odom_timeout_s = v,
+            default: DEFAULT_ODOM_TIMEOUT_S,
+            limits: Limits::positive_up_to(MAX_TIMEOUT_S),
+        },
+        rule: None,
+    },
+    SIM_PUBLISH_HZ = "sim_publish_hz" {
+        description: "Keep-alive rate of the motor-force and wrench topics (they also go out right after each new cmd_vel / odometry sample; at most 2000 publications/s)",
+        unit: "Hz",
+        runtime: true,
+        why: RATE_WHY,
+        value: Value::Real {
+            get: |p| p.sim_publish_hz,
+            set: |p, v| p.sim_publish_hz = v,
+            default: DEFAULT_SIM_PUBLISH_HZ,
+            limits: RATE,
+        },
+        rule: None,
+    },
+    ODOM_TOPIC = "odom_topic" {
+        description: "Topic of the nav_msgs/Odometry subscription",
+        unit: "",
+        runtime: false,
+        why: "a topic name such as /odometry/filtered",
+        value: Value::Text {
+            get: |p| p.odom_topic.clone(),
+            set: |p, v| p.odom_topic = v,
+            default: DEFAULT_ODOM_TOPIC,
+        },
+        rule: None,
+    },
+    INITIAL_STATE = "initial_state" {
+        description: "The state until a /state message arrives",
+        unit: "",
+        runtime: false,
+        why: "a guppy_msgs/State name (any case) or its value 0..6",
+        value: Value::Choice {
+            get: |p| p.initial_state.name(),
+            set: set_state,
+            default: "DISABLED",
+            choices: STATE_NAMES,
+            by_index: true,
+        },
+        rule: None,
+    },
+    CAN_INTERFACE = "can_interface" {
+        description: "SocketCAN interface of the thruster board",
+        unit: "",
+        runtime: false,
+        why: "an interface name such as can0",
+        value: Value::Text {
+            get: |p| p.can_interface.clone(),
+            set: |p, v| p.can_interface = v,
+            default: DEFAULT_CAN_INTERFACE,
+        },
+        rule: None,
+    },
+    CAN_TX_HZ = "can_tx_hz" {
+        description: "Throttle rounds per second on CAN",
+        unit: "Hz",
+        runtime: false,
+        why: RATE_WHY,
+        value: Value::Real {
+            get: |p| p.can_tx_hz,
+            set: |p, v| p.can_tx_hz = v,
+            default: 100.0,
+            limits: RATE,
+        },
+        rule: None,
+    },
+    CAN_BITRATE = "can_bitrate" {
+        description: "CAN bit rate, for the bus budget",
+        unit: "bit/s",
+        runtime: false,
+        why: "an integer bit rate",
+        value: Value::Integer {
+            get: |p| i64::from(p.can_bitrate),
+            set: |p, v| p.can_bitrate = u32::try_from(v).unwrap_or(500_000),
+            default: 500_000,
+            min: 10_000,
+            max: 1_000_000,
+        },
+        rule: None,
+    },
+    CAN_HEARTBEAT_TIMEOUT = "can_heartbeat_timeout" {
+        description: "Board heartbeat watchdog (0 = ignore the heartbeat)",
+        unit: "s",
+        runtime: false,
+        why: TIMEOUT_WHY,
+        value: Value::Real {
+            get: |p| p.can_heartbeat_timeout_s,
+            set: |p, v| p.can_heartbeat_timeout_s = v,
+            default: 2.0,
+            limits: Limits::between(0.0, MAX_TIMEOUT_S),
+        },
+        rule: None,
+    },
+    CAN_BOARD_STATE_HZ = "can_board_state_hz" {
+        description: "Board state frames (0x201) per second (0 = none)",
+        unit: "Hz",
+        runtime: false,
+        why: RATE_WHY,
+        value: Value::Real {
+            get: |p| p.can_board_state_hz,
+            set: |p, v| p.can_board_state_hz = v,
+            default: 10.0,
+            limits: RATE.or_zero(),
+        },
+        rule: None,
+    },
+}
+
+/// The node's entry for `name`, if it is a node parameter.
+pub fn node_spec(name: &str) -> Option<&'static Spec<NodeParams>> {
+    NODE.iter().find(|spec| spec.name == name)
+}
+
+/// The node's own parameters, validated. Each is declared in [`NODE`] (unit, default, limits).
+#[derive(Clone, Debug, PartialEq)]
+pub struct NodeParams {
+    /// `cmd_timeout` (s): a `/cmd_vel` older than this is a zero command, so the vehicle
+    /// holds.
+    pub cmd_timeout_s: f64,
+    /// `odom_timeout` (s): odometry older than this gives zero thrust and ERROR diagnostics
+    /// until fresh odometry returns.
+    pub odom_timeout_s: f64,
+    /// `odom_topic`: the nav_msgs/Odometry subscription.
+    pub odom_topic: String,
+    /// `sim_publish_hz` (Hz): keep-alive rate of the motor-force and wrench topics. They are
+    /// published right after each tick that used a new `/cmd_vel` or odometry sample, and
+    /// again `1 / sim_publish_hz` after the last publication while no new input comes; never
+    /// more than 2000 publications a second (one per 0.5 ms).
+    pub sim_publish_hz: f64,
+    /// `initial_state`: the state until a `/state` message arrives.
+    pub initial_state: VehicleState,
+    /// `can_interface`: SocketCAN interface of the thruster board.
+    pub can_interface: String,
+    /// `can_tx_hz` (Hz): throttle rounds per second on CAN.
+    pub can_tx_hz: f64,
+    /// `can_bitrate` (bit/s), for the bus budget.
+    pub can_bitrate: u32,
+    /// `can_heartbeat_timeout` (s; 0 = ignore the board's heartbeat).
+    pub can_heartbeat_timeout_s: f64,
+    /// `can_board_state_hz` (Hz; 0 = send no board state frames).
+    pub can_board_state_hz: f64,
+}
+
+impl Default for NodeParams {
+    /// Every parameter at its table default.
+    fn default() -> Self {
+        // Neutral values, then each entry's default: the defaults live in the table.
+        let mut params = Self {
+            cmd_timeout_s: 0.0,
+            odom_timeout_s: 0.0,
+            odom_topic: String::new(),
+            sim_publish_hz: 0.0,
+            initial_state: VehicleState::Disabled,
+            can_interface: String::new(),
+            can_tx_hz: 0.0,
+            can_bitrate: 0,
+            can_heartbeat_timeout_s: 0.0,
+            can_board_state_hz: 0.0,
+        };
+        for spec in NODE {
+            spec.reset(&mut params);
+        }
+        params
     }
 }
 
@@ -179,82 +262,43 @@ impl NodeParams {
     pub fn from_param_map(map: &ParamMap) -> Result<Self, NodeError> {
         let mut params = Self::default();
         for (name, value) in map.iter() {
-            if names::ALL.contains(&name) {
+            if node_spec(name).is_some() {
                 params.set(name, value)?;
             }
         }
         Ok(params)
     }
 
-    /// Sets one node parameter after checking it. `name` must be one of [`names::ALL`].
+    /// Sets one node parameter after checking it (type, then its limits). `name` must be one
+    /// of [`NODE`]; the error names the parameter, the value and the rule.
     pub fn set(&mut self, name: &str, value: &ParamValue) -> Result<(), NodeError> {
-        match name {
-            names::CMD_TIMEOUT => self.cmd_timeout_s = positive_seconds(name, value, false)?,
-            names::ODOM_TIMEOUT => self.odom_timeout_s = positive_seconds(name, value, false)?,
-            names::ODOM_TOPIC => {
-                let topic = text(
-                    name,
-                    value,
-                    "must be a topic name such as /odometry/filtered",
-                )?;
-                if topic.contains(char::is_whitespace) {
-                    return Err(invalid(name, value, "a topic name has no spaces"));
-                }
-                self.odom_topic = topic;
-            }
-            names::SIM_PUBLISH_HZ => self.sim_publish_hz = rate_hz(name, value, false)?,
-            names::INITIAL_STATE => {
-                let rule = "must be a guppy_msgs/State name (STARTUP, HOLDING, NAV, TASK, \
-                            TELEOP, DISABLED, FAULT) or its value 0..6";
-                self.initial_state = match value {
-                    ParamValue::String(s) => VehicleState::from_name(s),
-                    ParamValue::Integer(v) => u8::try_from(*v).ok().and_then(VehicleState::from_u8),
-                    _ => None,
-                }
-                .ok_or_else(|| invalid(name, value, rule))?;
-            }
-            names::CAN_INTERFACE => {
-                self.can_interface = text(name, value, "must be an interface name such as can0")?
-            }
-            names::CAN_TX_HZ => self.can_tx_hz = rate_hz(name, value, false)?,
-            names::CAN_BITRATE => {
-                self.can_bitrate = value
-                    .as_i64()
-                    .and_then(|v| u32::try_from(v).ok())
-                    .filter(|v| (10_000..=1_000_000).contains(v))
-                    .ok_or_else(|| {
-                        invalid(name, value, "must be an integer bit rate, 10000..=1000000")
-                    })?
-            }
-            names::CAN_HEARTBEAT_TIMEOUT => {
-                self.can_heartbeat_timeout_s = positive_seconds(name, value, true)?
-            }
-            names::CAN_BOARD_STATE_HZ => self.can_board_state_hz = rate_hz(name, value, true)?,
-            other => {
-                return Err(NodeError::Parameter {
-                    name: other.to_owned(),
-                    value: value.to_string(),
-                    rule: "is not a node parameter".to_owned(),
-                });
-            }
+        let Some(spec) = node_spec(name) else {
+            return Err(NodeError::Parameter {
+                name: name.to_owned(),
+                value: value.to_string(),
+                rule: "is not a node parameter".to_owned(),
+            });
+        };
+        let mut map = ParamMap::new();
+        map.insert(name, value.clone());
+        let mut changed = self.clone();
+        // The node's errors give the whole rule whatever broke it (type, NaN, limits).
+        let valid = guppy_config::read_field(&map, spec, 0, &mut changed).is_ok()
+            && spec.check(&changed).is_ok();
+        if !valid {
+            return Err(NodeError::Parameter {
+                name: name.to_owned(),
+                value: value.to_string(),
+                rule: format!("must be {}: {}", spec.rule_text(), spec.why),
+            });
         }
+        *self = changed;
         Ok(())
     }
 
     /// The parameters as typed values, for declaring them to the parameter services.
     pub fn to_param_map(&self) -> ParamMap {
-        let mut map = ParamMap::new();
-        map.insert(names::CMD_TIMEOUT, self.cmd_timeout_s);
-        map.insert(names::ODOM_TIMEOUT, self.odom_timeout_s);
-        map.insert(names::ODOM_TOPIC, self.odom_topic.as_str());
-        map.insert(names::SIM_PUBLISH_HZ, self.sim_publish_hz);
-        map.insert(names::INITIAL_STATE, self.initial_state.name());
-        map.insert(names::CAN_INTERFACE, self.can_interface.as_str());
-        map.insert(names::CAN_TX_HZ, self.can_tx_hz);
-        map.insert(names::CAN_BITRATE, i64::from(self.can_bitrate));
-        map.insert(names::CAN_HEARTBEAT_TIMEOUT, self.can_heartbeat_timeout_s);
-        map.insert(names::CAN_BOARD_STATE_HZ, self.can_board_state_hz);
-        map
+        guppy_config::write_fields(NODE, self)
     }
 }
 
@@ -364,7 +408,7 @@ pub fn without_node_parameters(warnings: Vec<ReadWarning>) -> Vec<ReadWarning> {
         .into_iter()
         .filter(|warning| {
             !matches!(warning, ReadWarning::UnknownParameter { name, .. }
-                if names::ALL.contains(&name.as_str()))
+                if node_spec(name).is_some())
         })
         .collect()
 }

@@ -19,9 +19,14 @@ use std::time::Instant;
 use guppy_config::{ParamMap, ParamMapExt, ParamValue, ReadWarning};
 use guppy_control::controller::ChassisController;
 use guppy_control::params::ChassisControllerParams;
+use guppy_control::params::spec::{Spec, Value};
+use guppy_control::params::table;
 use ros2_client::ParameterValue as RosValue;
+use ros2_client::parameters::{NumericRange, ParameterDescriptor, ParameterType};
 
-use crate::config::{NodeParams, names as node_names, without_node_parameters};
+#[cfg(test)]
+use crate::config::names as node_names;
+use crate::config::{NODE, NodeParams, node_spec, without_node_parameters};
 use crate::log_limit::{RateLimit, suppressed_note};
 use crate::shared::ControlCommand;
 
@@ -53,6 +58,70 @@ pub fn from_ros(value: &RosValue) -> Option<ParamValue> {
         RosValue::StringArray(v) => ParamValue::StringArray(v.clone()),
         RosValue::NotSet | RosValue::ByteArray(_) => return None,
     })
+}
+
+/// The `ros2 param describe` descriptor of a table entry: its type, the description with
+/// unit and default, the rule as additional constraints, read-only unless runtime-settable,
+/// and the numeric range where the limits are one closed interval.
+pub fn descriptor<S>(spec: &Spec<S>) -> ParameterDescriptor {
+    let (param_type, range) = match &spec.value {
+        Value::Real { limits, .. } => {
+            let closed = limits.min.is_finite()
+                && limits.max.is_finite()
+                && !limits.min_exclusive
+                && !limits.zero_is_off;
+            let range = if closed {
+                NumericRange::FloatingPointRange {
+                    from_value: limits.min,
+                    to_value: limits.max,
+                    step: 0.0,
+                }
+            } else {
+                NumericRange::NotSpecified
+            };
+            (ParameterType::Double, range)
+        }
+        Value::Integer { min, max, .. } => (
+            ParameterType::Integer,
+            NumericRange::IntegerRange {
+                from_value: *min,
+                to_value: *max,
+                step: 1,
+            },
+        ),
+        Value::Reals { .. } => (ParameterType::DoubleArray, NumericRange::NotSpecified),
+        Value::Choice { .. } | Value::Text { .. } => {
+            (ParameterType::String, NumericRange::NotSpecified)
+        }
+        Value::MotorIndices { .. } => (ParameterType::IntegerArray, NumericRange::NotSpecified),
+    };
+    let unit = if spec.unit.is_empty() {
+        String::new()
+    } else {
+        format!("; unit {}", spec.unit)
+    };
+    ParameterDescriptor {
+        name: spec.name.to_owned(),
+        param_type,
+        description: format!(
+            "{}{unit}; default {}",
+            spec.description,
+            spec.default_text()
+        ),
+        additional_constraints: format!("{}: {}", spec.rule_text(), spec.why),
+        read_only: !spec.runtime,
+        dynamic_typing: false,
+        range,
+    }
+}
+
+/// The descriptor of every controller and node parameter, in table order.
+pub fn descriptors() -> Vec<ParameterDescriptor> {
+    table::CONTROLLER
+        .iter()
+        .map(descriptor)
+        .chain(NODE.iter().map(descriptor))
+        .collect()
 }
 
 /// What an accepted change changes.
@@ -113,19 +182,25 @@ impl ParamGate {
     pub fn check(&self, name: &str, value: &RosValue) -> Result<Change, String> {
         let value = from_ros(value)
             .ok_or_else(|| format!("{name}: this type of value is not accepted here"))?;
-        if node_names::ALL.contains(&name) {
+        if let Some(spec) = node_spec(name) {
             let mut node = self.node.clone();
             node.set(name, &value).map_err(|e| e.to_string())?;
             if node == self.node {
                 return Ok(Change::None);
             }
-            if !node_names::RUNTIME.contains(&name) {
+            if !spec.runtime {
                 return Err(format!(
                     "{name} is read-only while the node runs: set it in the params file and \
                      restart the node"
                 ));
             }
             return Ok(Change::Node(node));
+        }
+        if table::spec(name).is_some_and(|spec| !spec.runtime) {
+            return Err(format!(
+                "{name} is read-only while the node runs: set it in the params file and \
+                 restart the node"
+            ));
         }
         let mut updates = ParamMap::new();
         updates.insert(name, value);

@@ -1,45 +1,11 @@
 //! The list of known parameter names, and "did you mean" for unknown ones. The names
-//! themselves are the control crate's ([`guppy_control::params::names`]).
+//! themselves are the control crate's table's ([`guppy_control::params::names`]).
 
 pub use guppy_control::params::names::*;
 
-/// Every parameter the chassis controller reads.
-pub const KNOWN: [&str; 34] = [
-    MOTOR_POSITIONS,
-    MOTOR_COEFFICIENTS,
-    MOTOR_LOWER_BOUNDS,
-    MOTOR_UPPER_BOUNDS,
-    AXIS_WEIGHT_MATRIX,
-    PID_GAINS_VEL_LINEAR,
-    PID_GAINS_VEL_ANGULAR,
-    PID_GAINS_POSE_LINEAR,
-    PID_GAINS_POSE_ANGULAR,
-    POSE_LOCK_DEADBAND,
-    DRAG_COEFFICIENTS,
-    DRAG_AREAS,
-    DRAG_EFFECT_MATRIX,
-    WATER_DENSITY,
-    ROBOT_VOLUME,
-    ROBOT_MASS,
-    CENTER_OF_BUOYANCY,
-    QP_EPSILON,
-    THRUST_REGULARIZATION,
-    DT_US,
-    GRAVITY,
-    SUPPLY_VOLTAGE,
-    THRUSTER_MODEL,
-    DISABLED_MOTORS,
-    VELOCITY_INTEGRAL_LIMIT,
-    POSE_INTEGRAL_LIMIT,
-    DERIVATIVE_FILTER_S,
-    VELOCITY_ACCELERATION_LIMIT,
-    VELOCITY_JERK_LIMIT,
-    TOTAL_MASS_INERTIA,
-    HOLD_CAPTURE_SPEED,
-    HOLD_CAPTURE_TIMEOUT_S,
-    RESTORING_TORQUE_FRACTION,
-    POSE_ERROR_LIMIT,
-];
+/// Every parameter the chassis controller reads: the names of the control crate's table
+/// ([`guppy_control::params::table::CONTROLLER`]), in table order.
+pub use guppy_control::params::table::KNOWN;
 
 /// Parameters every ROS 2 node may carry; they are not the controller's but are not typos.
 const ROS_NODE_PARAMETERS: [&str; 2] = ["use_sim_time", "start_type_description_service"];

@@ -1,13 +1,14 @@
-//! Typed reads from a [`ParamMap`], with type and length errors that name the parameter.
-//! Values are only shaped here; [`guppy_control::params::ChassisControllerParams::validate`] judges them.
+//! Typed reads from a [`ParamMap`], with type and length errors that name the parameter:
+//! [`read_field`] reads any table entry ([`Spec`]) into its field, [`write_fields`] writes a
+//! whole table back. Values are only shaped here (types, lengths, integer ranges);
+//! [`guppy_control::params::ChassisControllerParams::validate`] judges them.
 
-use nalgebra::{Matrix6, Vector3, Vector6};
-
-use guppy_control::params::{ParamError, PidGains, ThrusterModel, check_length};
+use guppy_control::params::spec::{Spec, Value};
+use guppy_control::params::{ParamError, check_length};
 
 use super::ParamReadError;
 
-use super::{ParamMap, ParamValue, names};
+use super::{ParamMap, ParamValue};
 
 const EXPECTED_DOUBLE: &str = "double (an integer is accepted)";
 const EXPECTED_DOUBLE_LIST: &str = "list of doubles (integers are accepted)";
@@ -19,26 +20,6 @@ fn wrong_type(name: &str, value: &ParamValue, expected: &'static str) -> ParamRe
         value: value.to_string(),
         found: value.type_name(),
         expected,
-    }
-}
-
-/// A double parameter, or `default` when it is not set.
-pub(crate) fn double(map: &ParamMap, name: &str, default: f64) -> Result<f64, ParamReadError> {
-    match map.get(name) {
-        None => Ok(default),
-        Some(value) => value
-            .as_f64()
-            .ok_or_else(|| wrong_type(name, value, EXPECTED_DOUBLE)),
-    }
-}
-
-/// An integer parameter, or `default` when it is not set.
-pub(crate) fn integer(map: &ParamMap, name: &str, default: i64) -> Result<i64, ParamReadError> {
-    match map.get(name) {
-        None => Ok(default),
-        Some(value) => value
-            .as_i64()
-            .ok_or_else(|| wrong_type(name, value, EXPECTED_INTEGER)),
     }
 }
 
@@ -65,54 +46,6 @@ pub(crate) fn sized_list(
     };
     check_length(name, values.len(), length, layout)?;
     Ok(Some(values))
-}
-
-/// Six doubles, or `default` when not set.
-pub(crate) fn vector6(
-    map: &ParamMap,
-    name: &str,
-    default: Vector6<f64>,
-    layout: &str,
-) -> Result<Vector6<f64>, ParamReadError> {
-    Ok(sized_list(map, name, 6, layout)?.map_or(default, |v| Vector6::from_column_slice(&v)))
-}
-
-/// Three doubles, or `default` when not set.
-pub(crate) fn vector3(
-    map: &ParamMap,
-    name: &str,
-    default: Vector3<f64>,
-    layout: &str,
-) -> Result<Vector3<f64>, ParamReadError> {
-    Ok(sized_list(map, name, 3, layout)?.map_or(default, |v| Vector3::from_column_slice(&v)))
-}
-
-/// A 6 x 6 matrix written as 36 doubles row-major, or `default` when not set.
-pub(crate) fn matrix6(
-    map: &ParamMap,
-    name: &str,
-    default: Matrix6<f64>,
-) -> Result<Matrix6<f64>, ParamReadError> {
-    let layout = "a 6 x 6 matrix flattened row-major (rows and columns Fx, Fy, Fz, Tx, Ty, Tz)";
-    Ok(sized_list(map, name, 36, layout)?.map_or(default, |v| Matrix6::from_row_slice(&v)))
-}
-
-/// `thruster_model`: `t200` (default) or `linear`.
-pub(crate) fn thruster_model(map: &ParamMap) -> Result<ThrusterModel, ParamReadError> {
-    let name = names::THRUSTER_MODEL;
-    match map.get(name) {
-        None => Ok(ThrusterModel::default()),
-        Some(ParamValue::String(text)) => ThrusterModel::from_name(text)
-            .ok_or_else(|| ParamError::Invalid {
-                name,
-                value: format!("{text:?}"),
-                rule: "the thruster model must be \"t200\" (the measured T200 curve) or \
-                       \"linear\" (throttle = thrust / |bound|)"
-                    .to_owned(),
-            })
-            .map_err(ParamReadError::from),
-        Some(value) => Err(wrong_type(name, value, "string \"t200\" or \"linear\"")),
-    }
 }
 
 /// A list of motor indices, each 0 to `motors - 1`; empty when not set.
@@ -146,9 +79,104 @@ pub(crate) fn motor_indices(
         .map_err(ParamReadError::from)
 }
 
-/// `[P, I, D]`, or the default gains when not set.
-pub(crate) fn pid_gains(map: &ParamMap, name: &str) -> Result<PidGains, ParamReadError> {
-    let layout = "three gains [P, I, D]";
-    Ok(sized_list(map, name, 3, layout)?
-        .map_or_else(PidGains::default, |v| PidGains::new(v[0], v[1], v[2])))
+const EXPECTED_STRING: &str = "string";
+
+/// Reads parameter `spec` from `map` into its field of `params`; leaves the field alone when
+/// the map does not set it (the field holds its default). `motors` sizes per-motor lists and
+/// bounds motor indices. Errors name the parameter, the value and the rule.
+pub fn read_field<S>(
+    map: &ParamMap,
+    spec: &Spec<S>,
+    motors: usize,
+    params: &mut S,
+) -> Result<(), ParamReadError> {
+    let name = spec.name;
+    let Some(value) = map.get(name) else {
+        return Ok(());
+    };
+    match &spec.value {
+        Value::Real { set, .. } => set(
+            params,
+            value
+                .as_f64()
+                .ok_or_else(|| wrong_type(name, value, EXPECTED_DOUBLE))?,
+        ),
+        Value::Integer { set, min, max, .. } => {
+            let integer = value
+                .as_i64()
+                .ok_or_else(|| wrong_type(name, value, EXPECTED_INTEGER))?;
+            set(params, spec.check_integer(integer, *min, *max)?);
+        }
+        Value::Reals { set, length, .. } => {
+            let list = value
+                .as_f64_list()
+                .ok_or_else(|| wrong_type(name, value, EXPECTED_DOUBLE_LIST))?;
+            check_length(name, list.len(), length.entries(motors), length.layout())?;
+            set(params, &list);
+        }
+        Value::Choice {
+            set,
+            choices,
+            by_index,
+            ..
+        } => {
+            let choice = match value {
+                ParamValue::String(text) => text.clone(),
+                ParamValue::Integer(index) if *by_index => usize::try_from(*index)
+                    .ok()
+                    .and_then(|i| choices.get(i))
+                    .map_or_else(|| index.to_string(), |c| (*c).to_owned()),
+                _ => return Err(wrong_type(name, value, EXPECTED_STRING)),
+            };
+            if !set(params, &choice) {
+                return Err(invalid(spec, value).into());
+            }
+        }
+        Value::Text { set, .. } => match value {
+            ParamValue::String(text)
+                if !text.trim().is_empty() && !text.trim().contains(char::is_whitespace) =>
+            {
+                set(params, text.trim().to_owned())
+            }
+            ParamValue::String(_) => return Err(invalid(spec, value).into()),
+            _ => return Err(wrong_type(name, value, EXPECTED_STRING)),
+        },
+        Value::MotorIndices { set, .. } => set(params, motor_indices(map, name, motors)?),
+    }
+    Ok(())
+}
+
+/// The error for a value of the right type that is not acceptable (a name that is none of the
+/// choices, an empty text): the parameter, the value and its rule.
+fn invalid<S>(spec: &Spec<S>, value: &ParamValue) -> ParamError {
+    ParamError::Invalid {
+        name: spec.name,
+        value: value.to_string(),
+        rule: format!("must be {}: {}", spec.rule_text(), spec.why),
+    }
+}
+
+/// Every parameter of `table` with its value in `params`, in the params-file layout.
+pub fn write_fields<S>(table: &[Spec<S>], params: &S) -> ParamMap {
+    let mut map = ParamMap::new();
+    for spec in table {
+        let value = match &spec.value {
+            Value::Real { get, .. } => ParamValue::Double(get(params)),
+            Value::Integer { get, .. } => ParamValue::Integer(get(params)),
+            Value::Reals { get, .. } => match get(params) {
+                Some(list) => ParamValue::DoubleArray(list),
+                None => continue,
+            },
+            Value::Choice { get, .. } => ParamValue::String(get(params).to_owned()),
+            Value::Text { get, .. } => ParamValue::String(get(params)),
+            Value::MotorIndices { get, .. } => ParamValue::IntegerArray(
+                get(params)
+                    .into_iter()
+                    .map(|m| i64::try_from(m).unwrap_or(i64::MAX))
+                    .collect(),
+            ),
+        };
+        map.insert(spec.name, value);
+    }
+    map
 }

@@ -70,7 +70,20 @@ pub enum ParamError {
         /// The value given.
         value: f64,
         /// The rule, with what zero means.
-        rule: &'static str,
+        rule: String,
+    },
+
+    /// A finite number outside its parameter's limits (the table's).
+    #[error("{} = {value:?} is out of range: {rule}", indexed(name, *index))]
+    OutOfLimits {
+        /// Parameter name.
+        name: &'static str,
+        /// Index in the list, for list parameters.
+        index: Option<usize>,
+        /// The value given.
+        value: f64,
+        /// The limits and why.
+        rule: String,
     },
 
     /// An integer parameter is outside its range.
@@ -199,6 +212,20 @@ pub enum ParamWarning {
         /// `center_of_buoyancy` z, m, body FLU (negative).
         z: f64,
     },
+
+    /// `thrust_regularization` is above the smallest non-zero eigenvalue of A'WA: along that
+    /// direction less than half of a commanded wrench is delivered (integral action removes
+    /// the bias; a lower lambda lets opposed thrusters fight more).
+    WeakAxisRegularization {
+        /// The lambda given.
+        lambda: f64,
+        /// The smallest non-zero eigenvalue mu of A'WA.
+        eigenvalue: f64,
+        /// mu / (mu + lambda): the share of a wrench along `direction` that is delivered.
+        delivered: f64,
+        /// The weakest wrench direction, unit vector over `[Fx, Fy, Fz, Tx, Ty, Tz]`.
+        direction: Vector6<f64>,
+    },
 }
 
 /// A direction component below this magnitude is treated as zero when describing it.
@@ -258,6 +285,20 @@ impl fmt::Display for ParamWarning {
                  buoyancy then rolls the vehicle over instead of righting it (statically \
                  unstable); the original's file used -0.08 only together with its torque sign \
                  flips, here the centre of buoyancy of a self-righting vehicle has z > 0"
+            ),
+            Self::WeakAxisRegularization {
+                lambda,
+                eigenvalue,
+                delivered,
+                direction,
+            } => write!(
+                f,
+                "thrust_regularization = {lambda:?} is above {eigenvalue:.4e}, the smallest \
+                 non-zero eigenvalue of A'WA: a wrench along {} is delivered at {:.1} % \
+                 (mu / (mu + lambda)); integral action removes the bias, a lambda at most \
+                 {eigenvalue:.4e} delivers half or more",
+                describe_direction(direction),
+                100.0 * delivered
             ),
         }
     }
