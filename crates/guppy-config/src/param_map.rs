@@ -23,7 +23,7 @@ use guppy_control::params::table::CONTROLLER;
 use guppy_control::params::{ChassisControllerParams, ParamError};
 use nalgebra::{DVector, Matrix6xX};
 
-pub use docs::markdown_table;
+pub use docs::{generated_table, markdown_table, table_begin, table_end, with_generated_table};
 pub use error::{ParamReadError, ParamReadErrorKind, ReadWarning};
 pub use read::{read_field, write_fields};
 pub use value::{ParamMap, ParamValue};

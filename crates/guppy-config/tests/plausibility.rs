@@ -111,9 +111,9 @@ refused! {
         ParamValue::DoubleArray(flat)
     } => "motor_coefficients[24]", "25.0", "at most 20 in magnitude";
     huge_lower_bound: "motor_lower_bounds" = list_with("motor_lower_bounds", 2, -2000.0)
-        => "motor_lower_bounds[2]", "-2000.0", "at most 1000 in magnitude N";
+        => "motor_lower_bounds[2]", "-2000.0", "at most 1000 N in magnitude";
     huge_upper_bound: "motor_upper_bounds" = list_with("motor_upper_bounds", 7, 1e308)
-        => "motor_upper_bounds[7]", "1e308", "at most 1000 in magnitude N";
+        => "motor_upper_bounds[7]", "1e308", "at most 1000 N in magnitude";
     crossed_bounds: "motor_upper_bounds" = list_with("motor_upper_bounds", 1, -60.0)
         => "motor_lower_bounds[1]", "-60.0", "each lower bound must be <= its upper bound";
     huge_weight: "axis_weight_matrix" = list_with("axis_weight_matrix", 0, 1e308)

@@ -417,6 +417,44 @@ pub fn without_node_parameters(warnings: Vec<ReadWarning>) -> Vec<ReadWarning> {
 mod tests {
     use super::*;
 
+    /// README.md's node parameter table is the one generated from [`NODE`];
+    /// `GUPPY_WRITE_DOCS=1 cargo test -p guppy-node --lib readme` rewrites it.
+    #[test]
+    fn the_readme_node_table_is_the_declaration() {
+        use guppy_config::param_map::{generated_table, markdown_table, with_generated_table};
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../README.md");
+        let text = std::fs::read_to_string(&path).expect("README.md");
+        let expected = markdown_table(NODE);
+        if std::env::var_os("GUPPY_WRITE_DOCS").is_some() {
+            let new = with_generated_table(&text, "node", &expected).expect("markers");
+            std::fs::write(&path, new).expect("README.md written");
+            return;
+        }
+        let found = generated_table(&text, "node").expect("the node table's markers");
+        assert!(
+            found == expected,
+            "README.md's node parameter table differs from the declaration; run \
+             GUPPY_WRITE_DOCS=1 cargo test -p guppy-node --lib readme, or paste:\n{expected}"
+        );
+    }
+
+    #[test]
+    fn state_choices_are_the_states_in_value_order() {
+        let names: Vec<&str> = VehicleState::ALL.iter().map(|s| s.name()).collect();
+        assert_eq!(names, STATE_NAMES);
+    }
+
+    #[test]
+    fn defaults_are_the_tables() {
+        let params = NodeParams::default();
+        assert_eq!(params.cmd_timeout_s, DEFAULT_CMD_TIMEOUT_S);
+        assert_eq!(params.odom_topic, DEFAULT_ODOM_TOPIC);
+        assert_eq!(params.initial_state, VehicleState::Disabled);
+        assert_eq!(params.can_bitrate, 500_000);
+        assert_eq!(params.can_board_state_hz, 10.0);
+        assert_eq!(params.to_param_map().len(), NODE.len());
+    }
+
     #[test]
     fn defaults_and_overrides() {
         let mut map = ParamMap::new();

@@ -389,4 +389,72 @@ mod tests {
         assert!(rx.pop().is_err());
         assert_eq!(gate.controller().robot_mass, 35.0);
     }
+
+    #[test]
+    fn values_that_would_stop_the_vehicle_are_refused_at_run_time() {
+        let (mut gate, mut rx) = gate();
+        for (name, value) in [
+            (
+                "center_of_buoyancy",
+                RosValue::DoubleArray(vec![1e308, 0.0, 0.0]),
+            ),
+            ("drag_coefficients", RosValue::DoubleArray(vec![1e308; 6])),
+            ("drag_areas", RosValue::DoubleArray(vec![1e308; 6])),
+        ] {
+            let reason = gate.apply(name, &value).expect_err("refused");
+            assert!(reason.starts_with(name), "{reason}");
+            assert!(reason.contains("1e308"), "{reason}");
+        }
+        assert!(rx.pop().is_err(), "nothing reached the control thread");
+    }
+
+    #[test]
+    fn a_large_lambda_is_accepted_with_its_warning() {
+        let (gate, _rx) = gate();
+        match gate.check("thrust_regularization", &RosValue::Double(5.0)) {
+            Ok(Change::Controller(_, warnings)) => assert!(
+                warnings
+                    .iter()
+                    .any(|w| w.to_string().contains("delivered at")),
+                "{warnings:?}"
+            ),
+            other => panic!("expected an accepted change, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn descriptors_come_from_the_tables() {
+        let all = descriptors();
+        assert_eq!(all.len(), table::CONTROLLER.len() + NODE.len());
+        let by_name = |name: &str| {
+            all.iter()
+                .find(|d| d.name == name)
+                .unwrap_or_else(|| panic!("{name}"))
+        };
+        let mass = by_name("robot_mass");
+        assert!(!mass.read_only);
+        assert!(mass.description.contains("kg"), "{}", mass.description);
+        assert!(matches!(
+            mass.range,
+            NumericRange::FloatingPointRange { from_value, to_value, .. }
+                if from_value == 0.0 && to_value == 10_000.0
+        ));
+        let interface = by_name(node_names::CAN_INTERFACE);
+        assert!(interface.read_only);
+        assert!(matches!(interface.param_type, ParameterType::String));
+        let dt = by_name("dt_us");
+        assert!(matches!(
+            dt.range,
+            NumericRange::IntegerRange {
+                from_value: 1,
+                to_value: 1_000_000,
+                ..
+            }
+        ));
+        // Every declared parameter has a descriptor.
+        let (gate, _rx) = gate();
+        for (name, _) in gate.declarations() {
+            by_name(&name);
+        }
+    }
 }

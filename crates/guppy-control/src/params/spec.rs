@@ -85,7 +85,7 @@ impl Limits {
             (false, true, _) => format!("at most {}{unit}", self.max),
             (true, true, true) => format!("> {} and at most {}{unit}", self.min, self.max),
             (true, true, false) if self.min == -self.max => {
-                format!("at most {} in magnitude{unit}", self.max)
+                format!("at most {}{unit} in magnitude", self.max)
             }
             (true, true, false) => format!("in [{}, {}]{unit}", self.min, self.max),
         };
@@ -269,9 +269,19 @@ impl<S> Spec<S> {
                 }
             }
             Value::Integer { min, max, .. } => format!("{min} to {max}"),
-            Value::Choice { choices, .. } => {
-                let names: Vec<String> = choices.iter().map(|c| format!("`{c}`")).collect();
-                names.join(", ")
+            Value::Choice {
+                choices, by_index, ..
+            } => {
+                let names = match choices.split_last() {
+                    Some((last, [])) => (*last).to_owned(),
+                    Some((last, rest)) => format!("{} or {last}", rest.join(", ")),
+                    None => String::new(),
+                };
+                if *by_index && !choices.is_empty() {
+                    format!("{names} (or its index 0 to {})", choices.len() - 1)
+                } else {
+                    names
+                }
             }
             Value::Text { .. } => "non-empty, no spaces".to_owned(),
             Value::MotorIndices { .. } => "each 0 to N-1".to_owned(),
