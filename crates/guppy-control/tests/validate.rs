@@ -159,3 +159,38 @@ fn lambda_that_makes_the_allocation_meaningless_is_an_error() {
         assert!(message.contains(rule), "{lambda}: {message}");
     }
 }
+
+#[test]
+fn the_table_is_consistent() {
+    use guppy_control::params::spec::{Length, Value};
+    use guppy_control::params::table::{CONTROLLER, KNOWN};
+    for (index, spec) in CONTROLLER.iter().enumerate() {
+        assert_eq!(KNOWN[index], spec.name);
+        assert_eq!(
+            KNOWN.iter().filter(|name| **name == spec.name).count(),
+            1,
+            "{} declared twice",
+            spec.name
+        );
+        if let Value::Reals {
+            length: Length::Fixed(count, _),
+            default: Some(default),
+            ..
+        } = &spec.value
+        {
+            assert_eq!(default.len(), *count, "{}: default length", spec.name);
+        }
+    }
+    // new() fills in every default, and the defaults are valid together.
+    let coefficients = Matrix6xX::from_fn(6, |row, col| if row == col { 1.0 } else { 0.0 });
+    let params = ChassisControllerParams::new(
+        coefficients,
+        DVector::repeat(6, -1.0),
+        DVector::repeat(6, 1.0),
+    );
+    assert_eq!(params.thrust_regularization, 0.1);
+    assert_eq!(params.water_density, 1000.0);
+    assert_eq!(params.drag_areas, Vector6::repeat(1.0));
+    assert_eq!(params.dt_us, 1000);
+    params.validate().expect("the defaults are valid");
+}

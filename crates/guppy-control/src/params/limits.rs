@@ -292,13 +292,19 @@ pub fn check_center_of_buoyancy(params: &ChassisControllerParams) -> Result<(), 
     if distance <= reach {
         return Ok(());
     }
+    // |c| of a vector of 1e308s overflows; its largest component still says how far it is.
+    let distance = if distance.is_finite() {
+        distance
+    } else {
+        params.center_of_buoyancy.amax()
+    };
     Err(invalid(
         names::CENTER_OF_BUOYANCY,
         format!("{:?}", params.center_of_buoyancy.as_slice()),
         format!(
             "the centre of buoyancy lies inside the hull: it must be within {reach:.3} m of the \
              centre of mass (the farthest motor, {extent:.3} m, + {BUOYANCY_MARGIN_M} m), not \
-             {distance:.3e} m"
+             {distance:.3e} m away"
         ),
     ))
 }
