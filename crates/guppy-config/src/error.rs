@@ -58,9 +58,9 @@ pub enum ConfigError {
         code: u32,
     },
 
-    /// Aliases would expand the document beyond the node budget.
+    /// Aliases would expand the document beyond the node or byte budget.
     #[error(
-        "{source_name}:{line}: aliases expand the document beyond {limit} nodes: refusing it \
+        "{source_name}:{line}: aliases expand the document beyond {limit} {unit}: refusing it \
          (write the values out, or use fewer nested aliases)"
     )]
     AliasExpansion {
@@ -68,8 +68,10 @@ pub enum ConfigError {
         source_name: String,
         /// Line where the budget ran out, 1-based.
         line: usize,
-        /// The budget, nodes.
+        /// The budget, in `unit`.
         limit: usize,
+        /// `nodes` or `bytes` (of scalar text).
+        unit: &'static str,
     },
 
     /// Lists and maps nest deeper than the limit.

@@ -5,9 +5,13 @@
 //! Anchors and aliases (`&name`, `*name`) are allowed, because they are ordinary YAML and a
 //! user may share a list between two nodes, but the document as it would be expanded may hold
 //! at most [`MAX_EXPANDED_NODES`] nodes (scalars, lists and maps, each alias counted as
-//! the size of what it names). A "billion laughs" file of nested aliases is therefore refused
-//! from the parser's event stream, before any of it is expanded. The project's own files use
-//! no aliases and hold a few hundred nodes.
+//! the size of what it names) and at most [`MAX_EXPANDED_BYTES`] bytes of scalar text (an
+//! alias counted as the text of what it names: a 600 KB scalar repeated by a hundred aliases
+//! is 60 MB, not a hundred nodes). A "billion laughs" file of nested aliases, or of a few
+//! aliases of a long scalar, is therefore refused from the parser's event stream, before any
+//! of it is expanded; what the loader builds from an accepted file is bounded by the two
+//! figures (about 100 bytes a node, plus the text). The project's own files use no aliases and
+//! hold a few hundred nodes and a few kilobytes of text.
 
 use std::collections::HashMap;
 use std::fs::File;
@@ -22,6 +26,9 @@ use crate::ConfigError;
 pub const MAX_FILE_BYTES: usize = 1 << 20;
 /// The most nodes a document may hold once its aliases are expanded.
 pub const MAX_EXPANDED_NODES: usize = 100_000;
+/// The most bytes of scalar text a document may hold once its aliases are expanded (8 MiB:
+/// eight times the largest file).
+pub const MAX_EXPANDED_BYTES: usize = 8 << 20;
 /// The deepest nesting of lists and maps accepted (a params file nests three or four deep).
 pub const MAX_DEPTH: usize = 64;
 
@@ -83,28 +90,52 @@ pub fn check_text(text: &str, source_name: &str) -> Result<(), ConfigError> {
     Ok(())
 }
 
+/// What a node expands to: nodes, and bytes of scalar text.
+#[derive(Clone, Copy, Default)]
+struct Size {
+    nodes: usize,
+    bytes: usize,
+}
+
+impl Size {
+    fn add(&mut self, other: Size) {
+        self.nodes = self.nodes.saturating_add(other.nodes);
+        self.bytes = self.bytes.saturating_add(other.bytes);
+    }
+}
+
 /// Walks the parser's events of `text` (which builds nothing) and refuses a document whose
-/// expansion would exceed [`MAX_EXPANDED_NODES`] or nest deeper than [`MAX_DEPTH`].
+/// expansion would exceed [`MAX_EXPANDED_NODES`] or [`MAX_EXPANDED_BYTES`], or nest deeper
+/// than [`MAX_DEPTH`].
 pub fn check_structure(text: &str, source_name: &str) -> Result<(), ConfigError> {
     let mut parser = Parser::new_from_str(text);
     // Expanded size of each anchored node, by anchor id.
-    let mut sizes: HashMap<usize, usize> = HashMap::new();
+    let mut sizes: HashMap<usize, Size> = HashMap::new();
     // The open lists and maps: (anchor id, expanded size so far).
-    let mut open: Vec<(usize, usize)> = Vec::new();
-    let mut total = 0usize;
+    let mut open: Vec<(usize, Size)> = Vec::new();
+    let mut total = Size::default();
     loop {
         let (event, mark) = parser
             .next_token()
             .map_err(|error| crate::syntax_error(&error, source_name))?;
         let added = match event {
             Event::StreamEnd => return Ok(()),
-            Event::Scalar(_, _, anchor, _) => {
-                sizes.insert(anchor, 1);
-                1
+            Event::Scalar(value, _, anchor, _) => {
+                let size = Size {
+                    nodes: 1,
+                    bytes: value.len(),
+                };
+                sizes.insert(anchor, size);
+                size
             }
-            Event::Alias(id) => sizes.get(&id).copied().unwrap_or(1),
+            Event::Alias(id) => sizes
+                .get(&id)
+                .copied()
+                .unwrap_or(Size { nodes: 1, bytes: 0 }),
             Event::SequenceStart(anchor, _) | Event::MappingStart(anchor, _) => {
-                open.push((anchor, 1));
+                // It counts itself now; its parent gets its whole size when it closes.
+                let own = Size { nodes: 1, bytes: 0 };
+                open.push((anchor, own));
                 if open.len() > MAX_DEPTH {
                     return Err(ConfigError::TooDeep {
                         source_name: source_name.to_owned(),
@@ -112,7 +143,8 @@ pub fn check_structure(text: &str, source_name: &str) -> Result<(), ConfigError>
                         limit: MAX_DEPTH,
                     });
                 }
-                total += 1;
+                total.add(own);
+                check_budget(total, source_name, mark.line())?;
                 continue;
             }
             Event::SequenceEnd | Event::MappingEnd => {
@@ -121,22 +153,36 @@ pub fn check_structure(text: &str, source_name: &str) -> Result<(), ConfigError>
                 };
                 sizes.insert(anchor, size);
                 if let Some(parent) = open.last_mut() {
-                    parent.1 = parent.1.saturating_add(size);
+                    parent.1.add(size);
                 }
                 continue;
             }
             _ => continue,
         };
-        total = total.saturating_add(added);
+        total.add(added);
         if let Some(parent) = open.last_mut() {
-            parent.1 = parent.1.saturating_add(added);
+            parent.1.add(added);
         }
-        if total > MAX_EXPANDED_NODES {
-            return Err(ConfigError::AliasExpansion {
-                source_name: source_name.to_owned(),
-                line: mark.line(),
-                limit: MAX_EXPANDED_NODES,
-            });
-        }
+        check_budget(total, source_name, mark.line())?;
+    }
+}
+
+/// Refuses a document whose expansion so far is over either budget.
+fn check_budget(total: Size, source_name: &str, line: usize) -> Result<(), ConfigError> {
+    let over = if total.nodes > MAX_EXPANDED_NODES {
+        Some((MAX_EXPANDED_NODES, "nodes"))
+    } else if total.bytes > MAX_EXPANDED_BYTES {
+        Some((MAX_EXPANDED_BYTES, "bytes"))
+    } else {
+        None
+    };
+    match over {
+        Some((limit, unit)) => Err(ConfigError::AliasExpansion {
+            source_name: source_name.to_owned(),
+            line,
+            limit,
+            unit,
+        }),
+        None => Ok(()),
     }
 }

@@ -56,7 +56,8 @@ use yaml_rust2::{Yaml, YamlLoader};
 
 pub use error::{ConfigError, ConfigErrorKind};
 pub use guard::{
-    MAX_DEPTH, MAX_EXPANDED_NODES, MAX_FILE_BYTES, check_structure, check_text, read_yaml_file,
+    MAX_DEPTH, MAX_EXPANDED_BYTES, MAX_EXPANDED_NODES, MAX_FILE_BYTES, check_structure, check_text,
+    read_yaml_file,
 };
 pub use param_map::{
     ParamMap, ParamMapExt, ParamReadError, ParamReadErrorKind, ParamValue, ReadWarning, names,

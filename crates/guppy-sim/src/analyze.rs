@@ -35,7 +35,7 @@ use nalgebra::{Quaternion, UnitQuaternion, Vector3, Vector6};
 mod output;
 mod segments;
 
-pub use output::AnalyzedSection;
+pub use output::{AnalyzedSection, MAX_LISTED_LINES, MAX_LISTED_SEGMENTS};
 pub use segments::{AXIS_NAMES, HoldSegment, StepSegment};
 
 /// The node's vehicle state topic.

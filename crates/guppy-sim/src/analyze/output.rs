@@ -10,6 +10,15 @@ use std::path::Path;
 /// Margin of a segment's plots before and after it (s).
 const PLOT_MARGIN_S: f64 = 2.0;
 
+/// The most hold segments, and the most steps, listed as sections (metrics, plots, CSV, the
+/// table): the first in time order; the rest are counted in the page, the table and
+/// `metrics.json` (`not_listed`). A recording of 10 000 steps made a 500 MB page; with the cap
+/// a page holds at most 101 sections' plots, a few MB.
+pub const MAX_LISTED_SEGMENTS: usize = 50;
+/// The most state changes, odometry gaps and unused-topic lines listed, in the page, the table
+/// and `metrics.json`; the rest are counted (`not_listed`).
+pub const MAX_LISTED_LINES: usize = 100;
+
 /// One section of the analysis: the whole recording, a hold segment or a step.
 #[derive(Clone, Debug, PartialEq)]
 pub struct AnalyzedSection {
@@ -58,13 +67,41 @@ impl Analysis {
             metrics: self.summary_metrics(),
             traces: vec![self.trace.clone()],
         }];
-        for (i, hold) in self.holds.iter().enumerate() {
+        for (i, hold) in self.holds.iter().enumerate().take(MAX_LISTED_SEGMENTS) {
             out.push(self.hold_section(i, hold));
         }
-        for (i, step) in self.steps.iter().enumerate() {
+        for (i, step) in self.steps.iter().enumerate().take(MAX_LISTED_SEGMENTS) {
             out.push(self.step_section(i, step));
         }
         out
+    }
+
+    /// Hold segments and steps beyond [`MAX_LISTED_SEGMENTS`]: not listed as sections.
+    pub fn not_listed(&self) -> (usize, usize) {
+        (
+            self.holds.len().saturating_sub(MAX_LISTED_SEGMENTS),
+            self.steps.len().saturating_sub(MAX_LISTED_SEGMENTS),
+        )
+    }
+
+    /// The state changes and unused-topic lines beyond [`MAX_LISTED_LINES`], if any.
+    fn lines_not_listed(&self) -> Vec<(&'static str, usize)> {
+        [
+            ("state changes", beyond(self.states.len())),
+            ("unused-topic lines", beyond(self.unused.len())),
+        ]
+        .into_iter()
+        .filter(|(_, n)| *n > 0)
+        .collect()
+    }
+
+    /// `N`, or `N (the first M listed)` when some are not listed.
+    fn count_text(count: usize) -> String {
+        if count > MAX_LISTED_SEGMENTS {
+            format!("{count} (the first {MAX_LISTED_SEGMENTS} listed)")
+        } else {
+            count.to_string()
+        }
     }
 
     fn hold_section(&self, i: usize, hold: &super::HoldSegment) -> AnalyzedSection {
@@ -138,7 +175,7 @@ impl Analysis {
 
     /// `{"pass", "params", "start_ns", "sections": [{"name", "description", "start_s",
     /// "end_s", "pass", "metrics", "thresholds"}], "odometry_gaps": [{"from_s", "length_s"}],
-    /// "unused": [...], "damage"}`.
+    /// "unused": [...], "damage", "not_listed": {"holds", "steps"}}`.
     pub fn json(&self, sections: &[AnalyzedSection]) -> Value {
         let list: Vec<Value> = sections
             .iter()
@@ -168,11 +205,13 @@ impl Analysis {
         let states: Vec<Value> = self
             .states
             .iter()
+            .take(MAX_LISTED_LINES)
             .map(|s| json!({"t_s": json_number(s.t), "state": s.state}))
             .collect();
         let gaps: Vec<Value> = self
             .gaps
             .iter()
+            .take(MAX_LISTED_LINES)
             .map(|g| json!({"from_s": json_number(g.from_s), "length_s": json_number(g.length_s)}))
             .collect();
         json!({
@@ -182,8 +221,15 @@ impl Analysis {
             "sections": list,
             "odometry_gaps": gaps,
             "states": states,
-            "unused": self.unused,
+            "unused": &self.unused[..self.unused.len().min(MAX_LISTED_LINES)],
             "damage": self.damage,
+            "not_listed": {
+                "holds": self.not_listed().0,
+                "steps": self.not_listed().1,
+                "states": beyond(self.states.len()),
+                "odometry_gaps": beyond(self.gaps.len()),
+                "unused": beyond(self.unused.len()),
+            },
         })
     }
 
@@ -214,15 +260,21 @@ impl Analysis {
         let mut facts = vec![
             ("recording".to_owned(), source.to_owned()),
             ("params".to_owned(), self.settings_source.clone()),
-            ("hold segments".to_owned(), self.holds.len().to_string()),
-            ("steps".to_owned(), self.steps.len().to_string()),
+            (
+                "hold segments".to_owned(),
+                Self::count_text(self.holds.len()),
+            ),
+            ("steps".to_owned(), Self::count_text(self.steps.len())),
             ("odometry gaps".to_owned(), self.gaps.len().to_string()),
         ];
-        for s in &self.states {
+        for s in self.states.iter().take(MAX_LISTED_LINES) {
             facts.push(("state".to_owned(), format!("{} from {:.2} s", s.state, s.t)));
         }
-        for line in &self.unused {
+        for line in self.unused.iter().take(MAX_LISTED_LINES) {
             facts.push(("not used".to_owned(), line.clone()));
+        }
+        for (what, count) in self.lines_not_listed() {
+            facts.push(("not listed".to_owned(), format!("{count} more {what}")));
         }
         if let Some(damage) = &self.damage {
             facts.push(("file ends early".to_owned(), damage.clone()));
@@ -243,11 +295,22 @@ impl Analysis {
     ) -> std::io::Result<()> {
         let views: Vec<Section> = sections.iter().map(|s| section_of(s, "")).collect();
         report::print_section_table(out, &views)?;
-        for s in &self.states {
+        let (holds, steps) = self.not_listed();
+        if holds + steps > 0 {
+            writeln!(
+                out,
+                "not listed: {holds} more hold segments and {steps} more steps (the first \
+                 {MAX_LISTED_SEGMENTS} of each are)"
+            )?;
+        }
+        for s in self.states.iter().take(MAX_LISTED_LINES) {
             writeln!(out, "state {} from {:.2} s", s.state, s.t)?;
         }
-        for line in &self.unused {
+        for line in self.unused.iter().take(MAX_LISTED_LINES) {
             writeln!(out, "not used: {line}")?;
+        }
+        for (what, count) in self.lines_not_listed() {
+            writeln!(out, "not listed: {count} more {what}")?;
         }
         if let Some(damage) = &self.damage {
             writeln!(out, "the file ends early: {damage}")?;
@@ -279,6 +342,11 @@ fn section_of<'a>(s: &'a AnalyzedSection, vehicle: &'a str) -> Section<'a> {
         traces: &s.traces,
         xy_path: false,
     }
+}
+
+/// How many of `count` are beyond [`MAX_LISTED_LINES`].
+fn beyond(count: usize) -> usize {
+    count.saturating_sub(MAX_LISTED_LINES)
 }
 
 fn json_number(value: f64) -> Value {

@@ -161,8 +161,14 @@ impl Plot {
         bounds
     }
 
-    /// The axis ranges: x (lo, hi) and y (lo, hi), and the tick steps.
+    /// The axis ranges: x (lo, hi) and y (lo, hi), finite with a finite span whatever the
+    /// data (values near +-1e308 would overflow a span, and then the ticks).
     fn ranges(&self) -> ((f64, f64), (f64, f64)) {
+        let (x, y) = self.raw_ranges();
+        (finite_range(x), finite_range(y))
+    }
+
+    fn raw_ranges(&self) -> ((f64, f64), (f64, f64)) {
         let (x0, x1, y0, y1) = self.data_bounds().unwrap_or((0.0, 1.0, -1.0, 1.0));
         let (left, top, right, bottom) = self.inner();
         let (w, h) = (right - left, bottom - top);
@@ -398,6 +404,10 @@ impl Plot {
     }
 }
 
+/// The farthest a point is drawn outside the plot (px): a value far off the axis (one over
+/// [`AXIS_LIMIT`]) is drawn at the edge of this, not at 1e300 px.
+const PIXEL_LIMIT: f64 = 1e5;
+
 /// The plotting area inside the margins (px) and the data ranges it shows.
 struct Area {
     left: f64,
@@ -411,12 +421,14 @@ struct Area {
 impl Area {
     /// The pixel column of data `x`.
     fn px(&self, x: f64) -> f64 {
-        self.left + (x - self.x.0) / (self.x.1 - self.x.0) * (self.right - self.left)
+        let px = self.left + (x - self.x.0) / (self.x.1 - self.x.0) * (self.right - self.left);
+        px.clamp(-PIXEL_LIMIT, PIXEL_LIMIT)
     }
 
     /// The pixel row of data `y` (rows grow downward).
     fn py(&self, y: f64) -> f64 {
-        self.bottom - (y - self.y.0) / (self.y.1 - self.y.0) * (self.bottom - self.top)
+        let py = self.bottom - (y - self.y.0) / (self.y.1 - self.y.0) * (self.bottom - self.top);
+        py.clamp(-PIXEL_LIMIT, PIXEL_LIMIT)
     }
 }
 
@@ -428,6 +440,28 @@ enum Swatch {
     Rect,
     /// A marker.
     Circle,
+}
+
+/// The largest magnitude an axis shows: far beyond anything physical, and small enough that
+/// a span, a padding and a tick count stay finite.
+const AXIS_LIMIT: f64 = 1e300;
+
+/// `range` clamped to +-[`AXIS_LIMIT`], not empty, with a finite span ([`AXIS_LIMIT`] when
+/// it is not finite at all).
+fn finite_range((lo, hi): (f64, f64)) -> (f64, f64) {
+    let clamp = |v: f64, fallback: f64| {
+        if v.is_nan() {
+            fallback
+        } else {
+            v.clamp(-AXIS_LIMIT, AXIS_LIMIT)
+        }
+    };
+    let (lo, hi) = (clamp(lo, -1.0), clamp(hi, 1.0));
+    if hi > lo {
+        return (lo, hi);
+    }
+    let half = (lo.abs() * 1e-6).max(0.5);
+    (lo - half, lo + half)
 }
 
 /// Grows `bounds` (x min, x max, y min, y max) to hold a finite point.
@@ -493,17 +527,27 @@ fn tick_step(lo: f64, hi: f64, count: f64) -> f64 {
 
 /// The multiples of `step` within [lo, hi].
 fn ticks(lo: f64, hi: f64, step: f64) -> Vec<f64> {
-    let first = (lo / step - 1e-9).ceil() as i64;
-    let last = (hi / step + 1e-9).floor() as i64;
-    if last < first || last - first > 100 {
+    let first = (lo / step - 1e-9).ceil();
+    let last = (hi / step + 1e-9).floor();
+    // Counted in floating point: a step that is 0, NaN or tiny against the range must give
+    // no ticks, not an i64 overflow or a billion of them.
+    if !(first.is_finite() && last.is_finite() && last >= first && last - first <= 100.0) {
         return Vec::new();
     }
+    let (first, last) = (first as i64, last as i64);
     (first..=last).map(|k| k as f64 * step).collect()
 }
 
 /// A tick value with as many decimals as its step needs, never `-0`.
 pub fn tick_label(value: f64, step: f64) -> String {
-    let decimals = (-step.log10().floor()).max(0.0) as usize;
+    if !(value.is_finite() && step.is_finite() && step > 0.0) {
+        return format!("{value}");
+    }
+    // Beyond these the label would be hundreds of digits: a power of ten says it.
+    if value.abs() >= 1e9 || step < 1e-9 {
+        return format!("{value:.3e}").replace('-', "\u{2212}");
+    }
+    let decimals = (-step.log10().floor()).clamp(0.0, 9.0) as usize;
     let text = format!("{value:.decimals$}");
     if text
         .trim_start_matches('-')
@@ -622,7 +666,7 @@ fn merge_bands(
     let mut out: Vec<(f64, f64)> = Vec::new();
     for &(a, b) in bands {
         let (a, b) = (px(a).clamp(left, right), px(b).clamp(left, right));
-        if b < a {
+        if !(a.is_finite() && b.is_finite()) || b < a {
             continue;
         }
         match out.last_mut() {
@@ -736,5 +780,59 @@ mod tests {
             2,
             "one merged band, one swatch"
         );
+    }
+
+    /// Issue 24 item 4: +-1e308 made the tick count overflow ("capacity overflow").
+    #[test]
+    fn extreme_and_non_finite_values_draw_without_panic() {
+        let extremes = [
+            (-1e308, 1e308),
+            (1e308, 1e308),
+            (-f64::MAX, f64::MAX),
+            (f64::MIN_POSITIVE, 2.0 * f64::MIN_POSITIVE),
+            (0.0, 5e-324),
+            (f64::NEG_INFINITY, f64::INFINITY),
+            (f64::NAN, f64::NAN),
+            (0.0, f64::NAN),
+            (f64::INFINITY, 1.0),
+        ];
+        for &(a, b) in &extremes {
+            for equal_aspect in [false, true] {
+                let mut plot = Plot::new("extreme", "y", 400.0, 200.0);
+                plot.equal_aspect = equal_aspect;
+                plot.series.push(Series::new(
+                    "y",
+                    vec![(0.0, a), (1.0, b), (a, 2.0), (b, 3.0)],
+                    Style::Actual,
+                ));
+                plot.ref_lines = vec![a, b];
+                plot.bands = vec![(a, b), (0.0, b)];
+                plot.markers = vec![(a, b)];
+                let svg = plot.to_svg();
+                assert!(svg.ends_with("</svg>"), "{a} {b}");
+                assert!(
+                    !svg.contains("NaN") && !svg.contains("inf"),
+                    "{a} {b}: {svg}"
+                );
+                assert!(svg.len() < 20_000, "{a} {b}: {} bytes", svg.len());
+                plot.x_range = Some((a, b));
+                plot.y_range = Some((b, a));
+                assert!(plot.to_svg().ends_with("</svg>"), "{a} {b} fixed");
+            }
+        }
+    }
+
+    #[test]
+    fn ticks_and_labels_of_degenerate_steps_are_empty_or_short() {
+        for step in [0.0, -1.0, f64::NAN, f64::INFINITY, 5e-324, 1e-300] {
+            assert!(ticks(-1.0, 1.0, step).len() <= 101, "{step}");
+            assert!(tick_label(1.0, step).len() < 40, "{step}");
+        }
+        assert!(ticks(-1e308, 1e308, 1.0).is_empty());
+        assert!(ticks(f64::NEG_INFINITY, f64::INFINITY, 1.0).is_empty());
+        assert!(tick_label(1e300, 1e299).len() < 20);
+        let step = tick_step(-1e300, 1e300, 5.0);
+        assert!(step.is_finite() && step > 0.0);
+        assert!(!ticks(-1e300, 1e300, step).is_empty());
     }
 }
