@@ -24,6 +24,9 @@ use std::time::{Duration, Instant};
 pub const DEFAULT_SECONDS: f64 = 10.0;
 /// Largest input the mutator makes, bytes (parsers' own caps are tested separately).
 pub const MAX_INPUT_BYTES: usize = 64 * 1024;
+/// With at least this many mutants tried, some must have got deep: a mutation flips a few
+/// bytes of an input that does, so none doing so means the target stopped looking deeper.
+pub const MIN_MUTANTS_FOR_DEPTH: u64 = 100;
 
 /// A small xorshift generator: reproducible from its seed, no dependency.
 #[derive(Clone, Debug)]
@@ -204,8 +207,17 @@ fn first_seed(name: &str) -> u64 {
         .unwrap_or(fixed)
 }
 
+/// Panics when `mutants` (at least [`MIN_MUTANTS_FOR_DEPTH`]) were tried and none got deep.
+fn check_depth(name: &str, mutants: u64, deep: u64) {
+    assert!(
+        mutants < MIN_MUTANTS_FOR_DEPTH || deep > 0,
+        "{name}: none of {mutants} mutants got past the first checks"
+    );
+}
+
 /// Runs `target` on the seeds, then on mutants of them until the time budget is spent (at
-/// least once on every seed). Panics, with the input escaped, if `target` panics.
+/// least once on every seed). Panics, with the input escaped, if `target` panics; panics too if
+/// no seed gets deep, or if none of at least [`MIN_MUTANTS_FOR_DEPTH`] mutants does.
 pub fn fuzz(name: &str, seeds: &[Vec<u8>], mut target: impl FnMut(&[u8]) -> bool) -> Summary {
     assert!(!seeds.is_empty(), "{name}: no seed inputs");
     let seed = first_seed(name);
@@ -225,9 +237,18 @@ pub fn fuzz(name: &str, seeds: &[Vec<u8>], mut target: impl FnMut(&[u8]) -> bool
             ),
         }
     };
+    // Some seeds are shallow on purpose (a frame too long, a bad line); none getting deep
+    // means the target (or the parser) changed under them, and the mutants would only test
+    // the first checks.
+    let mut seeds_deep = 0u64;
     for input in seeds {
-        run(input, &mut cases);
+        seeds_deep += u64::from(run(input, &mut cases));
     }
+    assert!(
+        seeds_deep > 0,
+        "{name}: none of the {} seeds gets past the first checks any more: update the seeds",
+        seeds.len()
+    );
     while started.elapsed() < budget {
         let from = if rng.below(2) == 0 {
             seeds.len()
@@ -245,6 +266,7 @@ pub fn fuzz(name: &str, seeds: &[Vec<u8>], mut target: impl FnMut(&[u8]) -> bool
             pool.push(input);
         }
     }
+    check_depth(name, cases - seeds.len() as u64, deep);
     let summary = Summary {
         cases,
         deep,
@@ -275,6 +297,34 @@ mod tests {
             changed += usize::from(m != seed);
         }
         assert!(changed > 900, "only {changed} of 1000 mutants differ");
+    }
+
+    #[test]
+    fn seeds_that_all_stay_shallow_fail_the_run() {
+        let result = catch_unwind(|| fuzz("shallow", &[b"abc".to_vec(), b"x".to_vec()], |_| false));
+        let message = *result
+            .expect_err("no seed gets deep")
+            .downcast::<String>()
+            .expect("message");
+        assert!(
+            message.contains("none of the 2 seeds gets past"),
+            "{message}"
+        );
+    }
+
+    #[test]
+    fn mutants_that_never_get_deep_fail_the_run() {
+        check_depth("some", MIN_MUTANTS_FOR_DEPTH, 1);
+        check_depth("few", MIN_MUTANTS_FOR_DEPTH - 1, 0);
+        let result = catch_unwind(|| check_depth("none", MIN_MUTANTS_FOR_DEPTH, 0));
+        let message = *result
+            .expect_err("no mutant got deep")
+            .downcast::<String>()
+            .expect("message");
+        assert!(
+            message.contains("none of 100 mutants got past"),
+            "{message}"
+        );
     }
 
     #[test]

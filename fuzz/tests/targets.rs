@@ -268,16 +268,131 @@ fn mcap_seed(compression: Option<mcap::Compression>, chunked: bool) -> Vec<u8> {
     buffer.into_inner()
 }
 
+/// An MCAP record: opcode, length (u64 little endian), body.
+fn mcap_record(opcode: u8, body: &[u8]) -> Vec<u8> {
+    let mut out = vec![opcode];
+    out.extend_from_slice(&(body.len() as u64).to_le_bytes());
+    out.extend_from_slice(body);
+    out
+}
+
+/// A u32-length-prefixed string (or map: the same layout).
+fn mcap_string(out: &mut Vec<u8>, s: &[u8]) {
+    out.extend_from_slice(&(s.len() as u32).to_le_bytes());
+    out.extend_from_slice(s);
+}
+
+/// A chunk of `records`, zstd-compressed or not, without a CRC.
+fn mcap_chunk(zstd: bool, records: &[u8]) -> Vec<u8> {
+    let data = if zstd {
+        zstd::bulk::compress(records, 3).expect("zstd")
+    } else {
+        records.to_vec()
+    };
+    let mut body = [0u64.to_le_bytes(), 0u64.to_le_bytes()].concat();
+    body.extend_from_slice(&(records.len() as u64).to_le_bytes());
+    body.extend_from_slice(&0u32.to_le_bytes());
+    mcap_string(&mut body, if zstd { b"zstd" } else { b"" });
+    body.extend_from_slice(&(data.len() as u64).to_le_bytes());
+    body.extend_from_slice(&data);
+    mcap_record(0x06, &body)
+}
+
+/// A metadata record `name` with one entry.
+fn mcap_metadata(name: &[u8], key: &[u8], value: &[u8]) -> Vec<u8> {
+    let mut body = Vec::new();
+    mcap_string(&mut body, name);
+    let mut entries = Vec::new();
+    mcap_string(&mut entries, key);
+    mcap_string(&mut entries, value);
+    mcap_string(&mut body, &entries);
+    mcap_record(0x0C, &body)
+}
+
+/// The odometry schema (1) and a channel `id` on `topic` of it, then `n` odometry messages on
+/// it: records for a chunk.
+fn odometry_records(id: u16, topic: &[u8], n: u32) -> Vec<u8> {
+    let mut schema = 1u16.to_le_bytes().to_vec();
+    mcap_string(&mut schema, b"nav_msgs/msg/Odometry");
+    mcap_string(&mut schema, b"ros2msg");
+    mcap_string(&mut schema, b"");
+    let mut channel = id.to_le_bytes().to_vec();
+    channel.extend_from_slice(&1u16.to_le_bytes());
+    mcap_string(&mut channel, topic);
+    mcap_string(&mut channel, b"cdr");
+    mcap_string(&mut channel, b"");
+    let mut out = [mcap_record(0x03, &schema), mcap_record(0x04, &channel)].concat();
+    let mut odometry = Odometry::default();
+    odometry.pose.pose.orientation.w = 1.0;
+    let payload = guppy_sim::record::cdr(&odometry).expect("cdr");
+    for i in 0..n {
+        let mut body = id.to_le_bytes().to_vec();
+        body.extend_from_slice(&i.to_le_bytes());
+        body.extend_from_slice(&(u64::from(i) * 20_000_000).to_le_bytes());
+        body.extend_from_slice(&0u64.to_le_bytes());
+        body.extend_from_slice(&payload);
+        out.extend(mcap_record(0x05, &body));
+    }
+    out
+}
+
+/// Magic, header, `records`, data end, footer, magic: the structures of issue 24 that no
+/// writer makes, after a good zstd chunk of odometry so that the file reads.
+fn hostile_mcap_seed(records: &[Vec<u8>]) -> Vec<u8> {
+    let mut out = b"\x89MCAP0\r\n".to_vec();
+    let mut header = Vec::new();
+    mcap_string(&mut header, b"ros2");
+    mcap_string(&mut header, b"fuzz");
+    out.extend(mcap_record(0x01, &header));
+    out.extend(mcap_chunk(
+        true,
+        &odometry_records(1, b"/odometry/filtered", 5),
+    ));
+    for record in records {
+        out.extend_from_slice(record);
+    }
+    out.extend(mcap_record(0x0F, &0u32.to_le_bytes()));
+    out.extend(mcap_record(0x02, &[0; 20]));
+    out.extend_from_slice(b"\x89MCAP0\r\n");
+    out
+}
+
+/// The hostile seeds: nested chunks, metadata and a long topic inside a compressed chunk,
+/// top-level metadata, a compressed chunk of tiny messages on an undeclared channel.
+fn hostile_mcap_seeds() -> Vec<Vec<u8>> {
+    let inner = odometry_records(2, b"/nested", 2);
+    let nested = mcap_chunk(false, &mcap_chunk(false, &mcap_chunk(true, &inner)));
+    let mut compressed = mcap_metadata(b"in_chunk", b"k", &[b'v'; 2000]);
+    compressed.extend(odometry_records(3, &[b't'; 300], 2));
+    compressed.extend(mcap_metadata(b"in_chunk_2", b"", b""));
+    let mut tiny = Vec::new();
+    for i in 0..2000u16 {
+        let mut body = (9 + i % 3).to_le_bytes().to_vec();
+        body.extend_from_slice(&[0; 20]);
+        tiny.extend(mcap_record(0x05, &body));
+    }
+    vec![
+        hostile_mcap_seed(&[nested]),
+        hostile_mcap_seed(&[mcap_chunk(true, &compressed)]),
+        hostile_mcap_seed(&[
+            mcap_metadata(b"guppy_sim_run", b"run", b"hold"),
+            mcap_metadata(b"top", &[b'k'; 100], &[b'v'; 5000]),
+        ]),
+        hostile_mcap_seed(&[mcap_chunk(true, &tiny)]),
+    ]
+}
+
 /// MCAP bytes -> the recording reader -> the identification's time series: no panic, and a
 /// file that reads gives finite series.
 #[test]
 fn bag_reader() {
-    let seeds = vec![
+    let mut seeds = vec![
         mcap_seed(None, false),
         mcap_seed(None, true),
         mcap_seed(Some(mcap::Compression::Zstd), true),
         mcap_seed(Some(mcap::Compression::Lz4), true),
     ];
+    seeds.extend(hostile_mcap_seeds());
     fuzz("bag_reader", &seeds, |bytes| {
         let Ok(recording) = guppy_sim::bag::parse_recording(bytes, "fuzz.mcap") else {
             return false;
