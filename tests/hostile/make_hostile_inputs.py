@@ -46,10 +46,11 @@ def metadata(name, key, value):
 
 
 def zstd(data):
-    return subprocess.run(["zstd", "-q", "-3", "-c"], input=data, capture_output=True, check=True).stdout
+    return subprocess.run(["zstd", "-q", "-3", "-c"], input=bytes(data), capture_output=True, check=True).stdout
 
 
 def chunk(records, compressed=True):
+    records = bytes(records)
     data = zstd(records) if compressed else records
     name = b"zstd" if compressed else b""
     body = struct.pack("<QQQI", 0, 0, len(records), 0) + string(name) + struct.pack("<Q", len(data)) + data
@@ -59,7 +60,7 @@ def chunk(records, compressed=True):
 def mcap(body):
     header = record(0x01, string(b"ros2") + string(b"hostile"))
     end = record(0x0F, struct.pack("<I", 0)) + record(0x02, bytes(20))
-    return MAGIC + header + body + end + MAGIC
+    return MAGIC + header + bytes(body) + end + MAGIC
 
 
 class Cdr:
@@ -138,7 +139,8 @@ ODOM, CMD, TARGET, MOTOR = 1, 2, 3, 4
 
 
 def declarations():
-    return (
+    # A bytearray: the builders below append a million records to it.
+    return bytearray(
         schema(1, b"nav_msgs/msg/Odometry")
         + schema(2, b"geometry_msgs/msg/Twist")
         + schema(3, b"geometry_msgs/msg/PoseStamped")
@@ -173,11 +175,11 @@ def chunk_body_zstd(records):
 
 def compressed_metadata():
     """Item 1: zstd chunks of metadata records and channels with long topics."""
-    body = good_chunk(0, 50)
+    body = bytearray(good_chunk(0, 50))
     value = b"v" * MIB
     topic = b"a" * 900_000
     for c in range(10):
-        records = schema(9, b"std_msgs/msg/Float32")
+        records = bytearray(schema(9, b"std_msgs/msg/Float32"))
         for k in range(20):
             records += channel(100 + c * 20 + k, 9, topic)
         for k in range(30):
@@ -195,7 +197,7 @@ def million_odometry():
         records += message(ODOM, int(t * 1e9), odometry(t, [math.sin(t), math.cos(t), -1.0], [0.1 * math.cos(t)] + [0.0] * 5))
         n += 1
     one = chunk(records)
-    return mcap(one * (1_050_000 // n + 1))
+    return mcap(one * (1_050_000 // n + 1))  # the same chunk again: reads as new messages
 
 
 def extreme(value):
@@ -213,13 +215,17 @@ def extreme(value):
 
 def many_steps():
     """Item 9: 10 000 surge steps of 4.5 s (odometry at 2 Hz)."""
+    body = bytearray()
     records = declarations()
     for k in range(100_000):
         t = k * 0.5
         moving = 0 < k % 10 < 9
         records += message(ODOM, int(t * 1e9), odometry(t, [0.0, 0.0, -1.0], [0.2 if moving else 0.0] + [0.0] * 5))
         records += message(CMD, int(t * 1e9), twist([0.2 if k % 10 < 9 else 0.0] + [0.0] * 5))
-    return mcap(chunk(records))
+        if len(records) > 16 * MIB:
+            body += chunk(records)
+            records = declarations()
+    return mcap(body + chunk(records))
 
 
 def bomb():
@@ -227,7 +233,7 @@ def bomb():
     tiny = message(9, 0, b"")
     records = tiny * ((64 * MIB - 64) // len(tiny))
     one = chunk(records)
-    body = good_chunk(0, 50)
+    body = bytearray(good_chunk(0, 50))
     while len(body) < 1_000_000:
         body += one
     return mcap(body)
