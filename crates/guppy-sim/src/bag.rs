@@ -90,8 +90,8 @@ pub const MAX_METADATA_BYTES: usize = 1 << 20;
 /// bytes of the file read so far; a chunk beyond is damage, found before it is unpacked.
 pub const MAX_UNPACKED_BASE_BYTES: u64 = 256 << 20;
 /// How many times the bytes read the chunks may unpack to beyond
-/// [`MAX_UNPACKED_BASE_BYTES`]: 100, several times what zstd makes of ROS 2 messages
-/// (a `guppy sim --record` file unpacks to about 5 times its size).
+/// [`MAX_UNPACKED_BASE_BYTES`]: 100, several times what zstd makes of ROS 2 messages (odometry
+/// of changing values in 60 MiB chunks unpacks to about 12 times its size).
 pub const MAX_UNPACK_RATIO: u64 = 100;
 
 /// Why a recording could not be read at all.
