@@ -38,10 +38,11 @@
 //!
 //! In all under 800 MiB at the very most (512 MiB for the decoded messages, 128 MiB
 //! buffered, 64 MiB unpacked, some 30 MiB of names and maps), and a few times the file's
-//! decoded messages for an ordinary recording. Time: chunks unpack to at most [`MAX_UNPACKED_BASE_BYTES`] plus
-//! [`MAX_UNPACK_RATIO`] times the bytes read (a decompression bomb is damage before it is
-//! unpacked), and zstd frames asking for a window over 128 MiB are refused, so the records
-//! walked are bounded by the file's size.
+//! decoded messages for an ordinary recording. Time: chunks unpack to at most
+//! [`MAX_UNPACKED_BASE_BYTES`] plus [`MAX_UNPACK_RATIO`] times the bytes read (a decompression
+//! bomb is damage before it is unpacked), so the records walked are bounded by the file's
+//! size. zstd unpacks a chunk in one pass into a buffer of its declared size, which is its
+//! window: a frame asking for a larger window costs nothing more (tried with a 2^28 window).
 //!
 //! A message payload over [`MAX_MESSAGE_BYTES`] is skipped. A file that ends early or goes bad
 //! after some messages (a recording cut by a power loss, a corrupt chunk) keeps what came
@@ -806,16 +807,11 @@ fn unpack_chunk<'d>(
     Ok(bytes)
 }
 
-/// Unpacks zstd frames into at most `size` bytes, refusing a frame that asks for a window
-/// over 2^[`ZSTD_WINDOW_LOG_MAX`] bytes (zstd's own default limit for streaming is 2^27).
+/// Unpacks zstd frames into at most `size` bytes, in one pass: the output buffer is the
+/// window, so no window buffer of the frame's declared size is allocated.
 fn unzstd(data: &[u8], size: usize) -> std::io::Result<Vec<u8>> {
-    let mut decompressor = zstd::bulk::Decompressor::new()?;
-    decompressor.window_log_max(ZSTD_WINDOW_LOG_MAX)?;
-    decompressor.decompress(data, size)
+    zstd::bulk::decompress(data, size)
 }
-
-/// The largest zstd window accepted, log2 bytes: 2^27 = 128 MiB, twice the largest chunk.
-const ZSTD_WINDOW_LOG_MAX: u32 = 27;
 
 /// The records of an unpacked chunk: opcode (1 byte), length (8 bytes, little endian), body;
 /// each as (where it starts in the chunk, opcode, body). A length beyond what is left is an
