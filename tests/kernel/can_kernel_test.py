@@ -9,7 +9,9 @@ binary, candump and cansend run unchanged) and writes its results to a second, w
 share. The VM has no network device. This script then checks candump's record against what was
 commanded. Then the node runs in the VM on vcan0 with its own latency probe as the odometry
 source over DDS on the guest's loopback, and the time from each odometry flip to the first CAN
-frame reflecting it is reported (not asserted).
+frame reflecting it is reported (not asserted). Last, a netem qdisc in front of vcan0 makes the
+kernel's queue full (sends fail with ENOBUFS): `guppy t200` must share what gets through among
+all motors and say what its shutdown zeros confirmed.
 
 Usage: can_kernel_test.py --guppy PATH [--cache DIR] [--work DIR] [--keep] [--tx-hz HZ]
                           [--odom-samples N]
@@ -42,6 +44,9 @@ HERE = Path(__file__).resolve().parent
 NODE_PARAMS = HERE.parent.parent / "config" / "guppy.yaml"
 # Modules to load, in any order (dependencies are resolved from each module's .modinfo).
 WANTED_MODULES = ["can", "can-raw", "vcan", "virtio_pci", "9pnet_virtio", "9p"]
+# Loaded too when the kernel package has them: netem, the qdisc that holds frames for the
+# full-queue phase (without it that phase is SKIPPED, with the reason).
+OPTIONAL_MODULES = ["sch_netem"]
 BITS_PER_FRAME = 95  # classic frame, standard id, DLC 4, worst-case bit stuffing
 BITRATE = 500_000
 MOTOR_IDS = [0x411 + i for i in range(8)]
@@ -50,6 +55,16 @@ THROTTLES_A_TEXT = "0.1 -0.2 0.3 -0.4 0.5 -0.6 0.7 -0.8"
 THROTTLES_B = [1.0, -1.0, 0.25, float("nan"), -0.125, 0.05, -0.75, 0.0]
 THROTTLES_B_TEXT = "1, -1, 0.25, nan, -0.125, 0.05, -0.75, 0"
 ZERO_ROUNDS = 3
+# The full-queue phase: netem holds at most this many frames...
+QUEUE_FRAMES = 4
+# ... and sends them at this rate: 64 kbit/s of 16-byte CAN skbs, one frame per 2 ms, 500
+# frames/s of the 800 that 8 motors at 100 Hz want.
+QUEUE_RATE = "64kbit"
+QUEUE_FRAMES_PER_S = 500
+# The shutdown zeros' bound at guppy t200's defaults: (3 - 1) x 10 ms gaps + 100 ms of retries
+# (T200Config::zero_bound); the slack is for the emulator's late wake-ups.
+ZERO_BOUND_S = 0.12
+ZERO_BOUND_SLACK_S = 0.5
 # Settling time after an event before frames must show its effect (the loop reads the bus every
 # 10 ms; emulation adds jitter).
 SETTLE_S = 0.25
@@ -149,8 +164,22 @@ def prepare_kernel(cache: Path) -> Path:
             raise RuntimeError("cannot resolve linux-image-amd64 (apt-cache) and nothing is cached")
         return cached[-1]
     kdir = cache / package
-    if (kdir / "ready").exists():
+    wanted = " ".join(WANTED_MODULES + OPTIONAL_MODULES) + "\n"
+    wanted_file = kdir / "modules.wanted"
+    if (kdir / "ready").exists() and wanted_file.exists() and wanted_file.read_text() == wanted:
         return kdir
+    try:
+        download_kernel(cache, package, kdir, wanted)
+    except (OSError, RuntimeError, StopIteration, subprocess.CalledProcessError) as error:
+        if not (kdir / "ready").exists():
+            raise
+        # A cache made before a module was wanted still runs every phase but that module's.
+        log(f"could not refresh {package} for the modules {wanted.strip()} ({error}); using the cached one")
+    return kdir
+
+
+def download_kernel(cache: Path, package: str, kdir: Path, wanted: str) -> None:
+    """Downloads and unpacks `package` into `kdir`: vmlinuz, vmlinux, the wanted modules."""
     log(f"downloading {package} into {cache} (once)")
     cache.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=cache) as tmp:
@@ -184,6 +213,11 @@ def prepare_kernel(cache: Path) -> Path:
 
         for name in WANTED_MODULES:
             visit(name)
+        for name in OPTIONAL_MODULES:
+            if name.replace("-", "_") in by_name:
+                visit(name)
+            else:
+                log(f"module {name} not in {package}: its phase will be skipped")
         staging = cache / (package + ".staging")
         shutil.rmtree(staging, ignore_errors=True)
         (staging / "modules").mkdir(parents=True)
@@ -194,10 +228,10 @@ def prepare_kernel(cache: Path) -> Path:
         if not extract_vmlinux(vmlinuz, staging / "vmlinux"):
             log("could not unpack vmlinux from the bzImage; will boot the bzImage")
         (staging / "version").write_text(version + "\n")
+        (staging / "modules.wanted").write_text(wanted)
         (staging / "ready").write_text("")
         shutil.rmtree(kdir, ignore_errors=True)
         staging.rename(kdir)
-    return kdir
 
 
 # ---------------------------------------------------------------------------------------------
@@ -720,6 +754,106 @@ def log_node(m: dict) -> None:
         f"{m['probe_line']}")  # fmt: skip
 
 
+# ---------------------------------------------------------------------------------------------
+# The kernel's queue full: netem in front of vcan0 (issue 24)
+
+
+def summary_fields(path: Path) -> dict[str, str]:
+    """The `t200 summary: key=value ...` line of a guppy t200 stderr file, as a dict."""
+    err = path.read_text(errors="replace") if path.exists() else ""
+    summary = re.search(r"t200 summary: (.*)", err)
+    return dict(kv.split("=", 1) for kv in summary.group(1).split() if "=" in kv) if summary else {}
+
+
+def analyse_queue(results: Path, checks: Checks) -> dict:
+    """The full-queue phase. Draining (netem holds QUEUE_FRAMES frames and sends one per 2 ms):
+    the kernel refuses with ENOBUFS, every motor gets its share of what gets through (before the
+    fix m0..m3 got every round and m4..m7 none), the failures are counted per motor, and the
+    shutdown zeros are confirmed on every motor. Stuck (netem holds every frame for 60 s, a bus
+    on which nothing leaves): the shutdown ends within its bound with no motor confirmed."""
+    skipped = results / "queue.skipped"
+    if skipped.exists():
+        reason = skipped.read_text().strip()
+        log(f"SKIPPED the full-queue phase: {reason}")
+        return {"skipped": reason}
+    dump = results / "candump-queue.log"
+    events_path = results / "events.log"
+    events = parse_events(events_path) if events_path.exists() else {}
+    if not dump.exists() or "queue-draining-done" not in events or "queue-stuck-done" not in events:
+        checks.check(False, "the full-queue phase ran (candump-queue.log, its events)")
+        return {}
+    frames, other = parse_candump(dump)
+    lo, hi = events["queue-draining-start"][1], events["queue-draining-done"][0]
+    commanded = {mid: f32_hex(v) for mid, v in zip(MOTOR_IDS, THROTTLES_A)}
+    per_id = {mid: sum(1 for t, i, d in frames if i == mid and d == commanded[mid] and lo <= t < hi) for mid in MOTOR_IDS}
+    counts = list(per_id.values())
+    draining = summary_fields(results / "queue-draining.err")
+    nobufs = re.search(r"no-buffer-space=(\d+)", draining.get("send_errors", ""))
+    checks.check(
+        (results / "queue-draining.rc").read_text().strip() == "0" and nobufs is not None and int(nobufs.group(1)) > 0,
+        f"a full queue (netem: {QUEUE_FRAMES} frames, {QUEUE_FRAMES_PER_S} frames/s) refuses with ENOBUFS, "
+        "counted as no-buffer-space",
+        f"send_errors={draining.get('send_errors')}",
+    )
+    checks.check(
+        min(counts) > 0 and min(counts) >= 0.8 * max(counts) and not other,
+        "every motor gets its share of a full queue (per id within 20 % of the most served)",
+        f"frames of the commanded value per id m0..m7: {counts}" + (f"; candump: {other[0]}" if other else ""),
+    )
+    failed = [int(n) for n in draining.get("motor_frames_failed", "").split(",") if n.isdigit()]
+    checks.check(
+        len(failed) == len(MOTOR_IDS) and min(failed) > 0,
+        "guppy counts the refused frames per motor",
+        f"motor_frames_failed={draining.get('motor_frames_failed')} motor_frames_sent={draining.get('motor_frames_sent')} "
+        f"late_frames_sent={draining.get('late_frames_sent')}",
+    )
+    last = {mid: next((d for t, i, d in reversed(frames) if i == mid and t < events["queue-draining-done"][1]), None) for mid in MOTOR_IDS}
+    zero_s = float(draining.get("zero_s", "nan"))
+    checks.check(
+        draining.get("zero_confirmed") == f"{len(MOTOR_IDS)}/{len(MOTOR_IDS)}"
+        and all(d == "00000000" for d in last.values())
+        and zero_s < ZERO_BOUND_S + ZERO_BOUND_SLACK_S,
+        "on a queue that drains, the shutdown zeros are confirmed on every motor (and reach candump last)",
+        f"zero_confirmed={draining.get('zero_confirmed')} zero_s={draining.get('zero_s')}",
+    )
+    stuck = summary_fields(results / "queue-stuck.err")
+    stuck_s = float(stuck.get("zero_s", "nan"))
+    everyone = ",".join(f"m{i}" for i in range(len(MOTOR_IDS)))
+    checks.check(
+        (results / "queue-stuck.rc").read_text().strip() == "0"
+        and stuck.get("zero_confirmed") == f"0/{len(MOTOR_IDS)}"
+        and stuck.get("zero_unconfirmed") == everyone
+        and ZERO_BOUND_S <= stuck_s < ZERO_BOUND_S + ZERO_BOUND_SLACK_S,
+        f"on a queue that never drains, the shutdown ends within its bound ({1000 * ZERO_BOUND_S:.0f} ms) "
+        "reporting every motor unconfirmed",
+        f"zero_confirmed={stuck.get('zero_confirmed')} zero_unconfirmed={stuck.get('zero_unconfirmed')} zero_s={stuck.get('zero_s')}",
+    )
+    return {
+        "per_id": counts,
+        "frames_per_s": sum(counts) / (hi - lo) if hi > lo else float("nan"),
+        "window_s": hi - lo,
+        "failed": draining.get("motor_frames_failed"),
+        "sent": draining.get("motor_frames_sent"),
+        "late": draining.get("late_frames_sent"),
+        "send_errors": draining.get("send_errors"),
+        "zero_s": zero_s,
+        "stuck_zero_s": stuck_s,
+        "stuck": f"{stuck.get('zero_confirmed')} confirmed, unconfirmed {stuck.get('zero_unconfirmed')}",
+    }
+
+
+def log_queue(m: dict) -> None:
+    if "skipped" in m:
+        return
+    log(
+        f"full queue (netem {QUEUE_FRAMES} frames, {QUEUE_RATE}): frames of the commanded value per id m0..m7 "
+        f"{m['per_id']} ({m['frames_per_s']:.0f} frames/s over {m['window_s']:.2f} s); guppy: sent {m['sent']}, "
+        f"failed {m['failed']}, {m['late']} late in their slot, send_errors {m['send_errors']}; shutdown zeros "
+        f"confirmed on every motor in {1000 * m['zero_s']:.1f} ms; on a queue that never drains: {m['stuck']} "
+        f"in {1000 * m['stuck_zero_s']:.1f} ms"
+    )
+
+
 def tx_hz_frames(tx_hz: float) -> float:
     return tx_hz * len(MOTOR_IDS)
 
@@ -807,6 +941,7 @@ def vm_attempt(args, qemu: str, guppy: str, kdir: Path, checks: Checks, t_start:
         f"GUPPY='{guppy}'\nTX_HZ='{args.tx_hz:g}'\nHB_TIMEOUT='{HEARTBEAT_TIMEOUT_S}'\n"
         f"THROTTLES_A='{THROTTLES_A_TEXT}'\nTHROTTLES_B='{THROTTLES_B_TEXT}'\n"
         f"PARAMS='{NODE_PARAMS}'\nODOM_SAMPLES='{args.odom_samples}'\n"
+        f"TC='{shutil.which('tc') or ''}'\nQUEUE_FRAMES='{QUEUE_FRAMES}'\nQUEUE_RATE='{QUEUE_RATE}'\n"
     )
     initrd = work / "initramfs.cpio"
     build_initramfs(kdir, results, initrd)
@@ -846,8 +981,10 @@ def vm_attempt(args, qemu: str, guppy: str, kdir: Path, checks: Checks, t_start:
     if (results / "events.log").exists() and (results / "candump.log").exists():
         measured = analyse(results, args.tx_hz, checks)
         node_measured = analyse_node(results, args.odom_samples, checks)
+        queue_measured = analyse_queue(results, checks)
     else:
         node_measured = {}
+        queue_measured = {}
         checks.check(False, "the guest wrote its results")
         measured = {}
         log("guest log:\n" + (results / "guest.log").read_text(errors="replace")[-3000:]
@@ -876,6 +1013,8 @@ def vm_attempt(args, qemu: str, guppy: str, kdir: Path, checks: Checks, t_start:
         )
     if node_measured:
         log_node(node_measured)
+    if queue_measured:
+        log_queue(queue_measured)
     log(f"VM run {vm_s:.1f} s, whole test {total_s:.1f} s; files in {work}")
     if checks.failed:
         log("guest log tail:\n" + (results / "guest.log").read_text(errors="replace")[-2000:]

@@ -152,5 +152,34 @@ ev node-done
 hb_stop
 candump_stop candump-node
 
+# 7. The kernel's queue full (issue 24): a netem qdisc in front of vcan0 holds at most
+# $QUEUE_FRAMES frames; a send beyond that fails with ENOBUFS, as on an adapter whose queue is
+# full. candump sees a frame when the queue takes it (vcan's local echo happens at send time).
+# First it sends one every 2 ms ($QUEUE_RATE of 16-byte CAN frames, fewer than guppy wants):
+# guppy t200 holds one line for 3 s. Then it holds every frame for 60 s (nothing leaves, as on
+# a bus with no board acking): the shutdown zeros cannot be confirmed. No heartbeat runs here:
+# its frames would take places in the queue.
+if [ -z "$TC" ]; then
+    echo "no tc (iproute2) on the host" > "$R/queue.skipped"
+elif ! grep -q "^sch_netem " /proc/modules; then
+    echo "no sch_netem module in this kernel" > "$R/queue.skipped"
+elif ! "$TC" qdisc add dev vcan0 root netem rate "$QUEUE_RATE" limit "$QUEUE_FRAMES" 2> "$R/tc.err"; then
+    echo "tc qdisc add netem failed: $(cat "$R/tc.err")" > "$R/queue.skipped"
+else
+    candump_start candump-queue
+    ev queue-draining-start
+    echo "$THROTTLES_A" | "$GUPPY" t200 --can vcan0 --tx-hz "$TX_HZ" --duration 3 \
+        > /dev/null 2> "$R/queue-draining.err"
+    echo $? > "$R/queue-draining.rc"
+    ev queue-draining-done
+    "$TC" qdisc replace dev vcan0 root netem delay 60s limit "$QUEUE_FRAMES" 2>> "$R/tc.err"
+    echo "$THROTTLES_A" | "$GUPPY" t200 --can vcan0 --tx-hz "$TX_HZ" --duration 1 \
+        > /dev/null 2> "$R/queue-stuck.err"
+    echo $? > "$R/queue-stuck.rc"
+    ev queue-stuck-done
+    "$TC" qdisc del dev vcan0 root 2>> "$R/tc.err"
+    candump_stop candump-queue
+fi
+
 cat /proc/net/can/stats > "$R/can_stats.txt" 2> /dev/null
 ev guest-done

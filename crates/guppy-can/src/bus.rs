@@ -6,6 +6,7 @@ use crate::error::CanError;
 use crate::frame::CanFrame;
 use std::collections::VecDeque;
 use std::sync::{Arc, Mutex, MutexGuard};
+use std::time::{Duration, Instant};
 
 /// A CAN bus seen by the thruster interface: send and receive one frame, never blocking.
 ///
@@ -54,6 +55,83 @@ pub struct LoopbackState {
     pub failing_ids: Vec<(u16, i32)>,
     /// The next receive fails once with this `errno`.
     pub receive_errno: Option<i32>,
+    /// A driver's transmit queue of a few frames; `None` (default): room for every frame.
+    pub queue: Option<TxQueue>,
+}
+
+/// The transmit queue of a slow adapter or of a bus nobody acks, as a [`LoopbackBus`] models
+/// it: it holds at most `capacity` frames, and a send while it is full fails with `ENOBUFS`,
+/// as a SocketCAN send does when the interface's queue is full. A frame it accepts is recorded
+/// in [`LoopbackState::sent`] at once (that is the order frames reach the bus) and occupies a
+/// place until the queue drains it: when told ([`LoopbackBus::drain`]), or at `drain_per_s`
+/// frames per second of wall-clock time (0: only when told; a queue that never drains is a bus
+/// with no board acking).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TxQueue {
+    /// Most frames held.
+    pub capacity: usize,
+    /// Frames held now.
+    pub held: usize,
+    /// Frames drained per second of wall-clock time (0 = only by [`LoopbackBus::drain`]).
+    pub drain_per_s: f64,
+    /// From when the time drain is counted (the last whole frame drained, or the queue
+    /// becoming busy).
+    since: Option<Instant>,
+}
+
+impl TxQueue {
+    /// An empty queue of `capacity` frames that drains only when told.
+    #[must_use]
+    pub fn new(capacity: usize) -> TxQueue {
+        TxQueue {
+            capacity,
+            held: 0,
+            drain_per_s: 0.0,
+            since: None,
+        }
+    }
+
+    /// The same queue draining `per_s` frames per second of wall-clock time on its own.
+    #[must_use]
+    pub fn draining(self, per_s: f64) -> TxQueue {
+        TxQueue {
+            drain_per_s: per_s,
+            ..self
+        }
+    }
+
+    /// Takes `frames` off the queue (as the wire does).
+    pub fn drain(&mut self, frames: usize) {
+        self.held = self.held.saturating_sub(frames);
+        if self.held == 0 {
+            // An idle queue banks no drain for later.
+            self.since = None;
+        }
+    }
+
+    /// Drains what the time since the queue became busy (or last drained a frame) allows,
+    /// then says whether a frame fits.
+    fn accepts(&mut self, now: Instant) -> bool {
+        if let Some(since) = self.since
+            && self.drain_per_s > 0.0
+        {
+            let whole =
+                (now.saturating_duration_since(since).as_secs_f64() * self.drain_per_s).floor();
+            if whole >= 1.0 {
+                self.drain(whole as usize);
+                if self.since.is_some() {
+                    self.since = Some(since + Duration::from_secs_f64(whole / self.drain_per_s));
+                }
+            }
+        }
+        self.held < self.capacity
+    }
+
+    /// Holds one more frame.
+    fn push(&mut self, now: Instant) {
+        self.held += 1;
+        self.since.get_or_insert(now);
+    }
 }
 
 /// An in-memory bus for tests and simulation: records what is sent, delivers what is injected,
@@ -92,6 +170,18 @@ impl LoopbackBus {
     pub fn set_send_errno(&self, errno: Option<i32>) {
         self.state().send_errno = errno;
     }
+
+    /// Puts a transmit queue in front of the bus (`Some`), or removes it (`None`).
+    pub fn set_queue(&self, queue: Option<TxQueue>) {
+        self.state().queue = queue;
+    }
+
+    /// Takes `frames` off the transmit queue, if there is one.
+    pub fn drain(&self, frames: usize) {
+        if let Some(queue) = self.state().queue.as_mut() {
+            queue.drain(frames);
+        }
+    }
 }
 
 impl CanBus for LoopbackBus {
@@ -106,6 +196,13 @@ impl CanBus for LoopbackBus {
             .find(|(id, _)| *id == frame.raw_id())
         {
             return Err(CanError::send_errno(frame.raw_id(), errno));
+        }
+        if let Some(queue) = state.queue.as_mut() {
+            let now = Instant::now();
+            if !queue.accepts(now) {
+                return Err(CanError::send_errno(frame.raw_id(), libc::ENOBUFS));
+            }
+            queue.push(now);
         }
         state.sent.push(*frame);
         Ok(())
@@ -248,6 +345,31 @@ mod tests {
         probe.state().receive_errno = Some(libc::ENETDOWN);
         assert!(bus.try_receive().is_err());
         assert!(bus.try_receive().unwrap().is_none());
+    }
+
+    #[test]
+    fn loopback_queue_refuses_when_full_until_drained() {
+        let probe = LoopbackBus::new();
+        let mut bus = probe.clone();
+        probe.set_queue(Some(TxQueue::new(2)));
+        assert!(bus.try_send(&frame(0x411)).is_ok());
+        assert!(bus.try_send(&frame(0x412)).is_ok());
+        let full = bus.try_send(&frame(0x413)).unwrap_err();
+        assert_eq!(full.kind(), crate::ErrorKind::NoBufferSpace);
+        probe.drain(1);
+        assert!(bus.try_send(&frame(0x413)).is_ok());
+        assert!(bus.try_send(&frame(0x414)).is_err());
+        let ids: Vec<u16> = probe.take_sent().iter().map(CanFrame::raw_id).collect();
+        assert_eq!(
+            ids,
+            vec![0x411, 0x412, 0x413],
+            "only accepted frames reach the bus"
+        );
+        // Draining on its own, fast: a full queue takes frames again a little later.
+        probe.set_queue(Some(TxQueue::new(1).draining(1e6)));
+        assert!(bus.try_send(&frame(0x415)).is_ok());
+        std::thread::sleep(std::time::Duration::from_millis(1));
+        assert!(bus.try_send(&frame(0x416)).is_ok());
     }
 
     #[test]

@@ -54,6 +54,14 @@ impl ErrorKind {
         self as usize
     }
 
+    /// Whether this is the driver's queue being full ([`ErrorKind::NoBufferSpace`],
+    /// [`ErrorKind::WouldBlock`]): the same frame may be taken a moment later, once the queue has
+    /// drained, whereas the other kinds do not clear by waiting a few milliseconds.
+    #[must_use]
+    pub const fn is_queue_full(self) -> bool {
+        matches!(self, ErrorKind::NoBufferSpace | ErrorKind::WouldBlock)
+    }
+
     /// A short, stable, kebab-case name (used in counters and logs).
     #[must_use]
     pub const fn name(self) -> &'static str {

@@ -10,8 +10,10 @@ use crate::frame::{
 use crate::monitor::{
     BoardMonitor, DEFAULT_HEARTBEAT_TIMEOUT, DisableReasons, MonitorConfig, MonitorCounters,
 };
+use crate::motor_set::MotorSet;
 use guppy_control::{MAX_MOTORS, VehicleState};
-use std::time::Duration;
+use std::fmt;
+use std::time::{Duration, Instant};
 
 use crate::time::MonoTime;
 
@@ -40,6 +42,11 @@ pub struct T200Config {
     pub zero_rounds: u32,
     /// Pause between those rounds. Default 10 ms.
     pub zero_round_gap: Duration,
+    /// After the last of those rounds, how long a motor none of whose zeros the driver's queue
+    /// has taken yet is still retried (every millisecond; during the gaps too). Default 100 ms,
+    /// at most 1 s. With the rounds' gaps it bounds the zeros' time: see
+    /// [`T200Config::zero_bound`].
+    pub zero_retry: Duration,
     /// Send the board state frame (0x201) at this rate; `None` (default) sends none.
     pub board_state_hz: Option<f64>,
     /// Disable output while the board's e-stop is engaged. Default true.
@@ -61,6 +68,7 @@ impl Default for T200Config {
             bitrate: 500_000,
             zero_rounds: 3,
             zero_round_gap: Duration::from_millis(10),
+            zero_retry: Duration::from_millis(100),
             board_state_hz: None,
             estop: true,
             estop_polarity: EstopPolarity::default(),
@@ -75,6 +83,13 @@ impl T200Config {
     #[must_use]
     pub fn frames_per_second(&self) -> f64 {
         self.tx_hz * self.ids.len() as f64 + self.board_state_hz.unwrap_or(0.0)
+    }
+
+    /// Longest the start or shutdown zeros take: the rounds' gaps, then `zero_retry`
+    /// (120 ms at the defaults; on a bus that takes every frame, only the gaps, 20 ms).
+    #[must_use]
+    pub fn zero_bound(&self) -> Duration {
+        self.zero_round_gap * self.zero_rounds.saturating_sub(1) + self.zero_retry
     }
 
     /// The worst-case bus load of this configuration's traffic.
@@ -137,6 +152,13 @@ impl T200Config {
                 "zero_round_gap",
                 format!("{:?}", self.zero_round_gap),
                 "at most 500 ms",
+            );
+        }
+        if self.zero_retry > Duration::from_secs(1) {
+            return config(
+                "zero_retry",
+                format!("{:?}", self.zero_retry),
+                "at most 1 s",
             );
         }
         if let Some(hz) = self.board_state_hz
@@ -202,6 +224,16 @@ pub struct Counters {
     pub receive_errors: [u64; ErrorKind::COUNT],
     /// The board monitor's counts.
     pub board: MonitorCounters,
+    /// Throttle frames queued, by motor (index in [`T200Config::ids`]; zero rounds included).
+    pub motor_frames_sent: [u64; MAX_MOTORS],
+    /// Throttle sends that failed, by motor (a frame refused, then taken later in its slot,
+    /// counts here once and in `motor_frames_sent` once).
+    pub motor_frames_failed: [u64; MAX_MOTORS],
+    /// Throttle frames refused because the driver's queue was full and taken later in their
+    /// round's slot (also in `frames_sent`).
+    pub late_frames_sent: u64,
+    /// What the shutdown's zeros confirmed; `None` until [`T200Interface::shutdown`] has run.
+    pub shutdown_zeros: Option<ZeroReport>,
 }
 
 impl Counters {
@@ -222,6 +254,52 @@ impl Counters {
     }
 }
 
+/// What the start or shutdown zeros did, per motor. A motor's zero is *confirmed* once the
+/// driver's queue has taken one of its zero frames (the socket accepted it): from there the
+/// kernel sends it without us, though nothing here sees the board receive it (on a bus with no
+/// board acking, the adapter keeps retrying it on the wire).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ZeroReport {
+    /// Number of motors.
+    pub motors: usize,
+    /// Motors with at least one zero frame taken.
+    pub confirmed: MotorSet,
+    /// Zero rounds sent (every motor's frame tried once per round).
+    pub rounds: u32,
+    /// Time from the first zero frame to the end, retries included.
+    pub elapsed: Duration,
+}
+
+impl ZeroReport {
+    /// The motors none of whose zero frames was taken.
+    #[must_use]
+    pub fn unconfirmed(&self) -> MotorSet {
+        MotorSet::first(self.motors).without(self.confirmed)
+    }
+
+    /// Whether every motor's zero was taken.
+    #[must_use]
+    pub fn all_confirmed(&self) -> bool {
+        self.unconfirmed().is_empty()
+    }
+}
+
+/// `zero confirmed on 8 of 8 motors`, or `zero confirmed on 6 of 8 motors, not on m2, m5`.
+impl fmt::Display for ZeroReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "zero confirmed on {} of {} motors",
+            self.confirmed.len(),
+            self.motors
+        )?;
+        if !self.all_confirmed() {
+            write!(f, ", not on {}", self.unconfirmed())?;
+        }
+        Ok(())
+    }
+}
+
 fn nonzero(counts: &[u64; ErrorKind::COUNT]) -> impl Iterator<Item = (ErrorKind, u64)> + '_ {
     ErrorKind::ALL
         .iter()
@@ -234,11 +312,18 @@ fn nonzero(counts: &[u64; ErrorKind::COUNT]) -> impl Iterator<Item = (ErrorKind,
 ///
 /// - **Never blocks in the loop**: [`write`](Self::write), [`poll`](Self::poll) and
 ///   [`update`](Self::update) only make non-blocking socket calls and allocate nothing. A failed
-///   send is counted by kind and the other motors still get their frames.
+///   send is counted by kind and by motor, and the other motors still get their frames.
+/// - **A full queue starves no motor**: a round starts with the motor after the last one whose
+///   frame the driver's queue took in the previous round (`m0` while it takes them all), and a
+///   frame the full queue refused (`ENOBUFS`, `EAGAIN`) is tried again at the later calls of
+///   [`send_due`](Self::send_due) within the same slot (in round order, stopping at the first
+///   refusal, so a queue that stays full costs one failed send per call). A queue that takes
+///   `k` of `n` frames per slot serves each motor `k / n` of the rounds, in turn.
 /// - **Zeros**: `zero_rounds` rounds of zeros are sent by [`new`](Self::new) and by
 ///   [`shutdown`](Self::shutdown), which `Drop` calls, so a panic that unwinds stops the motors
-///   too (these may wait a few ms each for a full queue). While output is disabled, rounds carry
-///   zeros.
+///   too. Zeros a full queue refused are retried until every motor has one taken, for at most
+///   [`T200Config::zero_bound`] in all; the shutdown's result, per motor, is in
+///   [`Counters::shutdown_zeros`]. While output is disabled, rounds carry zeros.
 /// - **Disabled** when the board's e-stop is engaged, its heartbeat is missing (both
 ///   configurable) or the controller says so ([`set_output_enabled`](Self::set_output_enabled));
 ///   [`disable_reasons`](Self::disable_reasons) says why.
@@ -262,6 +347,10 @@ pub struct T200Interface<B: CanBus> {
     state_schedule: Option<Schedule>,
     /// [`Self::expedite`] asked for an early round that has not gone yet.
     expedite: bool,
+    /// The motor the next round starts with: the one after the last frame the queue took.
+    next_motor: usize,
+    /// Motors of the current slot's round whose frame a full queue refused, still to be sent.
+    pending: MotorSet,
     counters: Counters,
     shut_down: bool,
 }
@@ -302,6 +391,8 @@ impl<B: CanBus> T200Interface<B> {
             output_enabled: true,
             board_state: VehicleState::Disabled,
             expedite: false,
+            next_motor: 0,
+            pending: MotorSet::EMPTY,
             counters: Counters::default(),
             shut_down: false,
         };
@@ -375,7 +466,8 @@ impl<B: CanBus> T200Interface<B> {
     /// After a [`poll`](Self::poll) in the same tick: the board state frame if one is due,
     /// then a throttle round if one is due at `tx_hz` (at once when output has just been
     /// disabled, early when [`expedite`](Self::expedite) asked). Returns the round's report,
-    /// or `None` when no round was due.
+    /// or `None` when no round was due; then the frames of this slot's round that a full queue
+    /// refused are tried again, with `throttles` (zeros while disabled).
     pub fn send_due(
         &mut self,
         now: MonoTime,
@@ -393,6 +485,10 @@ impl<B: CanBus> T200Interface<B> {
             self.expedite = false;
             self.write(throttles).map(Some)
         } else {
+            if !self.pending.is_empty() {
+                let values = (throttles.len() == self.config.ids.len()).then_some(throttles);
+                self.send_pending(values);
+            }
             Ok(None)
         }
     }
@@ -474,10 +570,14 @@ impl<B: CanBus> T200Interface<B> {
     }
 
     /// Sends `zero_rounds` rounds of zeros (and DISABLED in a board state frame if those are
-    /// enabled) and stops; later calls do nothing. `Drop` calls this. Returns the final counts.
+    /// enabled) and stops; later calls do nothing. `Drop` calls this. Zeros a full queue
+    /// refused are retried until every motor has one taken, for at most
+    /// [`T200Config::zero_bound`] (120 ms at the defaults). Returns the final counts, with
+    /// what was confirmed per motor in [`Counters::shutdown_zeros`].
     pub fn shutdown(&mut self) -> Counters {
         if !self.shut_down {
-            self.safety_zeros();
+            let zeros = self.safety_zeros();
+            self.counters.shutdown_zeros = Some(zeros);
             if self.state_schedule.is_some() {
                 self.send_board_state_value(VehicleState::Disabled);
             }
@@ -486,29 +586,34 @@ impl<B: CanBus> T200Interface<B> {
         self.counters
     }
 
+    /// One frame per motor, starting with `next_motor`; the frames a full queue refused become
+    /// this slot's `pending`.
     fn send_round(&mut self, throttles: Option<&[f64]>) -> WriteReport {
         let zeros = throttles.is_none() || self.reasons.is_disabled();
         let mut report = WriteReport {
             zeros,
             ..WriteReport::default()
         };
-        for i in 0..self.config.ids.len() {
-            let id = self.config.ids[i];
+        let n = self.config.ids.len();
+        let start = self.next_motor;
+        self.pending = MotorSet::EMPTY;
+        for k in 0..n {
+            let i = (start + k) % n;
             let throttle = match throttles {
                 Some(t) if !zeros => t[i],
                 _ => 0.0,
             };
-            let (frame, clamp) = encode_throttle(id, throttle);
-            match clamp {
-                Clamp::None => {}
-                Clamp::Nan => self.counters.nan_clamped += 1,
-                Clamp::OutOfRange => self.counters.out_of_range_clamped += 1,
-            }
-            match self.send(&frame) {
-                Ok(()) => report.sent += 1,
+            match self.send_throttle(i, throttle) {
+                Ok(()) => {
+                    report.sent += 1;
+                    self.next_motor = (i + 1) % n;
+                }
                 Err(kind) => {
                     report.failed += 1;
                     report.first_error.get_or_insert(kind);
+                    if kind.is_queue_full() {
+                        self.pending.insert(i);
+                    }
                 }
             }
         }
@@ -517,6 +622,54 @@ impl<B: CanBus> T200Interface<B> {
             self.counters.disabled_rounds += 1;
         }
         report
+    }
+
+    /// The pending frames of this slot's round, in round order from `next_motor`, with the
+    /// current values (zeros while disabled or without `throttles`); stops at the first
+    /// refusal, as the queue is still full.
+    fn send_pending(&mut self, throttles: Option<&[f64]>) {
+        let zeros = throttles.is_none() || self.reasons.is_disabled();
+        let n = self.config.ids.len();
+        let start = self.next_motor;
+        for k in 0..n {
+            let i = (start + k) % n;
+            if !self.pending.contains(i) {
+                continue;
+            }
+            let throttle = match throttles {
+                Some(t) if !zeros => t[i],
+                _ => 0.0,
+            };
+            match self.send_throttle(i, throttle) {
+                Ok(()) => {
+                    self.pending.remove(i);
+                    self.next_motor = (i + 1) % n;
+                    self.counters.late_frames_sent += 1;
+                }
+                Err(kind) => {
+                    if !kind.is_queue_full() {
+                        self.pending.remove(i);
+                    }
+                    return;
+                }
+            }
+        }
+    }
+
+    /// Motor `i`'s throttle frame (clamped, counted by motor).
+    fn send_throttle(&mut self, i: usize, throttle: f64) -> Result<(), ErrorKind> {
+        let (frame, clamp) = encode_throttle(self.config.ids[i], throttle);
+        match clamp {
+            Clamp::None => {}
+            Clamp::Nan => self.counters.nan_clamped += 1,
+            Clamp::OutOfRange => self.counters.out_of_range_clamped += 1,
+        }
+        let sent = self.send(&frame);
+        match sent {
+            Ok(()) => self.counters.motor_frames_sent[i] += 1,
+            Err(_) => self.counters.motor_frames_failed[i] += 1,
+        }
+        sent
     }
 
     fn send(&mut self, frame: &CanFrame) -> Result<(), ErrorKind> {
@@ -551,40 +704,90 @@ impl<B: CanBus> T200Interface<B> {
         }
     }
 
-    /// Zero rounds at start and shutdown. Outside the loop, so a full queue is retried for a
-    /// little while rather than dropped.
-    fn safety_zeros(&mut self) {
-        const RETRY_FOR: Duration = Duration::from_millis(20);
+    /// Zero rounds at start and shutdown, outside the loop, so they may wait: `zero_rounds`
+    /// rounds `zero_round_gap` apart, each trying every motor (those with no zero taken yet
+    /// first); a motor whose zero a full queue refused is retried every millisecond, during the
+    /// gaps and for `zero_retry` after the last round, until one is taken. Ends by
+    /// [`T200Config::zero_bound`] after the first frame, plus at most one retry pass (a sleep
+    /// that overran the bound is followed by one last try, not by a wait).
+    fn safety_zeros(&mut self) -> ZeroReport {
+        let n = self.config.ids.len();
+        let started = Instant::now();
+        let mut report = ZeroReport {
+            motors: n,
+            ..ZeroReport::default()
+        };
+        // Motors whose last refusal was the queue being full: worth retrying.
+        let mut retry = MotorSet::EMPTY;
         for round in 0..self.config.zero_rounds {
-            if round > 0 && !self.config.zero_round_gap.is_zero() {
-                std::thread::sleep(self.config.zero_round_gap);
+            if round > 0 {
+                let slot = started + self.config.zero_round_gap * round;
+                self.retry_zeros_until(slot, true, &mut retry, &mut report);
             }
-            for i in 0..self.config.ids.len() {
-                let (frame, _) = encode_throttle(self.config.ids[i], 0.0);
-                let started = std::time::Instant::now();
-                loop {
-                    match self.bus.try_send(&frame) {
-                        Ok(()) => {
-                            self.counters.frames_sent += 1;
-                            break;
+            let unconfirmed = MotorSet::first(n).without(report.confirmed);
+            let order = unconfirmed.iter().chain(report.confirmed.iter());
+            for i in order {
+                match self.send_throttle(i, 0.0) {
+                    Ok(()) => {
+                        report.confirmed.insert(i);
+                        retry.remove(i);
+                    }
+                    Err(kind) if kind.is_queue_full() && !report.confirmed.contains(i) => {
+                        retry.insert(i);
+                    }
+                    Err(_) => retry.remove(i),
+                }
+            }
+            report.rounds += 1;
+            self.counters.rounds += 1;
+            self.counters.safety_zero_rounds += 1;
+        }
+        self.retry_zeros_until(
+            started + self.config.zero_bound(),
+            false,
+            &mut retry,
+            &mut report,
+        );
+        report.elapsed = started.elapsed();
+        report
+    }
+
+    /// Retries the zeros of `retry` every millisecond until `until` (stopping each pass at the
+    /// first refusal); with `wait`, sleeps out the time to `until` once `retry` is empty.
+    fn retry_zeros_until(
+        &mut self,
+        until: Instant,
+        wait: bool,
+        retry: &mut MotorSet,
+        report: &mut ZeroReport,
+    ) {
+        const STEP: Duration = Duration::from_millis(1);
+        loop {
+            let now = Instant::now();
+            if retry.is_empty() {
+                if wait && now < until {
+                    std::thread::sleep(until - now);
+                }
+                return;
+            }
+            if now >= until {
+                return;
+            }
+            std::thread::sleep(STEP.min(until - now));
+            for i in retry.iter() {
+                match self.send_throttle(i, 0.0) {
+                    Ok(()) => {
+                        report.confirmed.insert(i);
+                        retry.remove(i);
+                    }
+                    Err(kind) => {
+                        if !kind.is_queue_full() {
+                            retry.remove(i);
                         }
-                        Err(e)
-                            if matches!(
-                                e.kind(),
-                                ErrorKind::WouldBlock | ErrorKind::NoBufferSpace
-                            ) && started.elapsed() < RETRY_FOR =>
-                        {
-                            std::thread::sleep(Duration::from_millis(1));
-                        }
-                        Err(e) => {
-                            self.count_failure(e.kind());
-                            break;
-                        }
+                        break;
                     }
                 }
             }
-            self.counters.rounds += 1;
-            self.counters.safety_zero_rounds += 1;
         }
     }
 }
@@ -747,6 +950,48 @@ mod tests {
         );
     }
 
+    /// A round starts after the last motor the queue took; a refusal that is not the queue
+    /// being full (here a link error on m7) is not retried within the slot.
+    #[test]
+    fn rounds_resume_after_the_last_frame_taken() {
+        let probe = LoopbackBus::new();
+        let t0 = MonoTime::ZERO;
+        let mut iface = T200Interface::new(probe.clone(), quiet_config(), t0).unwrap();
+        probe.take_sent();
+        probe.set_queue(Some(crate::bus::TxQueue::new(3)));
+        let ids = |frames: Vec<CanFrame>| -> Vec<u16> {
+            frames.iter().map(|f| f.raw_id() - 0x411).collect()
+        };
+        iface.update(t0, &[0.1; 8]).unwrap();
+        assert_eq!(ids(probe.take_sent()), vec![0, 1, 2]);
+        probe.drain(3);
+        // Within the slot: the refused frames go as room appears, in round order.
+        iface.update(t0 + MS, &[0.1; 8]).unwrap();
+        assert_eq!(ids(probe.take_sent()), vec![3, 4, 5]);
+        probe.drain(3);
+        iface.update(t0 + 10 * MS, &[0.1; 8]).unwrap();
+        assert_eq!(
+            ids(probe.take_sent()),
+            vec![6, 7, 0],
+            "the next round starts at m6"
+        );
+        assert_eq!(iface.counters().late_frames_sent, 3);
+        probe.set_queue(None);
+        probe.state().failing_ids.push((0x418, libc::ENETDOWN));
+        iface.update(t0 + 20 * MS, &[0.1; 8]).unwrap();
+        assert_eq!(ids(probe.take_sent()), vec![1, 2, 3, 4, 5, 6, 0]);
+        iface.update(t0 + 21 * MS, &[0.1; 8]).unwrap();
+        assert!(
+            probe.take_sent().is_empty(),
+            "a link error waits for the next round"
+        );
+        let c = iface.counters();
+        // m7: refused by the full queue in the first round, then the link error.
+        assert_eq!(c.motor_frames_failed[7], 2);
+        // 5 refused in each queue-full round, 1 retry (m6) and the link error.
+        assert_eq!(c.frames_failed, 5 + 1 + 5 + 1);
+    }
+
     #[test]
     fn wrong_throttle_count_sends_zeros() {
         let probe = LoopbackBus::new();
@@ -763,8 +1008,17 @@ mod tests {
         let mut iface = T200Interface::new(probe.clone(), quiet_config(), MonoTime::ZERO).unwrap();
         iface.write(&[0.5; 8]).unwrap();
         probe.take_sent();
+        assert_eq!(iface.counters().shutdown_zeros, None);
         let counters = iface.shutdown();
         assert_eq!(counters.safety_zero_rounds, 6);
+        let zeros = counters.shutdown_zeros.unwrap();
+        assert_eq!((zeros.motors, zeros.rounds), (8, 3));
+        assert!(zeros.all_confirmed());
+        assert_eq!(
+            counters.motor_frames_sent[..8],
+            [7; 8],
+            "3 + 1 + 3 frames each"
+        );
         let end = throttles_of(&probe.take_sent());
         assert_eq!(end.len(), 24);
         assert!(end.iter().all(|&(_, t)| t == 0.0));
@@ -1102,6 +1356,11 @@ mod tests {
             ..quiet_config()
         });
         assert!(e.to_string().contains("zero_rounds"), "{e}");
+        let e = bad(T200Config {
+            zero_retry: Duration::from_secs(2),
+            ..quiet_config()
+        });
+        assert!(e.to_string().contains("zero_retry"), "{e}");
         // 8 motors at 1 kHz would need 152 % of a 500 kbit/s bus.
         let e = bad(T200Config {
             tx_hz: 1000.0,

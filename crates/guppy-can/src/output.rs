@@ -9,10 +9,13 @@ use crate::interface::{Counters, T200Interface};
 use crate::monitor::DisableReasons;
 use crate::time::MonoTime;
 
-/// The interface's state after a tick, copied out for diagnostics.
+/// The interface's state after a tick, copied out for diagnostics (fixed size: the per-motor
+/// counts are arrays of `MAX_MOTORS`, so the copy allocates nothing).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct CanStatus {
-    /// The interface's counters.
+    /// The interface's counters: send failures by kind and by motor (`motor_frames_sent`,
+    /// `motor_frames_failed`) and, after shutdown, which motors' zeros the driver's queue took
+    /// (`shutdown_zeros`).
     pub counters: Counters,
     /// Why output is disabled (all clear = enabled).
     pub disable_reasons: DisableReasons,

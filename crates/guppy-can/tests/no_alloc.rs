@@ -1,5 +1,6 @@
-//! The loop's calls (`update`, `write`, `poll`) allocate nothing, even while sends fail and the
-//! board's frames arrive.
+//! The loop's calls (`update`, `write`, `poll`) allocate nothing, even while sends fail (and
+//! the frames a full queue refused are retried within their slot) and the board's frames
+//! arrive.
 #![allow(clippy::unwrap_used, missing_docs)]
 
 use guppy_can::codec::{EstopPolarity, EstopStatus, encode_estop, encode_heartbeat};
@@ -81,5 +82,7 @@ fn loop_calls_do_not_allocate() {
     assert_eq!(after - before, 0, "allocations in the loop");
     let c = iface.counters();
     assert!(c.frames_failed > 0 && c.nan_clamped > 0 && c.board.frames > 0);
+    // Frames the "full queue" refused were sent later in their slot, counted per motor.
+    assert!(c.late_frames_sent > 0 && c.motor_frames_failed[..8].iter().all(|&n| n > 0));
     assert!(c.board.estop_engagements > 0 && c.receive_errors.iter().sum::<u64>() > 0);
 }

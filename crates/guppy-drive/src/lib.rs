@@ -310,7 +310,8 @@ pub fn drive<B: CanBus>(
 }
 
 /// [`drive`] to its end, then the interface's shutdown (its zero rounds) and the run's
-/// summary on `iface_name`; the summary is made whatever the outcome.
+/// summary on `iface_name`, with the motors whose zeros were confirmed; the summary is made
+/// whatever the outcome.
 pub fn drive_to_end<B: CanBus>(
     iface_name: &str,
     iface: &mut T200Interface<B>,
@@ -393,6 +394,19 @@ pub struct DriveSummary {
     pub frames_sent: u64,
     /// Frames that failed to send.
     pub frames_failed: u64,
+    /// Throttle frames sent, by motor (zero rounds included).
+    pub motor_frames_sent: Vec<u64>,
+    /// Throttle sends that failed, by motor.
+    pub motor_frames_failed: Vec<u64>,
+    /// Frames a full queue refused and took later in their round's slot.
+    pub late_frames_sent: u64,
+    /// Motors whose shutdown zero the queue took (all of them, when the interface has not
+    /// been shut down: nothing to say yet).
+    pub zero_confirmed: usize,
+    /// The motors whose shutdown zero it never took (`m2`, ...).
+    pub zero_unconfirmed: Vec<String>,
+    /// Seconds the shutdown zeros took.
+    pub zero_s: f64,
     /// Send failures by kind ([`ErrorKind::name`]).
     pub send_errors: BTreeMap<&'static str, u64>,
     /// Receive failures by kind.
@@ -424,6 +438,12 @@ impl DriveSummary {
         let by_kind = |counts: &mut dyn Iterator<Item = (ErrorKind, u64)>| {
             counts.map(|(k, n)| (k.name(), n)).collect()
         };
+        let motors = iface.config().ids.len();
+        let zeros = c.shutdown_zeros.unwrap_or(guppy_can::ZeroReport {
+            motors,
+            confirmed: guppy_can::MotorSet::first(motors),
+            ..guppy_can::ZeroReport::default()
+        });
         Self {
             iface: iface_name.to_owned(),
             stop: stop.name(),
@@ -440,6 +460,16 @@ impl DriveSummary {
             disabled_rounds: c.disabled_rounds,
             frames_sent: c.frames_sent,
             frames_failed: c.frames_failed,
+            motor_frames_sent: c.motor_frames_sent[..motors].to_vec(),
+            motor_frames_failed: c.motor_frames_failed[..motors].to_vec(),
+            late_frames_sent: c.late_frames_sent,
+            zero_confirmed: zeros.confirmed.len(),
+            zero_unconfirmed: zeros
+                .unconfirmed()
+                .iter()
+                .map(|i| format!("m{i}"))
+                .collect(),
+            zero_s: zeros.elapsed.as_secs_f64(),
             send_errors: by_kind(&mut c.send_errors_by_kind()),
             receive_errors: by_kind(&mut c.receive_errors_by_kind()),
             nan_clamped: c.nan_clamped,
@@ -455,6 +485,15 @@ impl DriveSummary {
             bus_load_percent: iface.bus_load().percent(),
         }
     }
+}
+
+/// `1,2,3`, or `none` when empty.
+fn list_text<T: fmt::Display>(items: &[T]) -> String {
+    if items.is_empty() {
+        return "none".to_owned();
+    }
+    let parts: Vec<String> = items.iter().map(ToString::to_string).collect();
+    parts.join(",")
 }
 
 fn kinds_text(counts: &BTreeMap<&'static str, u64>) -> String {
@@ -473,7 +512,9 @@ impl fmt::Display for DriveSummary {
              safety_zero_rounds={} disabled_rounds={} frames_sent={} frames_failed={} \
              send_errors={} nan_clamped={} out_of_range_clamped={} state_frames_sent={} \
              board_frames={} board_decode_errors={} estop_engagements={} heartbeat_losses={} \
-             board_reboots={} receive_errors={} bus_load_percent={:.1}",
+             board_reboots={} receive_errors={} bus_load_percent={:.1} motor_frames_sent={} \
+             motor_frames_failed={} late_frames_sent={} zero_confirmed={}/{} zero_unconfirmed={} \
+             zero_s={:.3}",
             self.stop,
             self.elapsed_s,
             self.rounds,
@@ -494,6 +535,13 @@ impl fmt::Display for DriveSummary {
             self.board.reboots,
             kinds_text(&self.receive_errors),
             self.bus_load_percent,
+            list_text(&self.motor_frames_sent),
+            list_text(&self.motor_frames_failed),
+            self.late_frames_sent,
+            self.zero_confirmed,
+            self.motor_frames_sent.len(),
+            list_text(&self.zero_unconfirmed),
+            self.zero_s,
         )
     }
 }
@@ -607,6 +655,11 @@ mod tests {
             "stdin line 2: throttle 2 is outside [-1, 1]"
         );
         assert_eq!(summary.stop, "bad-input");
+        let text = summary.to_string();
+        assert!(
+            text.contains("zero_confirmed=8/8 zero_unconfirmed=none"),
+            "{text}"
+        );
         let sent = bus.take_sent();
         assert!(
             sent[sent.len() - 8..]
@@ -614,6 +667,26 @@ mod tests {
                 .all(|f| decode_throttle(f).unwrap() == 0.0)
         );
         assert_eq!(ids_text(&iface.config().ids[..2]), "0x411,0x412");
+    }
+
+    /// The summary says which motors' shutdown zeros the bus refused (here all: a queue with no
+    /// room, retried for the 100 ms of `zero_retry`), and counts per motor.
+    #[test]
+    fn the_summary_names_the_unconfirmed_zeros() {
+        let (bus, mut iface, _rx) = loopback_drive("");
+        bus.set_queue(Some(guppy_can::TxQueue::new(0)));
+        iface.shutdown();
+        let summary = DriveSummary::new("loop", StopReason::Signal, Duration::ZERO, &iface);
+        let text = summary.to_string();
+        assert!(
+            text.contains("zero_confirmed=0/8 zero_unconfirmed=m0,m1,m2,m3,m4,m5,m6,m7"),
+            "{text}"
+        );
+        assert!(text.contains("motor_frames_sent=3,3,3,3,3,3,3,3"), "{text}");
+        assert!(
+            summary.motor_frames_failed.iter().all(|&n| n >= 3),
+            "{text}"
+        );
     }
 
     #[test]

@@ -1,5 +1,6 @@
 //! The `/diagnostics` message (1 Hz): loop rate, wake-up lateness p50/p99/max, overruns, input
-//! ages, saturation, rejected messages, CAN errors and the state, with a level per component.
+//! ages, saturation, rejected messages, CAN errors (by kind and by motor) and the state, with a
+//! level per component.
 
 use guppy_msgs::builtin_interfaces::Time;
 use guppy_msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
@@ -285,7 +286,14 @@ fn control_verdict(out: &LoopOutputs) -> (u8, String) {
     }
 }
 
-/// The CAN interface's status: frames, errors, the board's disable reasons.
+/// `812,812,811`: one count per motor.
+fn per_motor(counts: &[u64]) -> String {
+    let parts: Vec<String> = counts.iter().map(u64::to_string).collect();
+    parts.join(",")
+}
+
+/// The CAN interface's status: frames, errors (by kind and by motor), the board's disable
+/// reasons; after shutdown, which motors' zeros the driver's queue took (ERROR if not all).
 fn can_status(node_name: &str, out: &LoopOutputs) -> DiagnosticStatus {
     match &out.can {
         None => DiagnosticStatus {
@@ -300,15 +308,19 @@ fn can_status(node_name: &str, out: &LoopOutputs) -> DiagnosticStatus {
             let errors: u64 =
                 c.send_errors.iter().sum::<u64>() + c.receive_errors.iter().sum::<u64>();
             let reasons = can.disable_reasons;
-            let level = if errors > 0 {
-                DiagnosticStatus::WARN
-            } else {
-                DiagnosticStatus::OK
+            let motors = out.motor_count.min(c.motor_frames_sent.len());
+            let (level, message) = match c.shutdown_zeros {
+                Some(zeros) if !zeros.all_confirmed() => {
+                    (DiagnosticStatus::ERROR, format!("stopped: {zeros}"))
+                }
+                Some(zeros) => (DiagnosticStatus::OK, format!("stopped: {zeros}")),
+                None if errors > 0 => (DiagnosticStatus::WARN, reasons.to_string()),
+                None => (DiagnosticStatus::OK, reasons.to_string()),
             };
             DiagnosticStatus {
                 level,
                 name: format!("{node_name}: CAN"),
-                message: reasons.to_string(),
+                message,
                 hardware_id: String::new(),
                 values: vec![
                     kv("frames_sent", c.frames_sent),
@@ -320,6 +332,20 @@ fn can_status(node_name: &str, out: &LoopOutputs) -> DiagnosticStatus {
                         "last_send_error",
                         c.last_send_error
                             .map_or_else(|| "none".to_owned(), |k| k.to_string()),
+                    ),
+                    kv(
+                        "frames_sent_per_motor",
+                        per_motor(&c.motor_frames_sent[..motors]),
+                    ),
+                    kv(
+                        "frames_failed_per_motor",
+                        per_motor(&c.motor_frames_failed[..motors]),
+                    ),
+                    kv("late_frames_sent", c.late_frames_sent),
+                    kv(
+                        "shutdown_zeros",
+                        c.shutdown_zeros
+                            .map_or_else(|| "not shut down".to_owned(), |z| z.to_string()),
                     ),
                     kv("rounds", c.rounds),
                     kv("disabled_rounds", c.disabled_rounds),
@@ -372,6 +398,50 @@ mod tests {
         assert_eq!(Percentiles::of(&mut []), Percentiles::default());
         let p = Percentiles::of(&mut [7]);
         assert_eq!((p.p50, p.p99, p.max), (7, 7, 7));
+    }
+
+    /// Send failures show per motor; a shutdown that left motors without a confirmed zero is an
+    /// error naming them.
+    #[test]
+    fn can_failures_per_motor_and_the_shutdown_zeros() {
+        use crate::shared::CanStatus;
+        use guppy_can::{MotorSet, ZeroReport};
+
+        let mut out = LoopOutputs::initial(3, VehicleState::Holding, 1_000_000);
+        let mut can = CanStatus::default();
+        can.counters.motor_frames_sent[..3].copy_from_slice(&[90, 95, 100]);
+        can.counters.motor_frames_failed[..3].copy_from_slice(&[10, 5, 0]);
+        can.counters.send_errors[guppy_can::ErrorKind::NoBufferSpace.index()] = 15;
+        out.can = Some(can);
+        let status = can_status("n", &out);
+        let value = |status: &DiagnosticStatus, key: &str| {
+            status
+                .values
+                .iter()
+                .find(|v| v.key == key)
+                .map(|v| v.value.clone())
+                .expect(key)
+        };
+        assert_eq!(status.level, DiagnosticStatus::WARN);
+        assert_eq!(value(&status, "frames_sent_per_motor"), "90,95,100");
+        assert_eq!(value(&status, "frames_failed_per_motor"), "10,5,0");
+        assert_eq!(value(&status, "shutdown_zeros"), "not shut down");
+
+        let mut confirmed = MotorSet::EMPTY;
+        confirmed.insert(0);
+        confirmed.insert(2);
+        can.counters.shutdown_zeros = Some(ZeroReport {
+            motors: 3,
+            confirmed,
+            ..ZeroReport::default()
+        });
+        out.can = Some(can);
+        let status = can_status("n", &out);
+        assert_eq!(status.level, DiagnosticStatus::ERROR);
+        assert_eq!(
+            status.message,
+            "stopped: zero confirmed on 2 of 3 motors, not on m1"
+        );
     }
 
     #[test]

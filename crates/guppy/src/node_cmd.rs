@@ -131,16 +131,50 @@ pub fn run_node_cmd(args: NodeArgs) -> anyhow::Result<()> {
     };
     let summary = run_node(options, env)?;
     let c = summary.last.counters;
-    tracing::info!(
+    let (confirmed, outputs) = outputs_at_stop(summary.last.can.as_ref());
+    let line = format!(
         "stopped: {} ticks, {} overruns, {} saturated ticks, odometry lost {} times, {} \
-         messages rejected; every output at zero",
+         messages rejected; {outputs}",
         c.supervisor.ticks,
         c.overruns,
         c.supervisor.saturated_ticks,
         c.supervisor.odom_lost,
         summary.ros.rejected.iter().sum::<u64>()
     );
+    if confirmed {
+        tracing::info!("{line}");
+    } else {
+        tracing::warn!("{line}");
+    }
     Ok(())
+}
+
+/// What the final log line says of the outputs: the topics are zeroed by the control thread
+/// itself; on CAN, only what the shutdown's zeros confirmed. `false` when a motor's zero was
+/// not confirmed.
+fn outputs_at_stop(can: Option<&guppy_node::shared::CanStatus>) -> (bool, String) {
+    match can.map(|can| can.counters.shutdown_zeros) {
+        None => (true, "topic outputs at zero (no CAN)".to_owned()),
+        Some(None) => (
+            false,
+            "topic outputs at zero; CAN zeros not sent".to_owned(),
+        ),
+        Some(Some(zeros)) if zeros.all_confirmed() => (
+            true,
+            format!(
+                "topic outputs at zero; CAN {zeros} ({:.0} ms)",
+                zeros.elapsed.as_secs_f64() * 1e3
+            ),
+        ),
+        Some(Some(zeros)) => (
+            false,
+            format!(
+                "topic outputs at zero; CAN {zeros} (gave up after {:.0} ms; the board zeroes a \
+                 motor 500 ms after its last frame)",
+                zeros.elapsed.as_secs_f64() * 1e3
+            ),
+        ),
+    }
 }
 
 fn realtime(args: &NodeSetup) -> Option<RealtimeOptions> {
@@ -224,4 +258,45 @@ pub fn latency_bench(args: LatencyBenchArgs) -> anyhow::Result<()> {
     }
     print!("{}", results.report(publish_hz, config.controller.dt_us));
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use guppy_can::{MotorSet, ZeroReport};
+    use guppy_node::shared::CanStatus;
+
+    /// The final line says what the shutdown's zeros confirmed, never "every output at zero"
+    /// on its own word.
+    #[test]
+    fn the_final_line_says_what_was_confirmed() {
+        assert_eq!(
+            outputs_at_stop(None),
+            (true, "topic outputs at zero (no CAN)".into())
+        );
+        let mut can = CanStatus::default();
+        assert!(!outputs_at_stop(Some(&can)).0);
+        let mut report = ZeroReport {
+            motors: 8,
+            confirmed: MotorSet::first(8),
+            elapsed: Duration::from_millis(20),
+            ..ZeroReport::default()
+        };
+        can.counters.shutdown_zeros = Some(report);
+        assert_eq!(
+            outputs_at_stop(Some(&can)),
+            (
+                true,
+                "topic outputs at zero; CAN zero confirmed on 8 of 8 motors (20 ms)".into()
+            )
+        );
+        report.confirmed.remove(3);
+        can.counters.shutdown_zeros = Some(report);
+        let (confirmed, text) = outputs_at_stop(Some(&can));
+        assert!(!confirmed);
+        assert!(
+            text.contains("zero confirmed on 7 of 8 motors, not on m3 (gave up after 20 ms"),
+            "{text}"
+        );
+    }
 }
