@@ -126,7 +126,9 @@ fn bad_tune_arguments_are_input_errors() {
     let missing = path(&dir, "missing.yaml");
     // A hard link to the params file is the params file; a missing directory takes nothing.
     let linked = path(&dir, "linked.yaml");
-    std::fs::hard_link(&params, &linked).expect("hard link");
+    // config/guppy.yaml is a symlink: link the file it names, not the link.
+    let target = std::fs::canonicalize(&params).expect("the params file resolves");
+    std::fs::hard_link(target, &linked).expect("hard link");
     let nowhere = path(&dir, "no-such-dir/out.yaml");
     let cases: [(&[&str], &str); 7] = [
         (
