@@ -767,8 +767,8 @@ def summary_fields(path: Path) -> dict[str, str]:
 
 def analyse_queue(results: Path, checks: Checks) -> dict:
     """The full-queue phase. Draining (netem holds QUEUE_FRAMES frames and sends one per 2 ms):
-    the kernel refuses with ENOBUFS, every motor gets its share of what gets through (before the
-    fix m0..m3 got every round and m4..m7 none), the failures are counted per motor, and the
+    the kernel refuses with ENOBUFS, every motor gets its share of what gets through (the same
+    queue on the in-memory bus gave m4..m7 none before the fix), the failures are counted per motor, and the
     shutdown zeros are confirmed on every motor. Stuck (netem holds every frame for 60 s, a bus
     on which nothing leaves): the shutdown ends within its bound with no motor confirmed."""
     skipped = results / "queue.skipped"
@@ -847,7 +847,7 @@ def log_queue(m: dict) -> None:
         return
     log(
         f"full queue (netem {QUEUE_FRAMES} frames, {QUEUE_RATE}): frames of the commanded value per id m0..m7 "
-        f"{m['per_id']} ({m['frames_per_s']:.0f} frames/s over {m['window_s']:.2f} s); guppy: sent {m['sent']}, "
+        f"{m['per_id']} ({m['frames_per_s']:.0f} frames/s over the {m['window_s']:.2f} s from start to exit); guppy: sent {m['sent']}, "
         f"failed {m['failed']}, {m['late']} late in their slot, send_errors {m['send_errors']}; shutdown zeros "
         f"confirmed on every motor in {1000 * m['zero_s']:.1f} ms; on a queue that never drains: {m['stuck']} "
         f"in {1000 * m['stuck_zero_s']:.1f} ms"

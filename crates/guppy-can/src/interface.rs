@@ -594,16 +594,13 @@ impl<B: CanBus> T200Interface<B> {
             zeros,
             ..WriteReport::default()
         };
+        let values = throttles.filter(|_| !zeros);
         let n = self.config.ids.len();
         let start = self.next_motor;
         self.pending = MotorSet::EMPTY;
         for k in 0..n {
             let i = (start + k) % n;
-            let throttle = match throttles {
-                Some(t) if !zeros => t[i],
-                _ => 0.0,
-            };
-            match self.send_throttle(i, throttle) {
+            match self.send_throttle(i, values.map_or(0.0, |t| t[i])) {
                 Ok(()) => {
                     report.sent += 1;
                     self.next_motor = (i + 1) % n;
@@ -624,36 +621,50 @@ impl<B: CanBus> T200Interface<B> {
         report
     }
 
-    /// The pending frames of this slot's round, in round order from `next_motor`, with the
-    /// current values (zeros while disabled or without `throttles`); stops at the first
-    /// refusal, as the queue is still full.
+    /// The pending frames of this slot's round, with the current values (zeros while disabled
+    /// or without `throttles`).
     fn send_pending(&mut self, throttles: Option<&[f64]>) {
         let zeros = throttles.is_none() || self.reasons.is_disabled();
+        let values = throttles.filter(|_| !zeros);
+        let mut pending = self.pending;
+        let taken = self.send_until_refused(&mut pending, |i| values.map_or(0.0, |t| t[i]));
+        self.pending = pending;
+        self.counters.late_frames_sent += taken.len() as u64;
+    }
+
+    /// Tries the frames of the motors in `motors`, in round order from `next_motor`, with
+    /// `throttle(i)`, until the first refusal (the queue is still full: the rest would be
+    /// refused too). A frame taken, or refused for another reason than a full queue, leaves
+    /// `motors`; `next_motor` moves past each frame taken. Returns the motors whose frames
+    /// were taken.
+    fn send_until_refused(
+        &mut self,
+        motors: &mut MotorSet,
+        throttle: impl Fn(usize) -> f64,
+    ) -> MotorSet {
         let n = self.config.ids.len();
         let start = self.next_motor;
-        for k in 0..n {
-            let i = (start + k) % n;
-            if !self.pending.contains(i) {
-                continue;
-            }
-            let throttle = match throttles {
-                Some(t) if !zeros => t[i],
-                _ => 0.0,
-            };
-            match self.send_throttle(i, throttle) {
+        let tried = *motors;
+        let mut taken = MotorSet::EMPTY;
+        for i in (0..n)
+            .map(|k| (start + k) % n)
+            .filter(|&i| tried.contains(i))
+        {
+            match self.send_throttle(i, throttle(i)) {
                 Ok(()) => {
-                    self.pending.remove(i);
+                    motors.remove(i);
+                    taken.insert(i);
                     self.next_motor = (i + 1) % n;
-                    self.counters.late_frames_sent += 1;
                 }
                 Err(kind) => {
                     if !kind.is_queue_full() {
-                        self.pending.remove(i);
+                        motors.remove(i);
                     }
-                    return;
+                    break;
                 }
             }
         }
+        taken
     }
 
     /// Motor `i`'s throttle frame (clamped, counted by motor).
@@ -774,20 +785,8 @@ impl<B: CanBus> T200Interface<B> {
                 return;
             }
             std::thread::sleep(STEP.min(until - now));
-            for i in retry.iter() {
-                match self.send_throttle(i, 0.0) {
-                    Ok(()) => {
-                        report.confirmed.insert(i);
-                        retry.remove(i);
-                    }
-                    Err(kind) => {
-                        if !kind.is_queue_full() {
-                            retry.remove(i);
-                        }
-                        break;
-                    }
-                }
-            }
+            let taken = self.send_until_refused(retry, |_| 0.0);
+            report.confirmed = report.confirmed.union(taken);
         }
     }
 }

@@ -56,6 +56,12 @@ impl MotorSet {
         self.0 == 0
     }
 
+    /// The motors in `self` or in `other`.
+    #[must_use]
+    pub const fn union(self, other: MotorSet) -> MotorSet {
+        MotorSet(self.0 | other.0)
+    }
+
     /// The motors of `self` that are not in `other`.
     #[must_use]
     pub const fn without(self, other: MotorSet) -> MotorSet {
@@ -105,6 +111,7 @@ mod tests {
         set.remove(2);
         assert_eq!(set.to_string(), "m5");
         assert_eq!(MotorSet::first(8).without(set).len(), 7);
+        assert_eq!(set.union(MotorSet::first(2)).to_string(), "m0, m1, m5");
         assert_eq!(MotorSet::first(MAX_MOTORS).len(), MAX_MOTORS);
         assert_eq!(MotorSet::first(0), MotorSet::EMPTY);
     }
