@@ -558,17 +558,6 @@ impl<B: CanBus> T200Interface<B> {
         &self.bus
     }
 
-    /// The bus, mutably.
-    pub fn bus_mut(&mut self) -> &mut B {
-        &mut self.bus
-    }
-
-    /// Whether [`shutdown`](Self::shutdown) has run.
-    #[must_use]
-    pub fn is_shut_down(&self) -> bool {
-        self.shut_down
-    }
-
     /// Sends `zero_rounds` rounds of zeros (and DISABLED in a board state frame if those are
     /// enabled) and stops; later calls do nothing. `Drop` calls this. Zeros a full queue
     /// refused are retried until every motor has one taken, for at most
