@@ -3,37 +3,13 @@
 //! expanded it and `guppy check`, `node` and `tune` aborted; it is refused from the parser's
 //! events, in bounded memory, by the budget of expanded bytes (60 MB of text here).
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
 use guppy_config::{
     ConfigError, DEFAULT_NODE_NAME, MAX_EXPANDED_BYTES, MAX_FILE_BYTES, parse_params_str,
 };
 
 /// Counts the bytes this test binary holds, and their high-water mark.
-struct Counting;
-
-static HELD: AtomicUsize = AtomicUsize::new(0);
-static PEAK: AtomicUsize = AtomicUsize::new(0);
-
-// SAFETY: forwards to the system allocator unchanged; only counts.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let held = HELD.fetch_add(layout.size(), Ordering::Relaxed) + layout.size();
-        PEAK.fetch_max(held, Ordering::Relaxed);
-        // SAFETY: same layout, as the caller promised.
-        unsafe { System.alloc(layout) }
-    }
-
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        HELD.fetch_sub(layout.size(), Ordering::Relaxed);
-        // SAFETY: ptr came from alloc with this layout.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
 #[global_allocator]
-static ALLOCATOR: Counting = Counting;
+static ALLOCATOR: guppy_alloc_count::CountingAllocator = guppy_alloc_count::CountingAllocator;
 
 const GUPPY: &str = include_str!("../../../config/guppy.yaml");
 
@@ -55,10 +31,12 @@ fn aliases_of_a_long_scalar_are_refused_by_their_bytes() {
         "{}",
         text.len()
     );
-    let before = HELD.load(Ordering::Relaxed);
-    PEAK.store(before, Ordering::Relaxed);
+    let before = guppy_alloc_count::counts().live_bytes;
+    guppy_alloc_count::reset_peak();
     let error = parse_params_str(&text, DEFAULT_NODE_NAME, "long.yaml").expect_err("refused");
-    let peak = PEAK.load(Ordering::Relaxed).saturating_sub(before);
+    let peak = guppy_alloc_count::counts()
+        .peak_bytes
+        .saturating_sub(before);
     match &error {
         ConfigError::AliasExpansion { unit, limit, .. } => {
             assert_eq!(*unit, "bytes");

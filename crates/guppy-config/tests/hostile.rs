@@ -1,37 +1,13 @@
 //! Hostile params files: alias bombs, NUL bytes and control characters, oversized files,
 //! invalid UTF-8 and deep nesting are refused with the file and line, in bounded memory.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
 use guppy_config::{
     ConfigError, DEFAULT_NODE_NAME, MAX_FILE_BYTES, load_params_file, parse_params_str,
 };
 
-/// Counts the bytes this test binary holds, to show a refused file was never expanded.
-struct Counting;
-
-static HELD: AtomicUsize = AtomicUsize::new(0);
-static PEAK: AtomicUsize = AtomicUsize::new(0);
-
-// SAFETY: forwards to the system allocator unchanged; only counts.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let held = HELD.fetch_add(layout.size(), Ordering::Relaxed) + layout.size();
-        PEAK.fetch_max(held, Ordering::Relaxed);
-        // SAFETY: same layout, as the caller promised.
-        unsafe { System.alloc(layout) }
-    }
-
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        HELD.fetch_sub(layout.size(), Ordering::Relaxed);
-        // SAFETY: ptr came from alloc with this layout.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
+/// Counts the bytes this test binary holds, and their high-water mark.
 #[global_allocator]
-static ALLOCATOR: Counting = Counting;
+static ALLOCATOR: guppy_alloc_count::CountingAllocator = guppy_alloc_count::CountingAllocator;
 
 /// Guppy's own file, which every hostile variant below starts from.
 const GUPPY: &str = include_str!("../../../config/guppy.yaml");
@@ -60,10 +36,12 @@ fn alias_bomb() -> String {
 fn alias_bomb_is_refused_in_bounded_memory() {
     let text = alias_bomb();
     assert!(text.len() >= 8192);
-    let before = HELD.load(Ordering::Relaxed);
-    PEAK.store(before, Ordering::Relaxed);
+    let before = guppy_alloc_count::counts().live_bytes;
+    guppy_alloc_count::reset_peak();
     let error = parse(&text).expect_err("alias bomb");
-    let peak = PEAK.load(Ordering::Relaxed) - before;
+    let peak = guppy_alloc_count::counts()
+        .peak_bytes
+        .saturating_sub(before);
     assert!(
         matches!(error, ConfigError::AliasExpansion { .. }),
         "{error}"

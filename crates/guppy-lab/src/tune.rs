@@ -430,11 +430,7 @@ mod tests {
     use super::*;
 
     fn metric(value: f64, threshold: Threshold) -> Metric {
-        Metric {
-            name: "m".to_owned(),
-            value,
-            threshold: Some(threshold),
-        }
+        Metric::judged("m", value, threshold)
     }
 
     #[test]
