@@ -38,6 +38,9 @@
 //! values in a params file line by line, keeping the rest (`guppy tune`); [`output_file`]
 //! checks a tool's output path before its work and writes it atomically.
 //!
+//! The node's own parameters are declared here too ([`node_params::NODE`]), below both the
+//! node and the simulator, which configure their watchdogs and thruster interface from them.
+//!
 //! No logging: warnings come back in [`LoadedParams::warnings`] for the caller to report.
 
 mod convert;
@@ -45,6 +48,7 @@ mod error;
 mod guard;
 pub mod lines;
 mod node;
+pub mod node_params;
 pub mod output_file;
 pub mod param_map;
 pub mod replay;

@@ -121,20 +121,11 @@ pub struct NodeSummary {
     pub ros: RosCounters,
 }
 
-/// Builds the T200 interface configuration for `motors` motors from the node parameters.
+/// The T200 interface configuration for `motors` motors from the node parameters.
 pub fn can_config(node: &NodeParams, motors: usize) -> Result<T200Config, NodeError> {
-    let ids = guppy_can::frame::throttle_ids(motors).map_err(|e| NodeError::Can {
+    node.t200_config(motors).map_err(|e| NodeError::Can {
         iface: node.can_interface.clone(),
         message: e.to_string(),
-    })?;
-    Ok(T200Config {
-        ids,
-        tx_hz: node.can_tx_hz,
-        bitrate: node.can_bitrate,
-        board_state_hz: (node.can_board_state_hz > 0.0).then_some(node.can_board_state_hz),
-        heartbeat_timeout: (node.can_heartbeat_timeout_s > 0.0)
-            .then(|| Duration::from_secs_f64(node.can_heartbeat_timeout_s)),
-        ..T200Config::default()
     })
 }
 

@@ -17,6 +17,7 @@
 //! Everything is deterministic from the seed.
 
 use guppy_can::{CanFrame, LoopbackBus, MonoTime, T200Config, T200Interface};
+use guppy_config::node_params::NodeParams;
 use guppy_control::VehicleState;
 use guppy_control::controller::{ChassisController, Odometry};
 use guppy_control::params::ChassisControllerParams;
@@ -45,19 +46,28 @@ pub struct LoopSettings {
 }
 
 impl LoopSettings {
-    /// The node's defaults (`cmd_timeout` 0.5 s, `odom_timeout` 0.25 s, CAN at 100 Hz, e-stop
-    /// and a 2 s heartbeat timeout) for `motors` motors on ids 0x411 on. The zero rounds at
-    /// start and shutdown go without the 10 ms pause the vehicle makes between them: the pause
-    /// is a real-time sleep, and the simulated board takes them all at once.
+    /// The node's defaults (every entry of `guppy_config::node_params::NODE` at its default:
+    /// `cmd_timeout` 0.5 s, `odom_timeout` 0.25 s, CAN at 100 Hz with board state frames at
+    /// 10 Hz, e-stop and a 2 s heartbeat timeout) for `motors` motors on ids 0x411 on.
     pub fn defaults(motors: usize) -> Result<Self, SimError> {
-        let ids = guppy_can::frame::throttle_ids(motors)
+        Self::from_node(&NodeParams::default(), motors)
+    }
+
+    /// The settings the node runs with for these node parameters: the supervisor's watchdogs
+    /// and the CAN interface, built by the same functions the node calls. One difference: the
+    /// zero rounds at start and shutdown go without the 10 ms pause the vehicle makes between
+    /// them. That pause is a real-time sleep in the interface (it lets a real adapter's queue
+    /// drain); the simulated board takes every frame at once, so it would only stall the
+    /// simulation, and the rounds and frames sent are the node's.
+    pub fn from_node(node: &NodeParams, motors: usize) -> Result<Self, SimError> {
+        let can = node
+            .t200_config(motors)
             .map_err(|e| invalid("motor count", motors.to_string(), &e.to_string()))?;
         Ok(Self {
-            supervisor: SupervisorSettings::default(),
+            supervisor: node.supervisor_settings(),
             can: T200Config {
-                ids,
                 zero_round_gap: std::time::Duration::ZERO,
-                ..T200Config::default()
+                ..can
             },
         })
     }

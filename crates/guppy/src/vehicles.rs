@@ -47,21 +47,12 @@ pub fn load_node_params(
     Ok(config.node)
 }
 
-/// The closed loop's settings from the node's parameters: the supervisor's watchdogs and the
-/// CAN interface as the node would configure them (the zero rounds without their real-time
-/// pause: the simulated board takes them at once).
+/// The closed loop's settings from the node's parameters (as the node configures itself).
 pub fn loop_settings(
     node: &guppy_node::config::NodeParams,
     motors: usize,
 ) -> anyhow::Result<guppy_sim::scenario::LoopSettings> {
-    let can = guppy_node::node::can_config(node, motors)?;
-    Ok(guppy_sim::scenario::LoopSettings {
-        supervisor: node.supervisor_settings(),
-        can: guppy_can::T200Config {
-            zero_round_gap: std::time::Duration::ZERO,
-            ..can
-        },
-    })
+    Ok(guppy_sim::scenario::LoopSettings::from_node(node, motors)?)
 }
 
 /// The parameter sets a command runs on, each with its name: a params file, one built-in
