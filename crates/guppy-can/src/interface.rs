@@ -101,86 +101,109 @@ impl T200Config {
     /// Checks every setting and the bus budget; returns the bus load (whose verdict may be a
     /// warning) or the first broken rule.
     pub fn validate(&self) -> Result<BusLoad, CanError> {
-        let config = |field, value: String, rule| Err(CanError::Config { field, value, rule });
-        if self.ids.is_empty() || self.ids.len() > MAX_MOTORS {
-            return config(
-                "ids",
-                self.ids.len().to_string(),
-                "between 1 and 16 motor ids (guppy_control::MAX_MOTORS, the controller's limit)",
-            );
-        }
-        for (i, id) in self.ids.iter().enumerate() {
-            if self.ids[..i].contains(id) {
-                return config(
-                    "ids",
-                    format!("{:#05x}", id.as_raw()),
-                    "each motor needs its own id",
-                );
-            }
-            if [BOARD_STATE_ID, ESTOP_ID, HEARTBEAT_ID].contains(&id.as_raw()) {
-                return config(
-                    "ids",
-                    format!("{:#05x}", id.as_raw()),
-                    "0x201, 0x01b and 0x010 belong to the board protocol",
-                );
-            }
-        }
-        // A rate's period becomes a Duration: a tiny rate would overflow it.
-        if !(MIN_RATE_HZ..=MAX_RATE_HZ).contains(&self.tx_hz) {
-            return config(
-                "can_tx_hz",
-                self.tx_hz.to_string(),
-                "a rate in [0.1, 10000] Hz",
-            );
-        }
-        if !(10_000..=1_000_000).contains(&self.bitrate) {
-            return config(
-                "can_bitrate",
-                self.bitrate.to_string(),
-                "a classic CAN bit rate, 10000..=1000000 bit/s",
-            );
-        }
-        if !(1..=100).contains(&self.zero_rounds) {
-            return config(
-                "zero_rounds",
-                self.zero_rounds.to_string(),
-                "between 1 and 100",
-            );
-        }
-        if self.zero_round_gap > Duration::from_millis(500) {
-            return config(
-                "zero_round_gap",
-                format!("{:?}", self.zero_round_gap),
-                "at most 500 ms",
-            );
-        }
-        if self.zero_retry > Duration::from_secs(1) {
-            return config(
-                "zero_retry",
-                format!("{:?}", self.zero_retry),
-                "at most 1 s",
-            );
-        }
-        if let Some(hz) = self.board_state_hz
-            && !(MIN_RATE_HZ..=MAX_RATE_HZ).contains(&hz)
-        {
-            return config(
-                "board_state_hz",
-                hz.to_string(),
-                "a rate in [0.1, 10000] Hz",
-            );
-        }
-        if self.heartbeat_timeout.is_some_and(|t| t.is_zero()) {
-            return config(
-                "heartbeat_timeout",
-                "0".to_string(),
-                "a positive time, or none",
-            );
-        }
-        if self.max_rx_per_poll == 0 {
-            return config("max_rx_per_poll", "0".to_string(), "at least 1");
-        }
+        self.check_ids()?;
+        self.check_settings()?;
         self.bus_load().check()
+    }
+
+    fn check_ids(&self) -> Result<(), CanError> {
+        let count = self.ids.len();
+        require(
+            (1..=MAX_MOTORS).contains(&count),
+            "ids",
+            || count.to_string(),
+            "between 1 and 16 motor ids (guppy_control::MAX_MOTORS, the controller's limit)",
+        )?;
+        for (i, id) in self.ids.iter().enumerate() {
+            let hex = || format!("{:#05x}", id.as_raw());
+            require(
+                !self.ids[..i].contains(id),
+                "ids",
+                hex,
+                "each motor needs its own id",
+            )?;
+            let protocol = [BOARD_STATE_ID, ESTOP_ID, HEARTBEAT_ID].contains(&id.as_raw());
+            require(
+                !protocol,
+                "ids",
+                hex,
+                "0x201, 0x01b and 0x010 belong to the board protocol",
+            )?;
+        }
+        Ok(())
+    }
+
+    fn check_settings(&self) -> Result<(), CanError> {
+        const RATE: &str = "a rate in [0.1, 10000] Hz";
+        // A rate's period becomes a Duration: a tiny rate would overflow it.
+        let is_rate = |hz: f64| (MIN_RATE_HZ..=MAX_RATE_HZ).contains(&hz);
+        require(
+            is_rate(self.tx_hz),
+            "can_tx_hz",
+            || self.tx_hz.to_string(),
+            RATE,
+        )?;
+        require(
+            (10_000..=1_000_000).contains(&self.bitrate),
+            "can_bitrate",
+            || self.bitrate.to_string(),
+            "a classic CAN bit rate, 10000..=1000000 bit/s",
+        )?;
+        require(
+            (1..=100).contains(&self.zero_rounds),
+            "zero_rounds",
+            || self.zero_rounds.to_string(),
+            "between 1 and 100",
+        )?;
+        require(
+            self.zero_round_gap <= Duration::from_millis(500),
+            "zero_round_gap",
+            || format!("{:?}", self.zero_round_gap),
+            "at most 500 ms",
+        )?;
+        require(
+            self.zero_retry <= Duration::from_secs(1),
+            "zero_retry",
+            || format!("{:?}", self.zero_retry),
+            "at most 1 s",
+        )?;
+        let state_hz = self.board_state_hz.unwrap_or(MIN_RATE_HZ);
+        require(
+            is_rate(state_hz),
+            "board_state_hz",
+            || state_hz.to_string(),
+            RATE,
+        )?;
+        require(
+            !self.heartbeat_timeout.is_some_and(|t| t.is_zero()),
+            "heartbeat_timeout",
+            || "0".to_owned(),
+            "a positive time, or none",
+        )?;
+        require(
+            self.max_rx_per_poll > 0,
+            "max_rx_per_poll",
+            || "0".to_owned(),
+            "at least 1",
+        )
+    }
+}
+
+/// `Ok` if `ok`, else the configuration error naming `field`, its value and the `rule`.
+fn require(
+    ok: bool,
+    field: &'static str,
+    value: impl FnOnce() -> String,
+    rule: &'static str,
+) -> Result<(), CanError> {
+    if ok {
+        Ok(())
+    } else {
+        Err(CanError::Config {
+            field,
+            value: value(),
+            rule,
+        })
     }
 }
 
@@ -1349,6 +1372,28 @@ mod tests {
             ..quiet_config()
         });
         assert!(e.to_string().contains("zero_retry"), "{e}");
+        let e = bad(T200Config {
+            zero_round_gap: Duration::from_secs(1),
+            ..quiet_config()
+        });
+        assert!(e.to_string().contains("zero_round_gap"), "{e}");
+        for hz in [0.0, f64::NAN, 20_000.0] {
+            let e = bad(T200Config {
+                board_state_hz: Some(hz),
+                ..quiet_config()
+            });
+            assert!(e.to_string().contains("board_state_hz"), "{e}");
+        }
+        let e = bad(T200Config {
+            heartbeat_timeout: Some(Duration::ZERO),
+            ..quiet_config()
+        });
+        assert!(e.to_string().contains("heartbeat_timeout"), "{e}");
+        let e = bad(T200Config {
+            max_rx_per_poll: 0,
+            ..quiet_config()
+        });
+        assert!(e.to_string().contains("max_rx_per_poll"), "{e}");
         // 8 motors at 1 kHz would need 152 % of a 500 kbit/s bus.
         let e = bad(T200Config {
             tx_hz: 1000.0,
