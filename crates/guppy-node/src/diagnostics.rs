@@ -180,73 +180,80 @@ fn control_status(
     window: &Window,
     ros: &RosCounters,
 ) -> DiagnosticStatus {
-    let counters = &out.counters;
+    let (level, message) = control_verdict(out);
+    let (level, message) = with_unmatched_state(level, message, ros.state_publishers_unmatched);
+    let mut values = supervision_values(out, window);
+    values.extend(input_values(out, ros));
+    values.extend(publication_values(window, ros));
+    DiagnosticStatus {
+        level,
+        name: format!("{node_name}: control"),
+        message,
+        hardware_id: String::new(),
+        values,
+    }
+}
+
+/// The supervisor's side: state, thrust, input freshness, saturation and faults.
+fn supervision_values(out: &LoopOutputs, window: &Window) -> Vec<KeyValue> {
+    let supervisor = &out.counters.supervisor;
     let state_text = if out.state_received {
         out.state.name().to_owned()
     } else {
         format!("{} (initial_state; no /state received)", out.state.name())
     };
-    let (control_level, control_message) = control_verdict(out);
-    let (control_level, control_message) = with_unmatched_state(
-        control_level,
-        control_message,
-        ros.state_publishers_unmatched,
-    );
-    DiagnosticStatus {
-        level: control_level,
-        name: format!("{node_name}: control"),
-        message: control_message,
-        hardware_id: String::new(),
-        values: vec![
-            kv("state", state_text),
-            kv("thrust_active", out.active),
-            kv("odom_age_s", age_text(out.odom_age_ns)),
-            kv("cmd_vel_age_s", age_text(out.cmd_age_ns)),
-            kv("odom_fresh", out.odom_fresh),
-            kv("cmd_vel_fresh", out.cmd_fresh),
-            kv("odom_lost_total", counters.supervisor.odom_lost),
-            kv(
-                "saturated_ticks",
-                counters.supervisor.saturated_ticks - window.start.supervisor.saturated_ticks,
-            ),
-            kv("saturated_ticks_total", counters.supervisor.saturated_ticks),
-            kv("fault_ticks_total", counters.supervisor.fault_ticks),
-            kv(
-                "fault",
-                out.fault
-                    .map_or_else(|| "none".to_owned(), |f| f.to_string()),
-            ),
-            kv("rejected_cmd_vel", ros.rejected[0]),
-            kv("rejected_odometry", ros.rejected[1]),
-            kv("rejected_state", ros.rejected[2]),
-            kv("state_publishers_unmatched", ros.state_publishers_unmatched),
-            kv("rejected_messages", ros.rejected.iter().sum::<u64>()),
-            kv("rejected_size", ros.rejected_size),
-            kv("cmd_vel_received", ros.cmd_received),
-            kv("read_errors", ros.read_errors),
-            kv("hold_requests", ros.hold_requests),
-            kv("hold_rejected", ros.hold_rejected),
-            kv(
-                "hold_target_xyz",
-                format!(
-                    "{:.3},{:.3},{:.3}",
-                    out.hold_target.position.x,
-                    out.hold_target.position.y,
-                    out.hold_target.position.z
-                ),
-            ),
-            kv("holds_applied", counters.supervisor.holds_applied),
-            kv(
-                "holds_dropped_thrust_off",
-                counters.supervisor.holds_dropped,
-            ),
-            kv("params_accepted", window.params_accepted),
-            kv("params_rejected", window.params_rejected),
-            kv("publish_errors", ros.publish_errors),
-            kv("publications_on_input", ros.input_publications),
-            kv("publications_keepalive", ros.keepalive_publications),
-        ],
-    }
+    let fault = out
+        .fault
+        .map_or_else(|| "none".to_owned(), |f| f.to_string());
+    let saturated_in_window = supervisor.saturated_ticks - window.start.supervisor.saturated_ticks;
+    vec![
+        kv("state", state_text),
+        kv("thrust_active", out.active),
+        kv("odom_age_s", age_text(out.odom_age_ns)),
+        kv("cmd_vel_age_s", age_text(out.cmd_age_ns)),
+        kv("odom_fresh", out.odom_fresh),
+        kv("cmd_vel_fresh", out.cmd_fresh),
+        kv("odom_lost_total", supervisor.odom_lost),
+        kv("saturated_ticks", saturated_in_window),
+        kv("saturated_ticks_total", supervisor.saturated_ticks),
+        kv("fault_ticks_total", supervisor.fault_ticks),
+        kv("fault", fault),
+    ]
+}
+
+/// What arrived from ROS: refused messages, cmd_vel, hold requests and the hold target.
+fn input_values(out: &LoopOutputs, ros: &RosCounters) -> Vec<KeyValue> {
+    let supervisor = &out.counters.supervisor;
+    let target = out.hold_target.position;
+    vec![
+        kv("rejected_cmd_vel", ros.rejected[0]),
+        kv("rejected_odometry", ros.rejected[1]),
+        kv("rejected_state", ros.rejected[2]),
+        kv("state_publishers_unmatched", ros.state_publishers_unmatched),
+        kv("rejected_messages", ros.rejected.iter().sum::<u64>()),
+        kv("rejected_size", ros.rejected_size),
+        kv("cmd_vel_received", ros.cmd_received),
+        kv("read_errors", ros.read_errors),
+        kv("hold_requests", ros.hold_requests),
+        kv("hold_rejected", ros.hold_rejected),
+        kv(
+            "hold_target_xyz",
+            format!("{:.3},{:.3},{:.3}", target.x, target.y, target.z),
+        ),
+        kv("holds_applied", supervisor.holds_applied),
+        kv("holds_dropped_thrust_off", supervisor.holds_dropped),
+    ]
+}
+
+/// Parameter changes in the window and the outputs' publications.
+fn publication_values(window: &Window, ros: &RosCounters) -> Vec<KeyValue> {
+    vec![
+        kv("params_accepted", window.params_accepted),
+        kv("params_rejected", window.params_rejected),
+        kv("publish_errors", ros.publish_errors),
+        kv("publications_on_input", ros.input_publications),
+        kv("publications_keepalive", ros.keepalive_publications),
+    ]
 }
 
 /// The control status's level and message: the first of stopped, odometry missing, inputs
