@@ -11,8 +11,10 @@
 //!   with the margin ([`seeds::with_margin`]), then the summed [`seeds::margin_shortfall`].
 //!
 //! Seeded and deterministic like the runs themselves; one evaluation costs one run of the
-//! objective. [`SearchSettings::guppy_tune`] is the search policy `guppy tune` runs.
+//! objective. [`SearchSettings::guppy_tune`] is the search policy `guppy tune` runs, and
+//! [`tune`] the whole job (search, before/after runs, the set's pass fractions).
 
+mod job;
 mod knobs;
 pub mod seeds;
 
@@ -22,6 +24,7 @@ use crate::robust::RobustRun;
 use guppy_sim::SimError;
 use guppy_sim::scenario::{self, Metric, ScenarioResult, Threshold};
 
+pub use job::{SetFractions, TuneError, TuneJob, TuneStage, Tuned, tune};
 pub use knobs::{KNOBS, Knob, Scaling};
 pub use seeds::SeedsRun;
 

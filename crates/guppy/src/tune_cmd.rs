@@ -17,9 +17,7 @@ use guppy_config::output_file::OutputFile;
 use guppy_control::params::ChassisControllerParams;
 use guppy_lab::robust::{RobustRun, Spread};
 use guppy_lab::tune::seeds::{self, DEFAULT_MARGIN, SeedsRun};
-use guppy_lab::tune::{
-    KNOBS, Objective, Score, SearchSettings, coordinate_search, rounded, seeds_score,
-};
+use guppy_lab::tune::{SearchSettings, TuneJob, Tuned, seeds_score, tune};
 use guppy_sim::SimVehicle;
 use guppy_sim::scenario::ScenarioKind;
 
@@ -110,73 +108,74 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let text = guppy_config::read_yaml_file(&args.params)?;
     let start = crate::vehicles::load(&args.params, &args.node_name)?.params;
     // The file must take the tuned values line by line: found now, not after the search.
-    guppy_config::rewrite::rewrite_params(
-        &text,
-        &args.node_name,
-        &args.params.display().to_string(),
-        &start,
-    )?;
+    rewritten(&args, &text, &start)?;
     let node = crate::vehicles::load_node_params(&args.params, &args.node_name)?;
     let settings = crate::vehicles::loop_settings(&node, start.motor_count())?;
     let (vehicle_name, model) =
         crate::sim_cmd::vehicle_config(args.model.as_deref(), args.vehicle)?;
     let first = args.seed.unwrap_or(model.seed);
     let seed_list: Vec<u64> = (0..args.seeds).map(|k| first.wrapping_add(k)).collect();
-    let run = SeedsRun {
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let seeds = SeedsRun {
         model: &model,
         settings: &settings,
         kinds: &ScenarioKind::ALL,
         seeds: &seed_list,
         margin: args.margin,
-        threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
+        threads,
     };
-    eprintln!(
-        "tuning {} on {vehicle_name}: {} scenarios x {} seeds ({first}..) per evaluation, \
-         margin {}, at most {} evaluations, {} threads",
-        args.params.display(),
-        run.kinds.len(),
-        args.seeds,
-        args.margin,
-        args.budget,
-        run.threads
-    );
-    let set = args.robust.map(|models| Objective::Robust {
-        run: RobustRun {
+    let set = args.robust.map(|models| {
+        let run = RobustRun {
             params: &start,
             nominal: &model,
             settings: &settings,
             kinds: &ScenarioKind::ALL,
             spread: Spread::default(),
             seed: first,
-            threads: run.threads,
-        },
-        models,
+            threads,
+        };
+        (run, models)
     });
-    let objective = set.unwrap_or(Objective::Seeds(run));
-    let (tuned, start_score) = search(&objective, &start, args.budget)?;
-    let before = run
-        .run(&start)
-        .context("the scenarios with the start gains")?;
-    let after = run
-        .run(&tuned)
-        .context("the scenarios with the tuned gains")?;
+    eprintln!(
+        "tuning {} on {vehicle_name}: {} scenarios x {} seeds ({first}..) per evaluation, \
+         margin {}, at most {} evaluations, {threads} threads",
+        args.params.display(),
+        seeds.kinds.len(),
+        args.seeds,
+        args.margin,
+        args.budget,
+    );
+    let job = TuneJob {
+        seeds,
+        set,
+        budget: args.budget,
+    };
+    let tuned = tune(&job, &start, |step| eprintln!("{step}"))?;
+    report(&args, &output, &text, &tuned, started)
+}
+
+/// The before/after table, the set's fractions, the file written and the verdict (an error,
+/// hence exit status 1, if the tuned gains still fail a threshold).
+fn report(
+    args: &Args,
+    output: &OutputFile,
+    text: &str,
+    tuned: &Tuned,
+    started: Instant,
+) -> anyhow::Result<()> {
     let mut out = std::io::stdout().lock();
-    seeds::write_comparison(&mut out, &before, &after, args.margin)?;
-    if let Some(Objective::Robust { models, .. }) = set {
-        // The start was the search's first evaluation; the tuned values are rounded, so
-        // they are scored again as written.
-        let after = objective
-            .score(&tuned)
-            .context("the set with the tuned gains")?;
+    seeds::write_comparison(&mut out, &tuned.before, &tuned.after, args.margin)?;
+    if let Some(set) = tuned.set {
         writeln!(
             out,
-            "robustness: {:.0} % of {models} models pass every scenario before, {:.0} % after",
-            start_score.pass_fraction() * 100.0,
-            after.pass_fraction() * 100.0
+            "robustness: {:.0} % of {} models pass every scenario before, {:.0} % after",
+            set.before * 100.0,
+            set.models,
+            set.after * 100.0
         )?;
     }
-    write_tuned(&args, &output, &text, &tuned, &mut out)?;
-    let score = seeds_score(&after, args.margin);
+    write_tuned(args, output, text, &tuned.params, &mut out)?;
+    let score = seeds_score(&tuned.after, args.margin);
     writeln!(
         out,
         "tuned: every scenario passes on {} of {} seeds, with the margin on {}; {:.0} s",
@@ -192,22 +191,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The coordinate search from `start` (each evaluation on stderr): the best parameters,
-/// rounded for the file, and the start's score (the first evaluation).
-fn search(
-    objective: &Objective,
-    start: &ChassisControllerParams,
-    budget: usize,
-) -> anyhow::Result<(ChassisControllerParams, Score)> {
-    let settings = SearchSettings::guppy_tune(budget);
-    let mut start_score = None;
-    let (best, _) = coordinate_search(objective, start, KNOBS, settings, |step| {
-        start_score.get_or_insert(step.score);
-        eprintln!("{step}")
-    })
-    .context("gain search")?;
-    let start_score = start_score.context("the search evaluated nothing")?;
-    Ok((rounded(start, &best), start_score))
+/// `text` with `params`' values rewritten line by line (refused if a line cannot take them).
+fn rewritten(
+    args: &Args,
+    text: &str,
+    params: &ChassisControllerParams,
+) -> anyhow::Result<guppy_config::rewrite::Rewritten> {
+    let source = args.params.display().to_string();
+    Ok(guppy_config::rewrite::rewrite_params(
+        text,
+        &args.node_name,
+        &source,
+        params,
+    )?)
 }
 
 /// Writes the params text with the tuned lines rewritten to `--out`, says which, and prints
@@ -219,8 +215,7 @@ fn write_tuned(
     tuned: &ChassisControllerParams,
     out: &mut impl Write,
 ) -> anyhow::Result<()> {
-    let source = args.params.display().to_string();
-    let rewritten = guppy_config::rewrite::rewrite_params(text, &args.node_name, &source, tuned)?;
+    let rewritten = rewritten(args, text, tuned)?;
     output.write(rewritten.text.as_bytes())?;
     let lines: Vec<String> = rewritten
         .lines
