@@ -277,10 +277,21 @@ struct Prepared {
 /// 1 / holdout fraction), so that each part of an excitation played axis by axis is in both.
 const BLOCKS: usize = 20;
 
-/// Which block of `t` (s) is held out, for `blocks` of `block_s` from `t0`, every `every`-th.
-fn held_out(t: f64, t0: f64, block_s: f64, every: usize) -> bool {
-    let block = ((t - t0) / block_s).floor().max(0.0) as usize;
-    block % every == every - 1
+/// How the record is split: blocks of `block_s` from `t0`, every `every`-th held out, and
+/// `edge` samples cut at the ends of a piece and next to a held-out block.
+struct Split {
+    t0: f64,
+    block_s: f64,
+    every: usize,
+    edge: usize,
+}
+
+impl Split {
+    /// Whether the block of `t` (s) is held out.
+    fn held_out(&self, t: f64) -> bool {
+        let block = ((t - self.t0) / self.block_s).floor().max(0.0) as usize;
+        block % self.every == self.every - 1
+    }
 }
 
 fn prepare(
@@ -297,54 +308,28 @@ fn prepare(
         });
     }
     let t0 = odometry[0].t_s;
-    let block_s = (odometry[odometry.len() - 1].t_s - t0) / BLOCKS as f64;
-    let every = (1.0 / options.holdout_fraction).round().max(2.0) as usize;
     let rate = median_rate(odometry);
-    let filter = Biquad::low_pass(options.cutoff_hz, rate);
+    let split = Split {
+        t0,
+        block_s: (odometry[odometry.len() - 1].t_s - t0) / BLOCKS as f64,
+        every: (1.0 / options.holdout_fraction).round().max(2.0) as usize,
+        // The filter reaches about a second either way: that much is cut at the ends of a
+        // piece and kept apart from the held-out blocks.
+        edge: (EDGE_S * rate).ceil() as usize,
+    };
     let mut prepared = Prepared {
         designs: Vec::new(),
         ranges: Vec::new(),
         fit: Vec::new(),
         holdout_ranges: Vec::new(),
-        filter,
+        filter: Biquad::low_pass(options.cutoff_hz, rate),
         fit_seconds: 0.0,
         fit_samples: 0,
     };
-    // The filter reaches about a second either way: that much is cut at the ends of a piece
-    // and kept apart from the held-out blocks.
-    let edge = (EDGE_S * rate).ceil() as usize;
     for range in segments(odometry, MAX_GAP_S) {
-        if range.len() < 2 * edge + 10 {
-            continue;
+        if range.len() >= 2 * split.edge + 10 {
+            prepared.add_piece(odometry, range, &split, setup);
         }
-        let samples = &odometry[range.clone()];
-        let out: Vec<bool> = samples
-            .iter()
-            .map(|o| held_out(o.t_s, t0, block_s, every))
-            .collect();
-        let fit = fit_ranges(&out, edge);
-        for r in runs(&out, true) {
-            prepared
-                .holdout_ranges
-                .push(range.start + r.start..range.start + r.end);
-        }
-        if fit.is_empty() {
-            continue;
-        }
-        for r in &fit {
-            prepared.fit_samples += r.len();
-            prepared.fit_seconds += samples[r.end - 1].t_s - samples[r.start].t_s;
-        }
-        let known = known_wrench(samples, setup);
-        prepared.designs.push(fit::design(
-            &samples.iter().map(|o| o.t_s).collect::<Vec<_>>(),
-            &samples.iter().map(|o| o.twist).collect::<Vec<_>>(),
-            &samples.iter().map(|o| o.orientation).collect::<Vec<_>>(),
-            &known,
-            &filter,
-        ));
-        prepared.fit.push(fit);
-        prepared.ranges.push(range);
     }
     if prepared.fit_samples < 250 {
         return Err(IdentifyError::TooLittleData {
@@ -355,6 +340,43 @@ fn prepare(
         });
     }
     Ok(prepared)
+}
+
+impl Prepared {
+    /// Adds the gap-free piece `range` of `odometry`: its held-out blocks and, when some of it
+    /// is left to fit, its fit ranges and its design.
+    fn add_piece(
+        &mut self,
+        odometry: &[OdometrySample],
+        range: std::ops::Range<usize>,
+        split: &Split,
+        setup: &Setup,
+    ) {
+        let samples = &odometry[range.clone()];
+        let out: Vec<bool> = samples.iter().map(|o| split.held_out(o.t_s)).collect();
+        for r in runs(&out, true) {
+            self.holdout_ranges
+                .push(range.start + r.start..range.start + r.end);
+        }
+        let fit = fit_ranges(&out, split.edge);
+        if fit.is_empty() {
+            return;
+        }
+        for r in &fit {
+            self.fit_samples += r.len();
+            self.fit_seconds += samples[r.end - 1].t_s - samples[r.start].t_s;
+        }
+        let known = known_wrench(samples, setup);
+        self.designs.push(fit::design(
+            &samples.iter().map(|o| o.t_s).collect::<Vec<_>>(),
+            &samples.iter().map(|o| o.twist).collect::<Vec<_>>(),
+            &samples.iter().map(|o| o.orientation).collect::<Vec<_>>(),
+            &known,
+            &self.filter,
+        ));
+        self.fit.push(fit);
+        self.ranges.push(range);
+    }
 }
 
 /// Maximal runs of samples whose flag is `value`.
