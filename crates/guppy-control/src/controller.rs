@@ -369,25 +369,7 @@ impl ChassisController {
         );
         let (setpoint, velocity, acceleration) =
             self.velocity_term(&inputs.command, &twist, &learned, dt_s);
-        let p = &self.params;
-        let drag = drag_feedforward(
-            &setpoint,
-            p.water_density,
-            &p.drag_coefficients,
-            &p.drag_areas,
-            &p.drag_effect_matrix,
-        );
-        let mut restoring = -restoring_wrench(
-            &pose.orientation,
-            p.robot_mass,
-            p.robot_volume,
-            p.water_density,
-            p.gravity,
-            &p.center_of_buoyancy,
-        );
-        restoring
-            .fixed_rows_mut::<3>(3)
-            .scale_mut(p.restoring_torque_fraction);
+        let (drag, restoring) = self.model_terms(&setpoint, &pose.orientation);
         let wrench = velocity + acceleration + drag + restoring + hold.wrench;
         if wrench.iter().any(|v| !v.is_finite()) {
             self.reset_state(&pose);
@@ -410,6 +392,37 @@ impl ChassisController {
             fault: None,
             active: true,
         }
+    }
+
+    /// The model's feed-forward (body frame, N and N m): the drag of the velocity setpoint
+    /// through the drag effect matrix, and the compensation of the restoring wrench of
+    /// gravity and buoyancy at `orientation` (its torque scaled by
+    /// `restoring_torque_fraction`).
+    fn model_terms(
+        &self,
+        setpoint: &Vector6<f64>,
+        orientation: &UnitQuaternion<f64>,
+    ) -> (Vector6<f64>, Vector6<f64>) {
+        let p = &self.params;
+        let drag = drag_feedforward(
+            setpoint,
+            p.water_density,
+            &p.drag_coefficients,
+            &p.drag_areas,
+            &p.drag_effect_matrix,
+        );
+        let mut restoring = -restoring_wrench(
+            orientation,
+            p.robot_mass,
+            p.robot_volume,
+            p.water_density,
+            p.gravity,
+            &p.center_of_buoyancy,
+        );
+        restoring
+            .fixed_rows_mut::<3>(3)
+            .scale_mut(p.restoring_torque_fraction);
+        (drag, restoring)
     }
 
     /// The velocity loop on the axes that track a command: the shaped reference
