@@ -5,7 +5,7 @@ use std::fmt::Write;
 
 use nalgebra::{Matrix3, Matrix6, Vector3};
 
-use super::{Identified, Source};
+use super::{Holdout, Identified, Source};
 use guppy_sim::SimConfig;
 use guppy_sim::config::SIM_NODE_NAME;
 
@@ -142,6 +142,20 @@ pub fn report_markdown(identified: &Identified, title: &str) -> String {
         "Fit on {:.1} s ({} odometry samples); held out: {:.1} s.\n",
         identified.fit_seconds, identified.fit_samples, identified.holdout.seconds
     );
+    figures_markdown(&mut s, identified);
+    holdout_markdown(&mut s, &identified.holdout);
+    lag_markdown(&mut s, identified);
+    if !identified.notes.is_empty() {
+        let _ = writeln!(s, "\n## Notes\n");
+        for note in &identified.notes {
+            let _ = writeln!(s, "- {note}");
+        }
+    }
+    s
+}
+
+/// The figures' table: value, 1 sigma, unit, prior and source.
+fn figures_markdown(s: &mut String, identified: &Identified) {
     let _ = writeln!(s, "| figure | value | 1 sigma | unit | prior | source |");
     let _ = writeln!(s, "|---|---:|---:|---|---:|---|");
     for f in &identified.figures {
@@ -159,7 +173,10 @@ pub fn report_markdown(identified: &Identified, title: &str) -> String {
             significant(f.prior)
         );
     }
-    let h = &identified.holdout;
+}
+
+/// The held-out free run's error per axis and grouped.
+fn holdout_markdown(s: &mut String, h: &Holdout) {
     let _ = writeln!(
         s,
         "\n## Held-out prediction (free run of the identified model)\n"
@@ -190,6 +207,10 @@ pub fn report_markdown(identified: &Identified, title: &str) -> String {
         100.0 * h.linear_relative_raw,
         100.0 * h.angular_relative_raw
     );
+}
+
+/// The thruster time-constant search: the dead time found and every fourth point of the curve.
+fn lag_markdown(s: &mut String, identified: &Identified) {
     let _ = writeln!(
         s,
         "\n## Thruster time constant search\n\nDead time found with it: {:.1} ms.\n",
@@ -200,13 +221,6 @@ pub fn report_markdown(identified: &Identified, title: &str) -> String {
     for (tau, ssr) in identified.lag_curve.iter().step_by(4) {
         let _ = writeln!(s, "| {tau:.3} | {ssr:.1} |");
     }
-    if !identified.notes.is_empty() {
-        let _ = writeln!(s, "\n## Notes\n");
-        for note in &identified.notes {
-            let _ = writeln!(s, "- {note}");
-        }
-    }
-    s
 }
 
 /// The fit report as JSON: `figures` (name, unit, value, sigma, prior, source), `holdout`
