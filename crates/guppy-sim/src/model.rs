@@ -92,22 +92,34 @@ impl VehicleModel {
         non_negative("gravity", self.gravity_m_s2)?;
         finite_all("center_of_gravity", self.center_of_gravity_m.as_slice())?;
         finite_all("center_of_buoyancy", self.center_of_buoyancy_m.as_slice())?;
+        self.check_inertia()?;
+        finite_all("added_mass", self.added_mass.as_slice())?;
+        symmetric("added_mass", self.added_mass.as_slice(), 6)?;
+        semi_definite("added_mass", &self.added_mass)?;
+        self.check_damping()?;
+        self.check_motors()
+    }
+
+    /// The inertia about the CG: finite, symmetric, positive definite and physical (its
+    /// principal moments obey the triangle inequality).
+    fn check_inertia(&self) -> Result<(), SimError> {
         finite_all("inertia", self.inertia_cg_kg_m2.as_slice())?;
         symmetric("inertia", self.inertia_cg_kg_m2.as_slice(), 3)?;
         let moments = SymmetricEigen::new(self.inertia_cg_kg_m2).eigenvalues;
         let mut sorted = [moments[0], moments[1], moments[2]];
         sorted.sort_by(f64::total_cmp);
+        let value = || format!("{:?}", self.inertia_cg_kg_m2.as_slice());
         if sorted[0] <= 0.0 {
             return Err(invalid(
                 "inertia",
-                format!("{:?}", self.inertia_cg_kg_m2.as_slice()),
+                value(),
                 format!("must be positive definite; its principal moments are {sorted:?} kg m^2"),
             ));
         }
         if sorted[0] + sorted[1] < sorted[2] * (1.0 - 1e-9) {
             return Err(invalid(
                 "inertia",
-                format!("{:?}", self.inertia_cg_kg_m2.as_slice()),
+                value(),
                 format!(
                     "principal moments {sorted:?} kg m^2 break the triangle inequality \
                      (the two smaller must add up to at least the largest): no rigid body \
@@ -115,9 +127,12 @@ impl VehicleModel {
                 ),
             ));
         }
-        finite_all("added_mass", self.added_mass.as_slice())?;
-        symmetric("added_mass", self.added_mass.as_slice(), 6)?;
-        semi_definite("added_mass", &self.added_mass)?;
+        Ok(())
+    }
+
+    /// Linear damping dissipative (its symmetric part semi-definite), quadratic damping
+    /// finite and non-negative.
+    fn check_damping(&self) -> Result<(), SimError> {
         finite_all("linear_damping", self.linear_damping.as_slice())?;
         let symmetric_part = (self.linear_damping + self.linear_damping.transpose()) * 0.5;
         semi_definite("linear_damping (its symmetric part)", &symmetric_part)?;
@@ -130,6 +145,11 @@ impl VehicleModel {
                 ));
             }
         }
+        Ok(())
+    }
+
+    /// At least one motor, every pose finite.
+    fn check_motors(&self) -> Result<(), SimError> {
         if self.motor_poses.is_empty() {
             return Err(invalid(
                 "motor_positions",
