@@ -136,8 +136,65 @@ fn teleop_and_stop(trace: &Trace, last_cmd_s: f64, cmd_timeout_s: f64) -> (f64, 
 
 /// DISABLED, HOLDING, TELEOP with a surge command, the cmd_vel publisher stops, DISABLED.
 pub(crate) fn states(setup: &Setup) -> Result<Outcome, SimError> {
+    let run = states_script(setup)?;
     let tick_s = setup.tick_s();
     let cmd_timeout_s = seconds(setup.settings.supervisor.cmd_timeout_ns);
+    let trace = &run.trace;
+    let (teleop_error_pct, stopped_at) = teleop_and_stop(trace, run.last_cmd_s, cmd_timeout_s);
+    let metrics = vec![
+        Metric::judged(
+            "disabled_max_output",
+            run.disabled_max,
+            Threshold::AtMost(0.0),
+        ),
+        Metric::judged(
+            "holding_rms_position_error_m",
+            rms_hold_error(trace, &[(7.0, 15.0)]),
+            Threshold::AtMost(0.03),
+        ),
+        // 3 to 5 s after the command: the state drives it (the steps scenario judges the
+        // steady state itself, at 2 %).
+        Metric::judged(
+            "teleop_speed_error_pct",
+            teleop_error_pct,
+            Threshold::AtMost(5.0),
+        ),
+        Metric::judged(
+            "cmd_stale_delay_s",
+            run.stale_at.map_or(f64::INFINITY, |t| t - run.last_cmd_s),
+            one_tick_after(cmd_timeout_s, tick_s),
+        ),
+        Metric::judged(
+            "stop_time_s",
+            stopped_at,
+            Threshold::AtMost(cmd_timeout_s + 3.0),
+        ),
+        Metric::judged(
+            "stopped_hold_rms_position_error_m",
+            rms_hold_error(trace, &[(25.0, 30.0)]),
+            Threshold::AtMost(0.03),
+        ),
+        Metric::judged(
+            "disabled_thrust_off_delay_s",
+            run.off_at.map_or(f64::INFINITY, |t| t - run.disabled_at),
+            Threshold::Between(0.0, tick_s),
+        ),
+    ];
+    Ok((metrics, vec![run.trace]))
+}
+
+/// What the states scenario's script saw: the largest output while DISABLED, when the last
+/// cmd_vel arrived, went stale and when thrust went off after DISABLED (simulated s).
+struct StatesRun {
+    trace: Trace,
+    disabled_max: f64,
+    last_cmd_s: f64,
+    stale_at: Option<f64>,
+    disabled_at: f64,
+    off_at: Option<f64>,
+}
+
+fn states_script(setup: &Setup) -> Result<StatesRun, SimError> {
     let mut cl = setup.start()?;
     let mut disabled_max = 0.0f64;
     cl.publish_state(VehicleState::Disabled);
@@ -166,44 +223,14 @@ pub(crate) fn states(setup: &Setup) -> Result<Outcome, SimError> {
             off_at = Some(cl.last_tick_s());
         }
     })?;
-    let trace = cl.into_trace("states");
-    let (teleop_error_pct, stopped_at) = teleop_and_stop(&trace, last_cmd_s, cmd_timeout_s);
-    let metrics = vec![
-        Metric::judged("disabled_max_output", disabled_max, Threshold::AtMost(0.0)),
-        Metric::judged(
-            "holding_rms_position_error_m",
-            rms_hold_error(&trace, &[(7.0, 15.0)]),
-            Threshold::AtMost(0.03),
-        ),
-        // 3 to 5 s after the command: the state drives it (the steps scenario judges the
-        // steady state itself, at 2 %).
-        Metric::judged(
-            "teleop_speed_error_pct",
-            teleop_error_pct,
-            Threshold::AtMost(5.0),
-        ),
-        Metric::judged(
-            "cmd_stale_delay_s",
-            stale_at.map_or(f64::INFINITY, |t| t - last_cmd_s),
-            one_tick_after(cmd_timeout_s, tick_s),
-        ),
-        Metric::judged(
-            "stop_time_s",
-            stopped_at,
-            Threshold::AtMost(cmd_timeout_s + 3.0),
-        ),
-        Metric::judged(
-            "stopped_hold_rms_position_error_m",
-            rms_hold_error(&trace, &[(25.0, 30.0)]),
-            Threshold::AtMost(0.03),
-        ),
-        Metric::judged(
-            "disabled_thrust_off_delay_s",
-            off_at.map_or(f64::INFINITY, |t| t - disabled_at),
-            Threshold::Between(0.0, tick_s),
-        ),
-    ];
-    Ok((metrics, vec![trace]))
+    Ok(StatesRun {
+        trace: cl.into_trace("states"),
+        disabled_max,
+        last_cmd_s,
+        stale_at,
+        disabled_at,
+        off_at,
+    })
 }
 
 /// The board's e-stop for 2 s at 10 s, then its heartbeat lost for 3 s at 20 s, during a hold.
