@@ -252,6 +252,30 @@ struct Work {
     cold_state: [BoundState; M],
 }
 
+/// The problem's figures checked before anything is built from them: the motor count
+/// (1..=16) and every coefficient, weight and lambda finite. Returns the motor count.
+fn check_problem(
+    coefficients: &Matrix6xX<f64>,
+    weights: &Matrix6<f64>,
+    regularization: f64,
+) -> Result<usize, AllocationError> {
+    let n = coefficients.ncols();
+    if n == 0 || n > M {
+        return Err(AllocationError::MotorCount { count: n });
+    }
+    let non_finite = |what| Err(AllocationError::NonFinite { what });
+    if coefficients.iter().any(|v| !v.is_finite()) {
+        return non_finite("the motor coefficient matrix");
+    }
+    if weights.iter().any(|v| !v.is_finite()) {
+        return non_finite("the axis weight matrix");
+    }
+    if !regularization.is_finite() {
+        return non_finite("the thrust regularisation");
+    }
+    Ok(n)
+}
+
 impl Allocator {
     /// Builds the allocator for `min 1/2 |A x - s|_W^2 + lambda/2 |x|^2, lower <= x <= upper`.
     ///
@@ -265,25 +289,7 @@ impl Allocator {
         lower: &[f64],
         upper: &[f64],
     ) -> Result<Self, AllocationError> {
-        let n = coefficients.ncols();
-        if n == 0 || n > M {
-            return Err(AllocationError::MotorCount { count: n });
-        }
-        if coefficients.iter().any(|v| !v.is_finite()) {
-            return Err(AllocationError::NonFinite {
-                what: "the motor coefficient matrix",
-            });
-        }
-        if weights.iter().any(|v| !v.is_finite()) {
-            return Err(AllocationError::NonFinite {
-                what: "the axis weight matrix",
-            });
-        }
-        if !regularization.is_finite() {
-            return Err(AllocationError::NonFinite {
-                what: "the thrust regularisation",
-            });
-        }
+        let n = check_problem(coefficients, weights, regularization)?;
         let (hessian, a_t_w) = hessian(coefficients, weights, regularization);
         let hessian = (&hessian + hessian.transpose()) * 0.5;
         let cholesky = hessian
