@@ -23,6 +23,7 @@
 //! | `thrusters.time_constant_s` | double | 0.1 | s, first-order lag |
 //! | `thrusters.pwm_rate_hz` | double | 50 | Hz |
 //! | `thrusters.frame_timeout_s` | double | 0.5 | s |
+//! | `thrusters.faults` | 3 K doubles | none | per fault: motor index, time (s), thrust fraction left in [0, 1] (0: dead); the controller is not told |
 //! | `current.velocity_m_s` | 3 doubles | 0 | world ENU (m/s) |
 //! | `current.variation_sigma_m_s` | 3 doubles | 0 | Gauss-Markov spread per world axis (m/s) |
 //! | `current.variation_time_constant_s` | double | 30 | s |
@@ -53,7 +54,7 @@ use crate::current::CurrentSettings;
 use crate::model::{STANDARD_GRAVITY_M_S2, VehicleModel};
 use crate::odometry::OdometrySettings;
 use crate::simulator::{DEFAULT_PHYSICS_RATE_HZ, SimConfig};
-use crate::thrusters::ThrusterSettings;
+use crate::thrusters::{ThrusterFault, ThrusterSettings};
 
 /// The node name simulated-vehicle files file their parameters under.
 pub const SIM_NODE_NAME: &str = "guppy_sim";
@@ -152,12 +153,14 @@ fn read_config(r: &mut Reader<'_>) -> Result<SimConfig, SimError> {
     // Read in this order so that the first fault reported is the same as before the split.
     let vehicle = read_vehicle(r)?;
     let thrusters = read_thrusters(r)?;
+    let thruster_faults = read_faults(r)?;
     let current = read_current(r)?;
     let odometry = read_odometry(r)?;
     let (physics_rate_hz, seed) = read_counts(r)?;
     Ok(SimConfig {
         vehicle,
         thrusters,
+        thruster_faults,
         current,
         odometry,
         physics_rate_hz,
@@ -229,6 +232,37 @@ fn read_thrusters(r: &mut Reader<'_>) -> Result<ThrusterSettings, SimError> {
             .double("thrusters.frame_timeout_s")?
             .unwrap_or(t.frame_timeout_s),
     })
+}
+
+/// The scheduled thruster faults: `thrusters.faults`, three numbers per fault (motor index,
+/// time in s, thrust fraction left); none when absent. The vehicle's checks follow.
+fn read_faults(r: &mut Reader<'_>) -> Result<Vec<ThrusterFault>, SimError> {
+    const NAME: &str = "thrusters.faults";
+    let Some(values) = r.list(NAME, &[], "3 per fault: motor, time s, thrust fraction")? else {
+        return Ok(Vec::new());
+    };
+    if values.len() % 3 != 0 {
+        return Err(r.type_error(
+            NAME,
+            format!("a list of {} numbers", values.len()),
+            "3 numbers per fault (motor, time s, thrust fraction)",
+        ));
+    }
+    values
+        .chunks_exact(3)
+        .map(|fault| {
+            let motor = fault[0];
+            // A motor index is a whole number (the list reads every entry as a double).
+            if !(motor >= 0.0 && motor.fract() == 0.0 && motor <= 1e6) {
+                return Err(r.type_error(NAME, format!("{fault:?}"), "a motor index first"));
+            }
+            Ok(ThrusterFault {
+                motor: motor as usize,
+                at_s: fault[1],
+                thrust_fraction: fault[2],
+            })
+        })
+        .collect()
 }
 
 /// The water current (world ENU, m/s), defaults where absent.

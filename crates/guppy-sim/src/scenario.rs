@@ -731,7 +731,7 @@ fn thruster_out(setup: &Setup) -> Result<Outcome, SimError> {
             p.disabled_motors = vec![DEAD];
         }
         let mut cl = setup.start_in(&p, &cross_current(setup.config))?;
-        cl.sim().set_motor_failed(DEAD, true)?;
+        cl.sim().set_thrust_fraction(DEAD, 0.0)?;
         hold_when_driving(&mut cl, global(target))?;
         cl.run_until(SETTLE_S + 30.0, |_, _| {})?;
         let trace = cl.into_trace(if aware { "disabled" } else { "unaware" });

@@ -19,7 +19,9 @@ use crate::dynamics::{Dynamics, RigidBodyState};
 use crate::model::VehicleModel;
 use crate::odometry::{Odometry, OdometrySensor, OdometrySettings, OdometryState};
 use crate::rng::SplitMix64;
-use crate::thrusters::{ThrusterBank, ThrusterMode, ThrusterSettings, ThrusterState};
+use crate::thrusters::{
+    ThrusterBank, ThrusterFault, ThrusterMode, ThrusterSettings, ThrusterState,
+};
 
 /// Default physics rate (Hz): 1 kHz, a 1 ms RK4 step.
 pub const DEFAULT_PHYSICS_RATE_HZ: u32 = 1000;
@@ -48,6 +50,8 @@ pub struct SimConfig {
     pub vehicle: VehicleModel,
     /// Thruster chain settings.
     pub thrusters: ThrusterSettings,
+    /// Thruster faults the vehicle suffers at set times (the controller is not told).
+    pub thruster_faults: Vec<ThrusterFault>,
     /// Water current.
     pub current: CurrentSettings,
     /// Odometry sensor.
@@ -65,6 +69,7 @@ impl SimConfig {
     pub fn validate(&self) -> Result<(), SimError> {
         self.vehicle.validate()?;
         self.thrusters.validate()?;
+        crate::thrusters::validate_faults(&self.thruster_faults, self.vehicle.motor_poses.len())?;
         self.current.validate()?;
         let rate = self.physics_rate_hz;
         if !(MIN_PHYSICS_RATE_HZ..=MAX_PHYSICS_RATE_HZ).contains(&rate) || 1_000_000_000 % rate != 0
@@ -138,7 +143,8 @@ impl Simulator {
     pub fn new(config: &SimConfig) -> Result<Self, SimError> {
         config.validate()?;
         let dynamics = Dynamics::new(&config.vehicle)?;
-        let thrusters = ThrusterBank::new(&config.vehicle, &config.thrusters)?;
+        let thrusters =
+            ThrusterBank::new(&config.vehicle, &config.thrusters, &config.thruster_faults)?;
         let odometry = OdometrySensor::new(&config.odometry);
         let dt_ns = config.dt_ns();
         let state = SimState {
@@ -265,16 +271,21 @@ impl Simulator {
         Ok(())
     }
 
-    /// Marks `motor` as dead (no thrust whatever it is sent) or working again.
-    pub fn set_motor_failed(&mut self, motor: usize, failed: bool) -> Result<(), SimError> {
+    /// Sets the share of its thrust `motor` gives from now on (1: healthy, 0: dead, whatever
+    /// it is sent), as a scheduled fault does.
+    pub fn set_thrust_fraction(&mut self, motor: usize, fraction: f64) -> Result<(), SimError> {
         let count = self.motor_count();
         if motor >= count {
             return Err(SimError::NoSuchMotor { motor, count });
         }
-        self.state.thrusters.failed[motor] = failed;
-        if failed {
-            self.state.thrusters.thrust_n[motor] = 0.0;
+        if !(0.0..=1.0).contains(&fraction) {
+            return Err(SimError::InvalidParameter {
+                name: format!("thrust fraction of motor {motor}"),
+                value: format!("{fraction:?}"),
+                rule: "must be in [0, 1]".to_owned(),
+            });
         }
+        crate::thrusters::set_fraction(&mut self.state.thrusters, motor, fraction);
         Ok(())
     }
 

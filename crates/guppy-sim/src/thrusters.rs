@@ -35,6 +35,54 @@ pub struct ThrusterSettings {
     pub frame_timeout_s: f64,
 }
 
+/// A thruster fault the simulated vehicle suffers at a time, without telling the controller
+/// (a fouled propeller, a dead ESC, a cut wire): from `at_s` on, motor `motor` gives
+/// `thrust_fraction` of the thrust it is commanded (0: dead).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ThrusterFault {
+    /// The motor (index in `motor_positions`).
+    pub motor: usize,
+    /// When it happens (simulated s from the start), >= 0.
+    pub at_s: f64,
+    /// The share of its thrust left, in [0, 1].
+    pub thrust_fraction: f64,
+}
+
+impl ThrusterFault {
+    /// Checks the fault against a vehicle of `motors` motors; the error names the fault.
+    pub fn validate(&self, index: usize, motors: usize) -> Result<(), SimError> {
+        let invalid = |rule: String| SimError::InvalidParameter {
+            name: format!("thrusters.faults (fault {index})"),
+            value: format!("[{}, {}, {}]", self.motor, self.at_s, self.thrust_fraction),
+            rule,
+        };
+        if self.motor >= motors {
+            return Err(invalid(format!(
+                "motor {} does not exist: the vehicle has {motors} (0 to {})",
+                self.motor,
+                motors.saturating_sub(1)
+            )));
+        }
+        if !(self.at_s >= 0.0 && self.at_s <= MAX_SIM_SECONDS) {
+            return Err(invalid(format!(
+                "the time must be >= 0 and at most {MAX_SIM_SECONDS} s"
+            )));
+        }
+        if !(0.0..=1.0).contains(&self.thrust_fraction) {
+            return Err(invalid("the thrust fraction must be in [0, 1]".to_owned()));
+        }
+        Ok(())
+    }
+}
+
+/// Checks each fault against a vehicle of `motors` motors.
+pub fn validate_faults(faults: &[ThrusterFault], motors: usize) -> Result<(), SimError> {
+    for (index, fault) in faults.iter().enumerate() {
+        fault.validate(index, motors)?;
+    }
+    Ok(())
+}
+
 impl Default for ThrusterSettings {
     fn default() -> Self {
         Self {
@@ -111,10 +159,13 @@ pub struct ThrusterState {
     /// Forces for [`ThrusterMode::DirectForce`] (N).
     pub direct_force_n: Vec<f64>,
     /// Force each motor applied during the last step (N): the lag's mean over the step, or the
-    /// direct force; 0 for a failed motor.
+    /// direct force, times the motor's thrust fraction (0 for a dead motor).
     pub applied_thrust_n: Vec<f64>,
-    /// Motors simulated as dead (no thrust, whatever they are sent).
-    pub failed: Vec<bool>,
+    /// The share of its thrust each motor gives (1: healthy, 0: dead), set by the scheduled
+    /// faults or [`crate::Simulator::set_thrust_fraction`].
+    pub thrust_fraction: Vec<f64>,
+    /// How many of the bank's scheduled faults have happened.
+    pub faults_applied: usize,
     /// Simulated time of the board's next PWM update (ns).
     pub next_pwm_update_ns: u64,
 }
@@ -130,7 +181,8 @@ impl ThrusterState {
             thrust_n: vec![0.0; motors],
             direct_force_n: vec![0.0; motors],
             applied_thrust_n: vec![0.0; motors],
-            failed: vec![false; motors],
+            thrust_fraction: vec![1.0; motors],
+            faults_applied: 0,
             next_pwm_update_ns: 0,
         }
     }
@@ -140,6 +192,8 @@ impl ThrusterState {
 #[derive(Clone, Debug)]
 pub struct ThrusterBank {
     settings: ThrusterSettings,
+    /// The scheduled faults, in time order.
+    faults: Vec<(u64, ThrusterFault)>,
     curve: T200Curve,
     wrench_per_newton: Vec<Vector6<f64>>,
     pwm_period_ns: u64,
@@ -147,13 +201,25 @@ pub struct ThrusterBank {
 }
 
 impl ThrusterBank {
-    /// The bank for `model`'s motors with `settings`; fails for a supply voltage outside the
-    /// T200 data.
-    pub fn new(model: &VehicleModel, settings: &ThrusterSettings) -> Result<Self, SimError> {
+    /// The bank for `model`'s motors with `settings` and the scheduled `faults`; fails for a
+    /// supply voltage outside the T200 data or a fault that does not fit the vehicle.
+    pub fn new(
+        model: &VehicleModel,
+        settings: &ThrusterSettings,
+        faults: &[ThrusterFault],
+    ) -> Result<Self, SimError> {
         settings.validate()?;
+        validate_faults(faults, model.motor_poses.len())?;
+        let mut faults: Vec<(u64, ThrusterFault)> = faults
+            .iter()
+            .map(|fault| (seconds_to_ns(fault.at_s), *fault))
+            .collect();
+        // Stable: two faults of one motor at one time apply in the file's order.
+        faults.sort_by_key(|(at_ns, _)| *at_ns);
         let curve = T200Curve::at_voltage(settings.supply_voltage_v)?;
         Ok(Self {
             settings: *settings,
+            faults,
             curve,
             wrench_per_newton: model
                 .motor_poses
@@ -189,6 +255,7 @@ impl ThrusterBank {
     /// `[Fx, Fy, Fz, Tx, Ty, Tz]` (N, N m, body FLU, about the body origin) the motors apply
     /// during it. Also fills [`ThrusterState::applied_thrust_n`].
     pub fn advance(&self, state: &mut ThrusterState, now_ns: u64, dt_s: f64) -> Vector6<f64> {
+        self.apply_due_faults(state, now_ns);
         match state.mode {
             ThrusterMode::Throttle => self.advance_board(state, now_ns, dt_s),
             ThrusterMode::DirectForce => {
@@ -202,12 +269,26 @@ impl ThrusterBank {
         }
         let mut wrench = Vector6::zeros();
         for (motor, unit) in self.wrench_per_newton.iter().enumerate() {
-            if state.failed[motor] {
+            let fraction = state.thrust_fraction[motor];
+            // A healthy motor's force is left exactly as it is (no multiplication by 1).
+            if fraction == 0.0 {
                 state.applied_thrust_n[motor] = 0.0;
+            } else if fraction < 1.0 {
+                state.applied_thrust_n[motor] *= fraction;
             }
             wrench += unit * state.applied_thrust_n[motor];
         }
         wrench
+    }
+
+    /// Applies the scheduled faults whose time has come (a dead motor's lag restarts from 0).
+    fn apply_due_faults(&self, state: &mut ThrusterState, now_ns: u64) {
+        while let Some((at_ns, fault)) = self.faults.get(state.faults_applied)
+            && *at_ns <= now_ns
+        {
+            set_fraction(state, fault.motor, fault.thrust_fraction);
+            state.faults_applied += 1;
+        }
     }
 
     fn advance_board(&self, state: &mut ThrusterState, now_ns: u64, dt_s: f64) {
@@ -239,12 +320,21 @@ impl ThrusterBank {
             let target = state.target_thrust_n[motor];
             let offset = state.thrust_n[motor] - target;
             state.applied_thrust_n[motor] = target + offset * mean_weight;
-            state.thrust_n[motor] = if state.failed[motor] {
+            state.thrust_n[motor] = if state.thrust_fraction[motor] == 0.0 {
                 0.0
             } else {
                 target + offset * decay
             };
         }
+    }
+}
+
+/// Sets `motor`'s thrust fraction (in range, checked by the caller); a dead motor's lagged
+/// thrust drops to 0, so that it starts from rest if it is revived.
+pub(crate) fn set_fraction(state: &mut ThrusterState, motor: usize, fraction: f64) {
+    state.thrust_fraction[motor] = fraction;
+    if fraction == 0.0 {
+        state.thrust_n[motor] = 0.0;
     }
 }
 

@@ -5,7 +5,8 @@ mod common;
 use common::{config, neutral};
 use guppy_control::thruster::T200Curve;
 use guppy_sim::{
-    CurrentSettings, OdometrySettings, SimConfig, SimError, SimVehicle, Simulator, ThrusterMode,
+    CurrentSettings, OdometrySettings, SimConfig, SimError, SimVehicle, Simulator, ThrusterFault,
+    ThrusterMode,
 };
 use nalgebra::{Vector3, Vector6};
 
@@ -106,17 +107,25 @@ fn thrust_is_the_t200_curve_through_a_first_order_lag() {
 }
 
 #[test]
-fn direct_forces_apply_at_once_and_failed_motors_give_nothing() {
+fn direct_forces_apply_at_once_and_failed_motors_give_their_fraction() {
     let mut sim = Simulator::new(&neutral_guppy()).expect("sim");
     let forces = [10.0, 10.0, -10.0, -10.0, 5.0, 0.0, 5.0, 0.0];
     sim.set_motor_forces(&forces).expect("forces");
     assert_eq!(sim.thrusters().mode, ThrusterMode::DirectForce);
     step_n(&mut sim, 1);
     assert_eq!(sim.applied_thrust_n(), &forces);
-    sim.set_motor_failed(0, true).expect("motor 0");
+    sim.set_thrust_fraction(0, 0.0).expect("motor 0");
+    sim.set_thrust_fraction(2, 0.5).expect("motor 2");
     step_n(&mut sim, 1);
     assert_eq!(sim.applied_thrust_n()[0], 0.0);
     assert_eq!(sim.applied_thrust_n()[1], 10.0);
+    assert_eq!(sim.applied_thrust_n()[2], -5.0);
+    for (motor, fraction) in [(8, 0.5), (1, 1.5), (1, -0.1), (1, f64::NAN)] {
+        assert!(
+            sim.set_thrust_fraction(motor, fraction).is_err(),
+            "{motor} {fraction}"
+        );
+    }
     // No timeout in direct mode: still applied 2 s later.
     step_n(&mut sim, 2000);
     assert_eq!(sim.applied_thrust_n()[1], 10.0);
@@ -281,4 +290,70 @@ fn odometry_noise_has_the_configured_spread() {
     assert!((rms(sum_u) / settings.linear_velocity_noise_m_s.x - 1.0).abs() < 0.05);
     assert!((rms(sum_z) / settings.position_noise_m.z - 1.0).abs() < 0.05);
     assert!((rms(sum_yaw) / settings.attitude_noise_rad.z - 1.0).abs() < 0.05);
+}
+
+#[test]
+fn scheduled_faults_happen_at_their_time_without_a_word() {
+    let mut config = neutral_guppy();
+    // Motor 3 weakened to 40 % at 0.5 s, dead at 1 s; motor 5 dead at 0.25 s.
+    config.thruster_faults = vec![
+        ThrusterFault {
+            motor: 3,
+            at_s: 1.0,
+            thrust_fraction: 0.0,
+        },
+        ThrusterFault {
+            motor: 3,
+            at_s: 0.5,
+            thrust_fraction: 0.4,
+        },
+        ThrusterFault {
+            motor: 5,
+            at_s: 0.25,
+            thrust_fraction: 0.0,
+        },
+    ];
+    let mut sim = Simulator::new(&config).expect("sim");
+    let forces = [10.0; 8];
+    sim.set_motor_forces(&forces).expect("forces");
+    let thrust_at = |sim: &mut Simulator, until_s: f64| {
+        while sim.time_s() < until_s - 1e-9 {
+            sim.step().expect("step");
+        }
+        sim.applied_thrust_n().to_vec()
+    };
+    let early = thrust_at(&mut sim, 0.2);
+    assert_eq!(early, forces);
+    let before_the_faults = sim.snapshot();
+    let after_first = thrust_at(&mut sim, 0.3);
+    assert_eq!((after_first[3], after_first[5]), (10.0, 0.0));
+    let weakened = thrust_at(&mut sim, 0.75);
+    assert!((weakened[3] - 4.0).abs() < 1e-12, "{weakened:?}");
+    let dead = thrust_at(&mut sim, 1.25);
+    assert_eq!((dead[3], dead[5], dead[0]), (0.0, 0.0, 10.0));
+    assert_eq!(sim.thrusters().faults_applied, 3);
+    // Where the schedule stands is state: a snapshot from before the faults replays them.
+    sim.restore(&before_the_faults).expect("restored");
+    let replayed = thrust_at(&mut sim, 0.3);
+    assert_eq!(replayed, after_first);
+}
+
+#[test]
+fn a_fault_that_does_not_fit_the_vehicle_is_refused_naming_it() {
+    for (motor, at_s, fraction, rule) in [
+        (8, 1.0, 0.0, "does not exist"),
+        (1, -1.0, 0.0, "time"),
+        (1, f64::NAN, 0.0, "time"),
+        (1, 1.0, 1.5, "thrust fraction"),
+    ] {
+        let mut config = neutral_guppy();
+        config.thruster_faults = vec![ThrusterFault {
+            motor,
+            at_s,
+            thrust_fraction: fraction,
+        }];
+        let error = Simulator::new(&config).expect_err("refused").to_string();
+        assert!(error.contains("thrusters.faults (fault 0)"), "{error}");
+        assert!(error.contains(rule), "{error}");
+    }
 }

@@ -48,6 +48,7 @@ pub fn prior_from_params(params: &ChassisControllerParams) -> Result<SimConfig, 
             supply_voltage_v: params.supply_voltage,
             ..ThrusterSettings::default()
         },
+        thruster_faults: Vec::new(),
         current: CurrentSettings::default(),
         odometry: OdometrySettings::default(),
         physics_rate_hz: DEFAULT_PHYSICS_RATE_HZ,
