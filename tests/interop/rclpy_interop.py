@@ -19,6 +19,7 @@ import argparse
 import json
 import math
 import os
+import re
 import signal
 import statistics
 import subprocess
@@ -417,6 +418,145 @@ def test_parameter_client(domain):
         peer.close()
 
 
+def readme_parameter_table():
+    """{name: row} of the README's generated parameter tables (from the declarations the node
+    builds its descriptors from): type, unit, default, rule, runtime, description."""
+    rows = {}
+    columns = ("type", "unit", "default", "rule", "runtime", "description")
+    for line in (REPO / "README.md").read_text().splitlines():
+        if not line.startswith("| `"):
+            continue
+        # Cells split on | not escaped as \|.
+        cells = [c.strip().replace("\\|", "|") for c in re.split(r"(?<!\\)\|", line)[1:-1]]
+        if len(cells) == 7:
+            rows[cells[0].strip("`")] = dict(zip(columns, cells[1:]))
+    return rows
+
+
+def expected_range(row):
+    """(from, to) of the closed interval a README rule states ("1 to 1000000",
+    "in [0, 10000] kg"), else None."""
+    found = re.fullmatch(r"(-?[0-9.e+]+) to (-?[0-9.e+]+)", row["rule"]) \
+        or re.fullmatch(r"in \[(-?[0-9.e+]+), (-?[0-9.e+]+)\].*", row["rule"])
+    return (float(found[1]), float(found[2])) if found else None
+
+
+def test_parameter_descriptors(domain):
+    """`ros2 param describe`'s service: each descriptor as the README's table (generated from
+    the declaration) states it: type, read-only unless runtime-settable, the range of a closed
+    interval, the description with its unit and default, the rule; a read-only parameter set to
+    its own value is refused with ROS 2's reason, to another with the node's."""
+    table = readme_parameter_table()
+    types = {"double": ParameterType.PARAMETER_DOUBLE, "integer": ParameterType.PARAMETER_INTEGER,
+             "string": ParameterType.PARAMETER_STRING}
+    # A gain-like double with a range, an integer with a range, a read-only string, a
+    # runtime-settable double without a closed range.
+    names = ["robot_mass", "dt_us", "can_interface", "odom_timeout"]
+    check(all(n in table for n in names), f"README table lacks some of {names}: {sorted(table)}")
+    peer = Peer(domain)
+    node = GuppyNode("describe", domain)
+    try:
+        client = AsyncParameterClient(peer.node, NODE)
+        check(client.wait_for_services(timeout_sec=30.0), "parameter services not found in 30 s")
+        described = call(client.describe_parameters(names)).descriptors
+        check([d.name for d in described] == names, f"described {[d.name for d in described]}")
+        for name, d in zip(names, described):
+            row = table[name]
+            check(d.type == types[row["type"]], f"{name}: type {d.type}, table {row['type']}")
+            check(d.read_only == (row["runtime"] == "no"),
+                  f"{name}: read_only {d.read_only}, runtime {row['runtime']}")
+            check(row["description"] in d.description, f"{name}: description {d.description!r}")
+            if row["unit"] != "-":
+                check(f"unit {row['unit']}" in d.description, f"{name}: no unit in {d.description!r}")
+            check(f"default {row['default']}" in d.description, f"{name}: no default in {d.description!r}")
+            check(row["rule"] in d.additional_constraints,
+                  f"{name}: constraints {d.additional_constraints!r}, rule {row['rule']!r}")
+            bounds = expected_range(row)
+            ranges = list(d.integer_range) + list(d.floating_point_range)
+            if bounds is None:
+                check(not ranges, f"{name}: a range {ranges} for rule {row['rule']!r}")
+            else:
+                check(len(ranges) == 1 and (ranges[0].from_value, ranges[0].to_value) == bounds,
+                      f"{name}: ranges {ranges}, rule {row['rule']!r}")
+                wanted = d.integer_range if row["type"] == "integer" else d.floating_point_range
+                check(len(wanted) == 1, f"{name}: the range is not of its type: {ranges}")
+        current = call(client.get_parameters(["can_interface"])).values[0].string_value
+        result = call(client.set_parameters([Parameter("can_interface", value=current)])).results[0]
+        check(not result.successful and result.reason == "Trying to set a read-only parameter: can_interface.",
+              f"can_interface to its own value: {result.successful} {result.reason!r}")
+        result = call(client.set_parameters([Parameter("can_interface", value="can9")])).results[0]
+        check(not result.successful and "restart the node" in result.reason,
+              f"can_interface to can9: {result.successful} {result.reason!r}")
+    finally:
+        node.terminate()
+        peer.close()
+
+
+def status_kb(pid, field):
+    """A /proc/PID/status figure in kB (VmRSS, VmHWM)."""
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith(field + ":"):
+            return int(line.split()[1])
+    raise Failed(f"no {field} for pid {pid}")
+
+
+TOO_MANY = 10_000  # issue 24 item 12
+MAX_PER_REQUEST = 1024  # guppy_node::param_bridge::MAX_PARAMETERS_PER_REQUEST
+
+
+def test_a_ten_thousand_parameter_request_is_answered(domain):
+    """Requests naming 10 000 parameters (280 KB for get, 800 KB for set: dropped unanswered
+    before) each get a reply: set_parameters one unsuccessful result per parameter naming the
+    count and the maximum, set_parameters_atomically one, get/describe/types empty lists; the
+    node logs why, and a normal request is served after them."""
+    from rcl_interfaces.msg import Parameter as ParameterMsg, ParameterValue
+    from rcl_interfaces.srv import (DescribeParameters, GetParameters, GetParameterTypes,
+                                    SetParameters, SetParametersAtomically)
+    names = [f"no_such_parameter_{i:05}" for i in range(TOO_MANY - 1)] + ["robot_mass"]
+    params = [ParameterMsg(name=n, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE,
+                                                        double_value=1.0)) for n in names]
+    peer = Peer(domain)
+    node = GuppyNode("ten_thousand", domain)
+    try:
+        client = AsyncParameterClient(peer.node, NODE)
+        check(client.wait_for_services(timeout_sec=30.0), "parameter services not found in 30 s")
+        rss_before = status_kb(node.proc.pid, "VmRSS")
+        replies = {}
+        for service, kind, field, value in [
+                ("get_parameters", GetParameters, "names", names),
+                ("get_parameter_types", GetParameterTypes, "names", names),
+                ("describe_parameters", DescribeParameters, "names", names),
+                ("set_parameters", SetParameters, "parameters", params),
+                ("set_parameters_atomically", SetParametersAtomically, "parameters", params)]:
+            service_client = peer.node.create_client(kind, f"{NODE}/{service}")
+            check(service_client.wait_for_service(timeout_sec=30.0), f"{service} not found")
+            request = kind.Request()
+            setattr(request, field, value)
+            started = time.monotonic()
+            replies[service] = call(service_client.call_async(request), timeout=30.0)
+            print(f"     {service}: {TOO_MANY} names answered in {time.monotonic() - started:.2f} s")
+        reason = f"{TOO_MANY} parameters in one request, more than the maximum of {MAX_PER_REQUEST}: none set"
+        check(len(replies["get_parameters"].values) == 0, "get_parameters answered values")
+        check(len(replies["get_parameter_types"].types) == 0, "get_parameter_types answered types")
+        check(len(replies["describe_parameters"].descriptors) == 0, "describe_parameters answered")
+        results = replies["set_parameters"].results
+        check(len(results) == TOO_MANY and all(not r.successful and r.reason == reason for r in results),
+              f"set_parameters: {len(results)} results, first {results[:1]}")
+        atomic = replies["set_parameters_atomically"].result
+        check(not atomic.successful and atomic.reason == reason, f"atomically: {atomic}")
+        peak = status_kb(node.proc.pid, "VmHWM")
+        print(f"     node RSS {rss_before} kB before the requests, peak {peak} kB after")
+        # A few MB of requests and replies; 64 MiB is far above that and below a leak per name.
+        check(peak - rss_before < 64 * 1024, f"the node grew from {rss_before} to {peak} kB")
+        values = call(client.get_parameters(["robot_mass"])).values
+        check(len(values) == 1 and values[0].double_value > 0.0, f"robot_mass after: {values}")
+        check(wait_until(lambda: f"{TOO_MANY} parameters in one request" in node.log_path.read_text(), 5.0),
+              "no warning naming the count in the node's log")
+    finally:
+        node.terminate()
+        peer.close()
+
+
 def test_odometry_loss_zeroes_every_force(domain):
     """When the odometry stops every force is zero within odom_timeout + 0.1 s (issue 5's
     functional limit) and /diagnostics reports ERROR."""
@@ -601,6 +741,8 @@ TESTS = [
     test_every_endpoint_announces_its_type_hash,
     test_topics_in_and_out,
     test_parameter_client,
+    test_parameter_descriptors,
+    test_a_ten_thousand_parameter_request_is_answered,
     test_odometry_loss_zeroes_every_force,
     test_sigterm_zeroes_and_leaves_the_graph,
     test_latency_figures,

@@ -25,8 +25,8 @@ ros2_client_args=(--manifest-path patches/ros2-client/Cargo.toml --lib --locked 
     --no-default-features --features dds,mio_1,jazzy
     --config 'patch.crates-io.rustdds.path="patches/rustdds"')
 # How many tests each runs: a change here means tests were added, lost or not built.
-expected_rustdds=711
-expected_ros2_client=60
+expected_rustdds=713
+expected_ros2_client=65
 
 if ! command -v ip >/dev/null || ! command -v unshare >/dev/null; then
     apt-get update -qq && apt-get install -y -qq --no-install-recommends iproute2 util-linux

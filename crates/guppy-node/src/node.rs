@@ -20,6 +20,7 @@
 //! dropped.
 
 use std::cell::{Cell, RefCell};
+use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -38,6 +39,7 @@ use guppy_msgs::guppy_msgs::{SetHoldPose, SetHoldPoseRequest, SetHoldPoseRespons
 use guppy_msgs::nav_msgs;
 use guppy_msgs::std_msgs::Float32;
 use nalgebra::{Quaternion, Vector6};
+use ros2_client::parameters::ParameterDescriptor;
 use ros2_client::{NodeName, NodeOptions, Server, ServiceTypeName, Subscription};
 
 use crate::clock::{RealtimeReport, make_current_thread_realtime, minimise_timer_slack, mono_ns};
@@ -46,7 +48,7 @@ use crate::control::{ControlLoop, LoopTiming, NoThrusters, NodeOutput};
 use crate::diagnostics::RosCounters;
 use crate::error::{NodeError, ros};
 use crate::log_limit::RateLimit;
-use crate::param_bridge::ParamGate;
+use crate::param_bridge::{self, ParamGate};
 use crate::ros_env::{Exact, RosEnv, default_qos, latched_qos, latest_qos, ros_name, type_name};
 use crate::shared::{ControlEnds, LoopOutputs, RosEnds, channels};
 use crate::state_topic::STATE_TOPIC;
@@ -288,13 +290,25 @@ fn open_thrusters(
 fn node_options(gate: &Arc<Mutex<ParamGate>>, env: &RosEnv) -> Result<NodeOptions, NodeError> {
     let mut node_options = NodeOptions::new()
         .enable_rosout(true)
-        .parameter_service_mapping(env.service_mapping);
+        .parameter_service_mapping(env.service_mapping)
+        .max_parameters_per_request(Some(param_bridge::MAX_PARAMETERS_PER_REQUEST));
+    // Each with its `ros2 param describe` descriptor from the tables; the non-runtime ones are
+    // read-only, and the gate's reason is the one a refused set gets.
+    let mut descriptors: BTreeMap<String, ParameterDescriptor> = param_bridge::descriptors()
+        .into_iter()
+        .map(|d| (d.name.clone(), d))
+        .collect();
     for (name, value) in gate
         .lock()
         .map_err(|_| NodeError::Thread("parameter gate".into()))?
         .declarations()
     {
-        node_options = node_options.declare_parameter(&name, value);
+        node_options = match descriptors.remove(&name) {
+            Some(descriptor) => {
+                node_options.declare_parameter_with_descriptor(&name, value, descriptor)
+            }
+            None => node_options.declare_parameter(&name, value),
+        };
     }
     let validator_gate = gate.clone();
     let action_gate = gate.clone();
@@ -507,6 +521,35 @@ struct Graph {
     server: Server<SetHoldPoseRequest, SetHoldPoseResponse>,
 }
 
+fn node_name(options: &NodeRunOptions) -> Result<NodeName, NodeError> {
+    NodeName::new(&options.namespace, &options.node_name).map_err(|e| NodeError::Config {
+        message: format!(
+            "node name {:?} in namespace {:?} is invalid: {e:?}",
+            options.node_name, options.namespace
+        ),
+    })
+}
+
+/// The DDS request topics of the node's parameter services, each with the largest request
+/// read ([`param_bridge::MAX_PARAMETER_REQUEST_BYTES`]), named as ros2-client names them.
+fn parameter_request_limits(options: &NodeRunOptions) -> Result<Vec<(String, usize)>, NodeError> {
+    let node_name = node_name(options)?;
+    let fq_name = node_name.fully_qualified_name();
+    param_bridge::PARAMETER_SERVICES
+        .iter()
+        .map(|service| {
+            let name =
+                ros2_client::Name::new(&fq_name, service).map_err(|e| NodeError::Config {
+                    message: format!("parameter service {fq_name}/{service}: {e:?}"),
+                })?;
+            Ok((
+                name.to_dds_name("rq", &node_name, "Request"),
+                param_bridge::MAX_PARAMETER_REQUEST_BYTES,
+            ))
+        })
+        .collect()
+}
+
 fn join_graph(
     context: &ros2_client::Context,
     options: &NodeRunOptions,
@@ -514,13 +557,7 @@ fn join_graph(
     motors: usize,
     env: &RosEnv,
 ) -> Result<Graph, NodeError> {
-    let node_name =
-        NodeName::new(&options.namespace, &options.node_name).map_err(|e| NodeError::Config {
-            message: format!(
-                "node name {:?} in namespace {:?} is invalid: {e:?}",
-                options.node_name, options.namespace
-            ),
-        })?;
+    let node_name = node_name(options)?;
     let mut node = context
         .new_node(node_name, node_options(gate, env)?)
         .map_err(ros("node"))?;
@@ -556,7 +593,7 @@ pub fn run_node(options: NodeRunOptions, env: RosEnv) -> Result<NodeSummary, Nod
     let motors = controller.motor_count();
     let thrusters = open_thrusters(&options, motors)?;
     tracing::info!("ROS 2: {}", env.describe());
-    let context = env.context()?;
+    let context = env.context_with_topic_limits(&parameter_request_limits(&options)?)?;
 
     let (ends, control_ends) = loop_channels(config, motors)?;
     let RosEnds {

@@ -7,10 +7,11 @@
 //! ticks, all of it at once. Node parameters that only matter at start-up (topics, CAN,
 //! `initial_state`) are read-only while the node runs.
 //!
-//! ros2-client's parameter services use the Enhanced service mapping whatever
-//! `RMW_IMPLEMENTATION` says (see the README): `ros2 param` from a Fast DDS
-//! (`rmw_fastrtps_cpp`, ROS 2's default) environment works; from a Cyclone
-//! (`rmw_cyclonedds_cpp`) environment the calls time out.
+//! Each parameter is declared with its `ros2 param describe` descriptor ([`descriptors`]); the
+//! non-runtime ones are read-only, and a set of one is refused with the gate's reason.
+//!
+//! A request naming more than [`MAX_PARAMETERS_PER_REQUEST`] parameters is refused without
+//! looking any up, and requests are read up to [`MAX_PARAMETER_REQUEST_BYTES`] (docs/ros2.md).
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
@@ -29,6 +30,29 @@ use crate::config::names as node_names;
 use crate::config::{NODE, NodeParams, node_spec, without_node_parameters};
 use crate::log_limit::{RateLimit, suppressed_note};
 use crate::shared::ControlCommand;
+
+/// ros2-client's six parameter services.
+pub const PARAMETER_SERVICES: [&str; 6] = [
+    "get_parameters",
+    "get_parameter_types",
+    "set_parameters",
+    "set_parameters_atomically",
+    "list_parameters",
+    "describe_parameters",
+];
+
+/// The most parameters (or `list_parameters` prefixes) one request may name: ten times the
+/// node's own parameters and then some, so a request naming every parameter is served, while
+/// the work and the reply one request can cause stay bounded. More: `set_parameters` answers
+/// each unsuccessful with the reason (count and maximum), the others answer empty lists (as
+/// rclcpp answers a request it cannot serve) and the node logs a warning.
+pub const MAX_PARAMETERS_PER_REQUEST: usize = 1024;
+
+/// The largest parameter-service request the node reads, bytes (other topics:
+/// `GUPPY_DDS_MAX_SAMPLE_BYTES`, 64 KiB). A set of 10 000 parameters of 23-character names is
+/// 800 KB, a get of as many 280 KB; larger requests are dropped by DDS before the node sees
+/// them (a `warn` line from rustdds), unanswered.
+pub const MAX_PARAMETER_REQUEST_BYTES: usize = 1 << 20;
 
 /// A parameter value as ros2-client has it.
 pub fn to_ros(value: &ParamValue) -> RosValue {
@@ -456,5 +480,11 @@ mod tests {
         for (name, _) in gate.declarations() {
             by_name(&name);
         }
+        // A request naming every parameter ten times over is served (docs/ros2.md).
+        assert!(
+            MAX_PARAMETERS_PER_REQUEST >= 10 * all.len(),
+            "{}",
+            all.len()
+        );
     }
 }

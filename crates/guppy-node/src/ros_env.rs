@@ -122,8 +122,20 @@ impl RosEnv {
     /// it announces its type's RIHS01 hash ([`guppy_msgs::type_hashes`]) as ROS 2 from Iron
     /// on does; built for Humble (`humble` feature) it announces none, as Humble.
     pub fn context(&self) -> Result<Context, NodeError> {
+        self.context_with_topic_limits(&[])
+    }
+
+    /// [`context`](Self::context), with the largest sample of each named DDS topic (bytes)
+    /// instead of `max_sample_bytes` (the node's parameter requests).
+    pub fn context_with_topic_limits(
+        &self,
+        limits: &[(String, usize)],
+    ) -> Result<Context, NodeError> {
         let mut builder = ros2_client::dds::rustdds::DomainParticipantBuilder::new(self.domain_id)
             .max_fragmented_sample_size(self.max_sample_bytes);
+        for (topic, bytes) in limits {
+            builder = builder.max_fragmented_sample_size_of_topic(topic, *bytes);
+        }
         if self.localhost_only {
             builder = builder.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]);
         }

@@ -24,7 +24,8 @@ use guppy_node::node::{CanChoice, NodeRunOptions, NodeSummary, run_node};
 use guppy_node::ros_env::RosEnv;
 use ros2_client::qos::History;
 use ros2_client::rcl_interfaces::{
-    GetParametersRequest, GetParametersResponse, SetParametersRequest, SetParametersResponse,
+    DescribeParametersRequest, DescribeParametersResponse, GetParametersRequest,
+    GetParametersResponse, SetParametersRequest, SetParametersResponse,
 };
 use ros2_client::ros2::QosProfile;
 use ros2_client::{
@@ -67,9 +68,14 @@ fn ros2_param_set_is_validated_and_rejected_with_a_reason() {
         client(&mut node, "set_parameters", "SetParameters");
     let get: Client<GetParametersRequest, GetParametersResponse> =
         client(&mut node, "get_parameters", "GetParameters");
+    let describe: Client<DescribeParametersRequest, DescribeParametersResponse> =
+        client(&mut node, "describe_parameters", "DescribeParameters");
     let spinner = node.spinner().expect("spinner");
 
-    let checks = check_parameters(&set, &get, &node);
+    let checks = async {
+        check_parameters(&set, &get, &node).await;
+        check_descriptors(&describe, &node).await;
+    };
     let timeout = async_io::Timer::after(Duration::from_secs(30)).map(|_| ());
     let spin = spinner.spin().map(|_| ());
     async_io::block_on(async {
@@ -80,7 +86,7 @@ fn ros2_param_set_is_validated_and_rejected_with_a_reason() {
             () = spin.fuse() => panic!("spinner ended"),
         }
     });
-    drop((set, get));
+    drop((set, get, describe));
     drop(node);
     drop(context);
     eprintln!("checks done after {:?}", started.elapsed());
@@ -292,5 +298,66 @@ async fn check_parameters(
         values,
         [ParameterValue::Double(36.0), ParameterValue::Double(0.3)],
         "the rejected change left the accepted value in force"
+    );
+}
+
+/// `describe_parameters` answers each parameter with the descriptor built from the tables
+/// (`param_bridge::descriptors`), over DDS: a range, read-only, the description.
+async fn check_descriptors(
+    describe: &Client<DescribeParametersRequest, DescribeParametersResponse>,
+    node: &ros2_client::Node,
+) {
+    describe.wait_for_service(node).await;
+    let names = ["dt_us", "robot_mass", "can_interface", "odom_timeout"].map(String::from);
+    let response = describe
+        .async_call_service(DescribeParametersRequest {
+            names: names.to_vec(),
+        })
+        .await
+        .expect("describe_parameters");
+    let tables = guppy_node::param_bridge::descriptors();
+    assert_eq!(response.values.len(), names.len());
+    for (name, served) in names.iter().zip(&response.values) {
+        let built = tables
+            .iter()
+            .find(|d| &d.name == name)
+            .cloned()
+            .map(ros2_client::parameters::raw::ParameterDescriptor::from)
+            .unwrap_or_else(|| panic!("{name} has no descriptor"));
+        assert_eq!(&served.name, name);
+        assert_eq!(served.r#type, built.r#type, "{name}");
+        assert_eq!(served.read_only, built.read_only, "{name}");
+        assert_eq!(served.description, built.description, "{name}");
+        assert_eq!(
+            served.additional_constraints, built.additional_constraints,
+            "{name}"
+        );
+        let bounds = |d: &ros2_client::parameters::raw::ParameterDescriptor| {
+            let ints = d
+                .integer_range
+                .iter()
+                .map(|r| (r.from_value as f64, r.to_value as f64));
+            let reals = d
+                .floating_point_range
+                .iter()
+                .map(|r| (r.from_value, r.to_value));
+            ints.chain(reals).collect::<Vec<_>>()
+        };
+        assert_eq!(bounds(served), bounds(&built), "{name}");
+    }
+    let dt = &response.values[0];
+    assert_eq!(
+        (dt.integer_range[0].from_value, dt.integer_range[0].to_value),
+        (1, 1_000_000)
+    );
+    assert!(response.values[2].read_only, "can_interface is read-only");
+    assert!(
+        !response.values[3].read_only,
+        "odom_timeout is runtime-settable"
+    );
+    assert!(
+        response.values[1].description.contains("unit kg"),
+        "{}",
+        response.values[1].description
     );
 }

@@ -220,10 +220,16 @@ impl Spinner {
           match get_parameters_request {
             Ok( (req_id, req) ) => {
               info!("Get parameter request {req:?}");
-              let values = self.parameters.get_many(&req.names)
-                .into_iter()
-                .map(raw::ParameterValue::from)
-                .collect();
+              let values = match self.parameters.check_count(req.names.len()) {
+                Ok(()) => self.parameters.get_many(&req.names)
+                  .into_iter()
+                  .map(raw::ParameterValue::from)
+                  .collect(),
+                Err(reason) => {
+                  warn!("GetParameters: {reason}: answered with no values");
+                  vec![]
+                }
+              };
               info!("Get parameters response: {values:?}");
 
               // .unwrap() below should be safe, as we would not be here if the Server did not exist
@@ -240,7 +246,13 @@ impl Spinner {
           match get_parameter_types_request {
             Ok( (req_id, req) ) => {
               info!("Get parameter types request {req:?}");
-              let values = self.parameters.get_types(&req.names);
+              let values = match self.parameters.check_count(req.names.len()) {
+                Ok(()) => self.parameters.get_types(&req.names),
+                Err(reason) => {
+                  warn!("GetParameterTypes: {reason}: answered with no types");
+                  vec![]
+                }
+              };
               info!("Get parameter types response: {values:?}");
               // .unwrap() below should be safe, as we would not be here if the Server did not exist
               self.parameter_servers.as_ref().unwrap().get_parameter_types_server
@@ -256,13 +268,20 @@ impl Spinner {
           match set_parameters_request {
             Ok( (req_id, req) ) => {
               info!("Set parameter request {req:?}");
-              let results =
-                req.parameter.iter()
+              let results = match self.parameters.check_count(req.parameter.len()) {
+                Ok(()) => req.parameter.iter()
                   .cloned()
                   .map( Parameter::from ) // convert from "raw::Parameter"
                   .map( |Parameter{name, value}| self.set_parameter(&name,value))
                   .map(|r| r.into()) // to "raw" Result for serialization
-                  .collect();
+                  .collect(),
+                // One result per parameter, as clients expect, none of them set.
+                Err(reason) => {
+                  warn!("SetParameters: {reason}: none set");
+                  let refused: raw::SetParametersResult = Err(format!("{reason}: none set")).into();
+                  vec![refused; req.parameter.len()]
+                }
+              };
               info!("Set parameters response: {results:?}");
               // .unwrap() below should be safe, as we would not be here if the Server did not exist
               self.parameter_servers.as_ref().unwrap().set_parameters_server
@@ -278,9 +297,18 @@ impl Spinner {
           match set_parameters_atomically_request {
             Ok( (req_id, req) ) => {
               info!("Set parameters atomically request {req:?}");
-              let params: Vec<Parameter> =
-                req.parameter.iter().cloned().map(Parameter::from).collect();
-              let result: raw::SetParametersResult = self.set_parameters_atomically(params).into();
+              let result: raw::SetParametersResult =
+                match self.parameters.check_count(req.parameter.len()) {
+                  Ok(()) => {
+                    let params: Vec<Parameter> =
+                      req.parameter.iter().cloned().map(Parameter::from).collect();
+                    self.set_parameters_atomically(params).into()
+                  }
+                  Err(reason) => {
+                    warn!("SetParametersAtomically: {reason}: none set");
+                    Err(format!("{reason}: none set")).into()
+                  }
+                };
               info!("Set parameters atomically response: {result:?}");
               // .unwrap() below should be safe, as we would not be here if the Server did not exist
               self.parameter_servers.as_ref().unwrap().set_parameters_atomically_server
@@ -296,7 +324,13 @@ impl Spinner {
           match list_parameter_request {
             Ok( (req_id, req) ) => {
               info!("List parameters request {req:?}");
-              let result = self.parameters.list(&req.prefixes, req.depth);
+              let result = match self.parameters.check_count(req.prefixes.len()) {
+                Ok(()) => self.parameters.list(&req.prefixes, req.depth),
+                Err(reason) => {
+                  warn!("ListParameters: {reason} (prefixes): answered with no names");
+                  rcl_interfaces::ListParametersResult { names: vec![], prefixes: vec![] }
+                }
+              };
               // .unwrap() below should be safe, as we would not be here if the Server did not exist
               info!("List parameters response: {result:?}");
               self.parameter_servers.as_ref().unwrap().list_parameters_server
@@ -312,10 +346,16 @@ impl Spinner {
           match describe_parameters_request {
             Ok( (req_id, req) ) => {
               info!("Describe parameters request {req:?}");
-              let values = self.parameters.describe(&req.names)
-                .into_iter()
-                .map(raw::ParameterDescriptor::from)
-                .collect();
+              let values = match self.parameters.check_count(req.names.len()) {
+                Ok(()) => self.parameters.describe(&req.names)
+                  .into_iter()
+                  .map(raw::ParameterDescriptor::from)
+                  .collect(),
+                Err(reason) => {
+                  warn!("DescribeParameters: {reason}: answered with no descriptors");
+                  vec![]
+                }
+              };
               info!("Describe parameters response: {values:?}");
               // .unwrap() below should be safe, as we would not be here if the Server did not exist
               self.parameter_servers.as_ref().unwrap().describe_parameters_server
@@ -573,7 +613,9 @@ impl Node {
       options.parameter_validator.take(),
       options.parameter_set_action.take(),
     )
-    .map_err(NodeCreateError::BadParameter)?;
+    .map_err(NodeCreateError::BadParameter)?
+    .with_descriptors(std::mem::take(&mut options.declared_descriptors))
+    .with_max_per_request(options.max_parameters_per_request);
 
     let mut node = Node {
       node_name,
@@ -1682,7 +1724,11 @@ impl Future for WriterWait<'_> {
 #[cfg(test)]
 mod tests {
   use super::{Node, NodeName};
-  use crate::{NodeOptions, context::Context, parameters::ParameterValue};
+  use crate::{
+    NodeOptions,
+    context::Context,
+    parameters::{ParameterDescriptor, ParameterType, ParameterValue},
+  };
 
   #[test]
   fn node_parameter_rules() {
@@ -1733,6 +1779,46 @@ mod tests {
         .set_parameter("q", ParameterValue::String("x".into()))
         .is_ok()
     );
+  }
+
+  #[test]
+  fn parameters_declared_with_a_descriptor() {
+    let descriptor = |read_only| ParameterDescriptor {
+      read_only,
+      description: "a rate; unit Hz".to_string(),
+      ..ParameterDescriptor::unknown("")
+    };
+    let node = Node::new(
+      NodeName::new("/", "param_descriptors").unwrap(),
+      NodeOptions::new()
+        .declare_parameter_with_descriptor("port", ParameterValue::Integer(7), descriptor(true))
+        .declare_parameter_with_descriptor(
+          "rate_hz",
+          ParameterValue::Integer(1),
+          descriptor(false),
+        ),
+      Context::new().unwrap(),
+    )
+    .unwrap();
+    assert_eq!(node.get_parameter("port"), Some(ParameterValue::Integer(7)));
+    assert!(
+      node
+        .set_parameter("port", ParameterValue::Integer(8))
+        .is_err()
+    );
+    assert!(
+      node
+        .set_parameter("rate_hz", ParameterValue::Integer(2))
+        .is_ok()
+    );
+    let names = ["port", "rate_hz"].map(String::from);
+    let described = node.parameters.describe(&names);
+    assert_eq!(described[0].name, "port");
+    // The type is the value's, whatever the descriptor said.
+    assert_eq!(described[0].param_type, ParameterType::Integer);
+    assert!(described[0].read_only);
+    assert!(!described[1].read_only);
+    assert_eq!(described[1].description, "a rate; unit Hz");
   }
 
   #[test]

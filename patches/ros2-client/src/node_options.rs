@@ -12,7 +12,7 @@
 //! `src/zenoh_backend/node.rs`). Fields not honored by a backend are
 //! documented as no-ops there (logged once at `debug` level).
 
-use crate::parameters::{Parameter, ParameterValue, SetParametersResult};
+use crate::parameters::{Parameter, ParameterDescriptor, ParameterValue, SetParametersResult};
 
 /// Signature of a user-supplied parameter validator / set-action callback
 /// (see [`NodeOptions::parameter_validator`] /
@@ -36,6 +36,8 @@ pub struct NodeOptions {
   #[cfg(feature = "dds")]
   pub(crate) parameter_service_mapping: crate::service::ServiceMapping,
   pub(crate) declared_parameters: Vec<Parameter>,
+  pub(crate) declared_descriptors: Vec<ParameterDescriptor>,
+  pub(crate) max_parameters_per_request: Option<usize>,
   pub(crate) allow_undeclared_parameters: bool,
   pub(crate) parameter_validator: Option<Box<ParameterFunc>>,
   pub(crate) parameter_set_action: Option<Box<ParameterFunc>>,
@@ -53,6 +55,8 @@ impl NodeOptions {
       #[cfg(feature = "dds")]
       parameter_service_mapping: crate::service::ServiceMapping::Enhanced,
       declared_parameters: Vec::new(),
+      declared_descriptors: Vec::new(),
+      max_parameters_per_request: None,
       allow_undeclared_parameters: false,
       parameter_validator: None,
       parameter_set_action: None,
@@ -98,6 +102,29 @@ impl NodeOptions {
     }
   }
 
+  /// The most parameters (names, or prefixes for `list_parameters`) one
+  /// parameter service request may name; default: any number (`None`).
+  ///
+  /// A request naming more is answered without looking any up (bounding the
+  /// work and the reply a single request can cause): `set_parameters`
+  /// with one unsuccessful result per parameter and
+  /// `set_parameters_atomically` with an unsuccessful result, both with a
+  /// reason naming the count and the maximum; `get_parameters`,
+  /// `get_parameter_types`, `describe_parameters` and `list_parameters`,
+  /// which have no error field, with an empty list (as rclcpp answers a
+  /// request it cannot serve), and a warning in the log.
+  ///
+  /// DDS backend.
+  pub fn max_parameters_per_request(
+    self,
+    max_parameters_per_request: Option<usize>,
+  ) -> NodeOptions {
+    NodeOptions {
+      max_parameters_per_request,
+      ..self
+    }
+  }
+
   pub fn read_rosout(self, enable_rosout_reading: bool) -> NodeOptions {
     NodeOptions {
       enable_rosout_reading,
@@ -114,6 +141,32 @@ impl NodeOptions {
     self
   }
 
+  /// Declare a parameter with its initial value and its descriptor.
+  ///
+  /// The descriptor is what `describe_parameters` (e.g. `ros2 param
+  /// describe`) answers for the parameter: description, additional
+  /// constraints, read-only, numeric range. Its `name` and `param_type` are
+  /// taken from `name` and the current value, as rclcpp and rclpy do. A
+  /// read-only parameter keeps its declared value: every set is refused (see
+  /// [`parameter_validator`](Self::parameter_validator) for the reason
+  /// given).
+  ///
+  /// DDS backend. The Zenoh backend declares the value only, as
+  /// [`declare_parameter`](Self::declare_parameter) does.
+  pub fn declare_parameter_with_descriptor(
+    mut self,
+    name: &str,
+    value: ParameterValue,
+    descriptor: ParameterDescriptor,
+  ) -> NodeOptions {
+    self.declared_descriptors.push(ParameterDescriptor {
+      name: name.to_owned(),
+      param_type: value.to_parameter_type(),
+      ..descriptor
+    });
+    self.declare_parameter(name, value)
+  }
+
   /// Whether parameters that were not declared may be set, both locally and
   /// through the parameter services. Default `false`.
   ///
@@ -125,6 +178,13 @@ impl NodeOptions {
     }
   }
 
+  /// A check every set of a parameter must pass, locally or through the
+  /// parameter services; an `Err` refuses the value with that reason.
+  ///
+  /// For a parameter [declared read-only](Self::declare_parameter_with_descriptor)
+  /// a set is refused whatever the validator says; the reason is the
+  /// validator's when it refuses the value too (the application's own words),
+  /// otherwise `Trying to set a read-only parameter: NAME.`, as in rclpy.
   pub fn parameter_validator(mut self, validator: Box<ParameterFunc>) -> NodeOptions {
     self.parameter_validator = Some(validator);
     self

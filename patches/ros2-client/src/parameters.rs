@@ -198,6 +198,7 @@ impl From<SetParametersResult> for raw::SetParametersResult {
 }
 
 /// Documentation and constraints for a [`Parameter`]
+#[derive(Debug, Clone)]
 pub struct ParameterDescriptor {
   pub name: String,
   pub param_type: ParameterType, // ParameterType.msg defines enum
@@ -237,6 +238,7 @@ impl ParameterDescriptor {
 }
 
 /// Optional Limits for a numeric [`Parameter`]
+#[derive(Debug, Clone)]
 pub enum NumericRange {
   NotSpecified,
   IntegerRange {
@@ -334,6 +336,8 @@ impl ParameterChanges {
 /// Rules applied to every set:
 /// - A parameter that does not exist may only be set if undeclared parameters
 ///   are allowed.
+/// - A parameter whose descriptor says read-only is not set (the reason is
+///   the user validator's if it refuses the value too, else rclpy's).
 /// - `use_sim_time` must be a Boolean.
 /// - A parameter may not change its type, unless undeclared parameters are
 ///   allowed (treated as dynamic typing).
@@ -346,6 +350,11 @@ impl ParameterChanges {
 /// [`ParameterChanges`] the caller should publish as a `ParameterEvent`.
 pub(crate) struct ParameterStore {
   values: Mutex<BTreeMap<String, ParameterValue>>,
+  // Declared descriptors; parameters without one are described from their
+  // value. Never held at the same time as `values`.
+  descriptors: Mutex<BTreeMap<String, ParameterDescriptor>>,
+  // The most parameters one service request may name.
+  max_per_request: Option<usize>,
   allow_undeclared: bool,
   // Not held at the same time as `values`, as the callbacks may be slow.
   validator: Option<Mutex<Box<ParameterFunc>>>,
@@ -380,6 +389,8 @@ impl ParameterStore {
 
     let store = ParameterStore {
       values: Mutex::new(values),
+      descriptors: Mutex::new(BTreeMap::new()),
+      max_per_request: None,
       allow_undeclared,
       validator: validator.map(Mutex::new),
       set_action: set_action.map(Mutex::new),
@@ -390,6 +401,43 @@ impl ParameterStore {
       store.run_set_action(name, value)?;
     }
     Ok(store)
+  }
+
+  /// Keep `descriptors` (by their `name`) to describe those parameters; the
+  /// last one of a name wins.
+  pub fn with_descriptors(
+    self,
+    descriptors: impl IntoIterator<Item = ParameterDescriptor>,
+  ) -> Self {
+    self
+      .descriptors
+      .lock()
+      .unwrap()
+      .extend(descriptors.into_iter().map(|d| (d.name.clone(), d)));
+    self
+  }
+
+  /// Answer service requests naming more than `max` parameters with a
+  /// refusal (see [`NodeOptions::max_parameters_per_request`]); `None`: any
+  /// number.
+  ///
+  /// [`NodeOptions::max_parameters_per_request`]: crate::NodeOptions::max_parameters_per_request
+  pub fn with_max_per_request(self, max: Option<usize>) -> Self {
+    ParameterStore {
+      max_per_request: max,
+      ..self
+    }
+  }
+
+  /// Whether one service request may name `count` parameters; the reason
+  /// when not.
+  pub fn check_count(&self, count: usize) -> Result<(), String> {
+    match self.max_per_request {
+      Some(max) if count > max => Err(format!(
+        "{count} parameters in one request, more than the maximum of {max}"
+      )),
+      _ => Ok(()),
+    }
   }
 
   pub fn allow_undeclared(&self) -> bool {
@@ -424,15 +472,32 @@ impl ParameterStore {
       .collect()
   }
 
+  /// Descriptors for `names`: the declared one (its type that of the current
+  /// value), else one derived from the value, else "unknown parameter".
   pub fn describe(&self, names: &[String]) -> Vec<ParameterDescriptor> {
-    let values = self.values.lock().unwrap();
+    let values = self.get_many(names);
+    let descriptors = self.descriptors.lock().unwrap();
     names
       .iter()
-      .map(|name| match values.get(name) {
-        Some(value) => ParameterDescriptor::from_value(name, value),
-        None => ParameterDescriptor::unknown(name),
+      .zip(values)
+      .map(|(name, value)| match (&value, descriptors.get(name)) {
+        (ParameterValue::NotSet, _) => ParameterDescriptor::unknown(name),
+        (_, Some(declared)) => ParameterDescriptor {
+          param_type: value.to_parameter_type(),
+          ..declared.clone()
+        },
+        (_, None) => ParameterDescriptor::from_value(name, &value),
       })
       .collect()
+  }
+
+  fn is_read_only(&self, name: &str) -> bool {
+    self
+      .descriptors
+      .lock()
+      .unwrap()
+      .get(name)
+      .is_some_and(|d| d.read_only)
   }
 
   pub fn has(&self, name: &str) -> bool {
@@ -503,6 +568,7 @@ impl ParameterStore {
 
   /// Remove a parameter, bypassing the rules (local API).
   pub fn undeclare(&self, name: &str) -> ParameterChanges {
+    self.descriptors.lock().unwrap().remove(name);
     let mut changes = ParameterChanges::default();
     if let Some(value) = self.values.lock().unwrap().remove(name) {
       changes.deleted_parameters.push(raw::Parameter {
@@ -519,6 +585,11 @@ impl ParameterStore {
       return Err(format!(
         "Setting undeclared parameter '{name}' is not allowed."
       ));
+    }
+    if self.is_read_only(name) {
+      // The validator, if it refuses too, says why in the application's terms.
+      self.check_value(name, value)?;
+      return Err(format!("Trying to set a read-only parameter: {name}."));
     }
     if !self.allow_undeclared
       && !matches!(value, ParameterValue::NotSet)
@@ -579,6 +650,9 @@ impl ParameterStore {
         if values.remove(&name).is_some() {
           changes.deleted_parameters.push(raw_p);
         }
+        drop(values);
+        // A deleted parameter set again later is a new one, undescribed.
+        self.descriptors.lock().unwrap().remove(&name);
       }
       _ => {
         if values.insert(name, value).is_some() {
@@ -696,7 +770,9 @@ pub mod raw {
 mod tests {
   use std::sync::{Arc, Mutex};
 
-  use super::{Parameter, ParameterStore, ParameterValue};
+  use super::{
+    NumericRange, Parameter, ParameterDescriptor, ParameterStore, ParameterType, ParameterValue,
+  };
 
   fn param(name: &str, value: ParameterValue) -> Parameter {
     Parameter {
@@ -850,5 +926,120 @@ mod tests {
     // The separator after the prefix counts towards depth.
     assert_eq!(names(&["a"], 1).names, ["a"]);
     assert_eq!(names(&["a"], 2).names, ["a", "a.b"]);
+  }
+
+  fn gain_descriptor(read_only: bool) -> ParameterDescriptor {
+    ParameterDescriptor {
+      name: "gain".to_string(),
+      // Replaced by the value's type when described.
+      param_type: ParameterType::NotSet,
+      description: "proportional gain; unit 1/s".to_string(),
+      additional_constraints: "0 to 10".to_string(),
+      read_only,
+      dynamic_typing: false,
+      range: NumericRange::FloatingPointRange {
+        from_value: 0.0,
+        to_value: 10.0,
+        step: 0.0,
+      },
+    }
+  }
+
+  #[test]
+  fn declared_descriptors_are_described() {
+    let s = ParameterStore::new(
+      vec![
+        param("gain", ParameterValue::Double(2.0)),
+        param("p", ParameterValue::Integer(1)),
+      ],
+      false,
+      None,
+      None,
+    )
+    .unwrap()
+    .with_descriptors([gain_descriptor(false)]);
+    let names = ["gain", "p", "nope"].map(String::from);
+    let [gain, p, nope] = <[ParameterDescriptor; 3]>::try_from(s.describe(&names)).unwrap();
+    assert_eq!(gain.name, "gain");
+    assert_eq!(gain.param_type, ParameterType::Double);
+    assert_eq!(gain.description, "proportional gain; unit 1/s");
+    assert_eq!(gain.additional_constraints, "0 to 10");
+    assert!(!gain.read_only);
+    assert!(matches!(
+      gain.range,
+      NumericRange::FloatingPointRange { from_value, to_value, .. }
+        if from_value == 0.0 && to_value == 10.0
+    ));
+    // The wire form carries the range in the floating-point list only.
+    let raw = super::raw::ParameterDescriptor::from(gain);
+    assert_eq!(raw.r#type, super::raw::ParameterType::DOUBLE);
+    assert_eq!(raw.floating_point_range.len(), 1);
+    assert!(raw.integer_range.is_empty());
+    // Declared without a descriptor: from the value, as before.
+    assert_eq!(p.param_type, ParameterType::Integer);
+    assert!(!p.read_only);
+    assert!(matches!(p.range, NumericRange::NotSpecified));
+    assert_eq!(nope.param_type, ParameterType::NotSet);
+    assert_eq!(nope.description, "unknown parameter");
+
+    // Undeclared, the descriptor goes with the value.
+    s.undeclare("gain");
+    let [gain] = <[ParameterDescriptor; 1]>::try_from(s.describe(&names[..1])).unwrap();
+    assert_eq!(gain.description, "unknown parameter");
+  }
+
+  #[test]
+  fn read_only_parameters_keep_their_value() {
+    let s = ParameterStore::new(
+      vec![param("gain", ParameterValue::Double(2.0))],
+      false,
+      None,
+      None,
+    )
+    .unwrap()
+    .with_descriptors([gain_descriptor(true)]);
+    let reason = s.set("gain", ParameterValue::Double(3.0)).unwrap_err();
+    assert_eq!(reason, "Trying to set a read-only parameter: gain.");
+    // The same value too, and deleting it, as in rclcpp and rclpy.
+    assert!(s.set("gain", ParameterValue::Double(2.0)).is_err());
+    assert!(s.set("gain", ParameterValue::NotSet).is_err());
+    let atomic = vec![
+      param("use_sim_time", ParameterValue::Boolean(true)),
+      param("gain", ParameterValue::Double(3.0)),
+    ];
+    assert!(s.set_atomically(atomic).is_err());
+    assert_eq!(s.get("gain"), Some(ParameterValue::Double(2.0)));
+    assert!(!s.use_sim_time());
+  }
+
+  #[test]
+  fn a_refusing_validator_gives_the_read_only_reason() {
+    let s = ParameterStore::new(
+      vec![param("gain", ParameterValue::Double(2.0))],
+      false,
+      Some(Box::new(|name, value| match value {
+        ParameterValue::Double(v) if *v == 2.0 => Ok(()),
+        _ => Err(format!("{name} is fixed at start-up")),
+      })),
+      None,
+    )
+    .unwrap()
+    .with_descriptors([gain_descriptor(true)]);
+    let reason = s.set("gain", ParameterValue::Double(3.0)).unwrap_err();
+    assert_eq!(reason, "gain is fixed at start-up");
+    // The validator accepts the value in force; read-only still refuses it.
+    let reason = s.set("gain", ParameterValue::Double(2.0)).unwrap_err();
+    assert_eq!(reason, "Trying to set a read-only parameter: gain.");
+  }
+
+  #[test]
+  fn requests_naming_too_many_parameters_are_refused() {
+    assert!(store(false).check_count(usize::MAX).is_ok());
+    let s = store(false).with_max_per_request(Some(3));
+    assert!(s.check_count(3).is_ok());
+    assert_eq!(
+      s.check_count(10_000).unwrap_err(),
+      "10000 parameters in one request, more than the maximum of 3"
+    );
   }
 }

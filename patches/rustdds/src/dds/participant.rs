@@ -84,12 +84,38 @@ pub struct DomainParticipantBuilder {
 
   socket_receive_buffer_size: usize,
   socket_send_buffer_size: usize,
-  max_fragmented_sample_size: usize,
+  max_fragmented_sample_size: FragmentedSampleLimits,
 
   #[cfg(feature = "security")]
   security_plugins: Option<SecurityPlugins>,
   #[cfg(feature = "security")]
   sec_properties: Option<policy::Property>, // Properties for configuring security plugins
+}
+
+/// The largest sample Readers reassemble from DATAFRAGs: one size for every
+/// topic and, where set, another for a named topic.
+#[derive(Clone, Debug)]
+pub(crate) struct FragmentedSampleLimits {
+  default: usize,
+  by_topic: HashMap<String, usize>,
+}
+
+impl FragmentedSampleLimits {
+  pub(crate) fn new(default: usize) -> Self {
+    Self {
+      default,
+      by_topic: HashMap::new(),
+    }
+  }
+
+  /// The maximum for Readers of the topic `topic_name`.
+  pub(crate) fn of_topic(&self, topic_name: &str) -> usize {
+    self
+      .by_topic
+      .get(topic_name)
+      .copied()
+      .unwrap_or(self.default)
+  }
 }
 
 impl DomainParticipantBuilder {
@@ -100,7 +126,9 @@ impl DomainParticipantBuilder {
       same_host_loopback: true,
       socket_receive_buffer_size: Self::DEFAULT_SOCKET_RECEIVE_BUFFER_SIZE,
       socket_send_buffer_size: Self::DEFAULT_SOCKET_SEND_BUFFER_SIZE,
-      max_fragmented_sample_size: Self::DEFAULT_MAX_FRAGMENTED_SAMPLE_SIZE,
+      max_fragmented_sample_size: FragmentedSampleLimits::new(
+        Self::DEFAULT_MAX_FRAGMENTED_SAMPLE_SIZE,
+      ),
       #[cfg(feature = "security")]
       security_plugins: None,
       #[cfg(feature = "security")]
@@ -186,7 +214,23 @@ impl DomainParticipantBuilder {
   /// samples per matched Writer and 4 per unmatched one (built-in readers),
   /// from at most 64 Writers at once.
   pub fn max_fragmented_sample_size(mut self, size: usize) -> Self {
-    self.max_fragmented_sample_size = size;
+    self.max_fragmented_sample_size.default = size;
+    self
+  }
+
+  /// Largest sample, in bytes, that Readers of the topic named `topic_name`
+  /// reassemble, instead of the
+  /// [`max_fragmented_sample_size`](Self::max_fragmented_sample_size) of
+  /// every other topic; the last call for a name wins.
+  ///
+  /// For a topic whose samples may be much larger than the rest, e.g. a
+  /// service's requests, without raising the memory a forged DATAFRAG can
+  /// hold on every other Reader (the built-in ones included).
+  pub fn max_fragmented_sample_size_of_topic(mut self, topic_name: &str, size: usize) -> Self {
+    self
+      .max_fragmented_sample_size
+      .by_topic
+      .insert(topic_name.to_string(), size);
     self
   }
 
@@ -1002,7 +1046,7 @@ impl DomainParticipantDisc {
     security_plugins_handle: Option<SecurityPluginsHandle>,
     socket_receive_buffer_size: usize,
     socket_send_buffer_size: usize,
-    max_fragmented_sample_size: usize,
+    max_fragmented_sample_size: FragmentedSampleLimits,
     only_networks: Option<Vec<IpAddr>>,
     same_host_loopback: bool,
     dp_waker: LoopWaker,
@@ -1263,7 +1307,7 @@ impl DomainParticipantInner {
     security_plugins_handle: Option<SecurityPluginsHandle>,
     socket_receive_buffer_size: usize,
     socket_send_buffer_size: usize,
-    max_fragmented_sample_size: usize,
+    max_fragmented_sample_size: FragmentedSampleLimits,
     only_networks: Option<Vec<IpAddr>>,
     same_host_loopback: bool,
     dp_waker: LoopWaker,
@@ -1808,7 +1852,7 @@ mod tests {
     },
     test::{random_data::RandomData, test_domain::test_domain_id},
   };
-  use super::DomainParticipant;
+  use super::{DomainParticipant, DomainParticipantBuilder};
 
   // TODO: improve basic test when more or the structure is known
   #[test]
@@ -1915,5 +1959,17 @@ mod tests {
     let socket_address = SocketAddrV4::new(ip, port_number);
     let locators = vec![Locator::UdpV4(socket_address)];
     sender.send_to_locator_list(&_data, &locators);
+  }
+
+  #[test]
+  fn fragmented_sample_limits_by_topic() {
+    let limits = DomainParticipantBuilder::new(0)
+      .max_fragmented_sample_size(64 * 1024)
+      .max_fragmented_sample_size_of_topic("rq/node/get_parametersRequest", 1 << 20)
+      .max_fragmented_sample_size
+      .clone();
+    assert_eq!(limits.of_topic("rq/node/get_parametersRequest"), 1 << 20);
+    assert_eq!(limits.of_topic("rt/cmd_vel"), 64 * 1024);
+    assert_eq!(limits.of_topic("DCPSParticipant"), 64 * 1024);
   }
 }

@@ -143,7 +143,7 @@ pub struct DPEventLoop {
 
   // Largest sample a Reader reassembles from DATAFRAGs (participant-builder
   // `max_fragmented_sample_size`).
-  max_fragmented_sample_size: usize,
+  max_fragmented_sample_size: crate::dds::participant::FragmentedSampleLimits,
 }
 
 impl DPEventLoop {
@@ -167,7 +167,7 @@ impl DPEventLoop {
     security_plugins_opt: Option<SecurityPluginsHandle>,
     only_networks: Option<Arc<[IpAddr]>>,
     socket_send_buffer_size: usize,
-    max_fragmented_sample_size: usize,
+    max_fragmented_sample_size: crate::dds::participant::FragmentedSampleLimits,
     same_host_loopback: bool,
     reader_ready: ReadyReceiver<EntityId>,
     writer_ready: ReadyReceiver<EntityId>,
@@ -1063,6 +1063,9 @@ impl DPEventLoop {
   }
 
   fn add_local_reader(&mut self, reader_ing: ReaderIngredients) {
+    let max_fragmented_sample_size = self
+      .max_fragmented_sample_size
+      .of_topic(&reader_ing.topic_name);
     // The reader schedules its timeouts on the loop's shared timer (already
     // registered in `new()`), so there is no per-reader timer to register.
     let mut new_reader = Reader::new(
@@ -1075,7 +1078,7 @@ impl DPEventLoop {
     // Reader commands share the poll waker. The ready queue records the entity
     // id, so there is nothing to register under the reader token.
     new_reader.set_requested_deadline_check_timer();
-    new_reader.set_max_fragmented_sample_size(self.max_fragmented_sample_size);
+    new_reader.set_max_fragmented_sample_size(max_fragmented_sample_size);
     trace!("Add reader: {new_reader:?}");
     self.message_receiver.add_reader(new_reader);
   }
@@ -1350,7 +1353,9 @@ mod tests {
         None,
         None,
         0,
-        crate::DomainParticipantBuilder::DEFAULT_MAX_FRAGMENTED_SAMPLE_SIZE,
+        crate::dds::participant::FragmentedSampleLimits::new(
+          crate::DomainParticipantBuilder::DEFAULT_MAX_FRAGMENTED_SAMPLE_SIZE,
+        ),
         true,
         reader_ready,
         writer_ready,

@@ -972,6 +972,85 @@ mod tests {
   }
 
   #[test]
+  fn data_frag_messages_are_as_long_as_their_headers_say() {
+    use crate::{
+      dds::{ddsdata::DDSData, with_key::datawriter::WriteOptionsBuilder},
+      messages::submessages::elements::serialized_payload::SerializedPayload,
+      structure::{
+        cache_change::CacheChange, guid::EntityKind, rpc::SampleIdentity,
+        sequence_number::FragmentNumber, time::Timestamp,
+      },
+      RepresentationIdentifier, GUID,
+    };
+    let identity = SampleIdentity {
+      writer_guid: GUID::dummy_test_guid(EntityKind::WRITER_NO_KEY_USER_DEFINED),
+      sequence_number: SequenceNumber::new(7),
+    };
+    for sample_len in [839_997, 839_998, 839_999, 840_000, 840_001] {
+      let change = CacheChange::new(
+        identity.writer_guid,
+        SequenceNumber::new(1),
+        WriteOptionsBuilder::new()
+          .related_sample_identity(identity)
+          .source_timestamp(Timestamp::ZERO)
+          .build(),
+        DDSData::new(SerializedPayload::new(
+          RepresentationIdentifier::CDR_LE,
+          vec![0; sample_len - 4],
+        )),
+      );
+      let fragment_size = 1344u16;
+      let num_frags = (sample_len as u32).div_ceil(u32::from(fragment_size));
+      for (start, k) in [(1, 40), (num_frags - 39, 40), (num_frags, 1)] {
+        let message = MessageBuilder::new()
+          .ts_msg(Endianness::LittleEndian, Some(Timestamp::ZERO))
+          .dst_submessage(Endianness::LittleEndian, GuidPrefix::UNKNOWN)
+          .data_frag_msg(
+            &change,
+            EntityId::UNKNOWN,
+            identity.writer_guid,
+            FragmentNumber::new(start),
+            k,
+            fragment_size,
+            sample_len as u32,
+            Endianness::LittleEndian,
+            None,
+          )
+          .add_header_and_build(GuidPrefix::UNKNOWN);
+        let said: usize = message
+          .submessages
+          .iter()
+          .map(|s| SUBMESSAGE_HEADER_SIZE + usize::from(s.header.content_length))
+          .sum();
+        let fast = message.write_to_vec_fast(Endianness::LittleEndian).unwrap();
+        let generic = message
+          .write_to_vec_with_ctx(Endianness::LittleEndian)
+          .unwrap();
+        assert_eq!(fast, generic, "{sample_len} {start}");
+        assert_eq!(
+          fast.len(),
+          RTPS_MESSAGE_HEADER_SIZE + said,
+          "{sample_len} {start}"
+        );
+        // Read back: the inline QoS and the fragments' bytes where they were.
+        let back = Message::read_from_buffer(&Bytes::from(fast)).unwrap();
+        let Some(SubmessageBody::Writer(WriterSubmessage::DataFrag(frag, _))) =
+          back.submessages.last().map(|s| &s.body)
+        else {
+          panic!("no DATA_FRAG read back: {back:?}");
+        };
+        let from = (start as usize - 1) * usize::from(fragment_size);
+        let to = (from + k as usize * usize::from(fragment_size)).min(sample_len);
+        assert_eq!(frag.serialized_payload.len(), to - from);
+        assert_eq!(
+          frag.inline_qos.as_ref().map(|q| q.parameters.len()),
+          Some(2)
+        );
+      }
+    }
+  }
+
+  #[test]
   fn try_submessage_content_length_rejects_overflow() {
     assert!(try_submessage_content_length(65535).is_ok());
     assert!(try_submessage_content_length(65536).is_err());
