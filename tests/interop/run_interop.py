@@ -527,6 +527,18 @@ def test_parameters_with_the_cyclone_mapping(domain):
               f"odom_timeout read back {reply.values[0]}")
         check(reply.values[1].type == 3 and reply.values[1].double_value > 0.0,
               f"robot_mass read back {reply.values[1]}")
+        # 10 000 parameters (issue 24 item 12): an 800 KB request and a fragmented reply, each
+        # parameter refused with the count and the maximum (param_bridge's 1024).
+        many = [Parameter(name=f"no_such_parameter_{i:05}", value=ParameterValue(type=3, double_value=1.0))
+                for i in range(10_000)]
+        started = time.monotonic()
+        reply = set_.call(SetParametersRequest(parameters=many), timeout=30.0)
+        check(reply is not None, "no reply to a 10 000-parameter set in 30 s")
+        reason = "10000 parameters in one request, more than the maximum of 1024: none set"
+        check(len(reply.results) == 10_000 and all(not r.successful and r.reason == reason
+                                                   for r in reply.results),
+              f"10 000-parameter set: {len(reply.results)} results, first {reply.results[:1]}")
+        print(f"    (a 10 000-parameter set refused in {time.monotonic() - started:.2f} s)")
     finally:
         node.terminate()
 
