@@ -7,8 +7,12 @@
 //! Each input line holds one throttle per motor in [-1, 1], separated by commas and/or
 //! whitespace (`#` starts a comment; blank lines are skipped). `nan` is accepted and is sent as
 //! 0 (and counted by the interface), as a NaN from the controller would be.
+//!
+//! [`pwm`] is `guppy pwm`'s loop on the same lines, through a PCA9685 (guppy-pwm).
 
 #![cfg_attr(test, allow(clippy::unwrap_used))]
+
+pub mod pwm;
 
 use std::collections::BTreeMap;
 use std::fmt;

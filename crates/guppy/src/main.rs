@@ -13,6 +13,7 @@ mod flags;
 mod identify_cmd;
 mod node_cmd;
 mod output;
+mod pwm_cmd;
 mod replay_cmd;
 mod robust_cmd;
 mod scenarios_cmd;
@@ -84,6 +85,9 @@ enum Command {
     },
     /// Drive T200 thrusters over SocketCAN from throttle lines on stdin (a bench test tool).
     T200(t200_cmd::Args),
+    /// Drive T200 thrusters through ESCs on a PCA9685 over Linux I2C from throttle lines on
+    /// stdin (a bench test tool).
+    Pwm(pwm_cmd::Args),
     /// The closed-loop scenarios on a simulated vehicle (the main job): metrics table, report,
     /// exit 0 only if every threshold holds. Also open-loop force runs (--open-loop) and the
     /// robustness set (--robust N).
@@ -191,6 +195,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Replay { params, node_name } => replay_cmd::run(&params, &node_name),
         Command::Bench { what } => bench_cmd::run(what),
         Command::T200(args) => t200_cmd::run(args),
+        Command::Pwm(args) => pwm_cmd::run(args),
         Command::Sim(args) => sim_cmd::run(args),
         Command::Analyze(args) => analyze_cmd::run(args),
         Command::Identify(args) => identify_cmd::run(args),
