@@ -47,6 +47,10 @@ WANTED_MODULES = ["can", "can-raw", "vcan", "virtio_pci", "9pnet_virtio", "9p"]
 # Loaded too when the kernel package has them: netem, the qdisc that holds frames for the
 # full-queue phase (without it that phase is SKIPPED, with the reason).
 OPTIONAL_MODULES = ["sch_netem"]
+# Kept in the cache for the PCA9685 test (tests/kernel/pwm_kernel_test.py) but not loaded by
+# this test's init (i2c-stub refuses to load without a chip address): the I2C device
+# interface and the kernel's fake SMBus chip. Their load order is in modules.extra.
+EXTRA_MODULES = ["i2c-dev", "i2c-stub"]
 BITS_PER_FRAME = 95  # classic frame, standard id, DLC 4, worst-case bit stuffing
 BITRATE = 500_000
 MOTOR_IDS = [0x411 + i for i in range(8)]
@@ -164,7 +168,7 @@ def prepare_kernel(cache: Path) -> Path:
             raise RuntimeError("cannot resolve linux-image-amd64 (apt-cache) and nothing is cached")
         return cached[-1]
     kdir = cache / package
-    wanted = " ".join(WANTED_MODULES + OPTIONAL_MODULES) + "\n"
+    wanted = " ".join(WANTED_MODULES + OPTIONAL_MODULES + EXTRA_MODULES) + "\n"
     wanted_file = kdir / "modules.wanted"
     if (kdir / "ready").exists() and wanted_file.exists() and wanted_file.read_text() == wanted:
         return kdir
@@ -218,12 +222,19 @@ def download_kernel(cache: Path, package: str, kdir: Path, wanted: str) -> None:
                 visit(name)
             else:
                 log(f"module {name} not in {package}: its phase will be skipped")
+        base = len(order)
+        for name in EXTRA_MODULES:
+            if name.replace("-", "_") in by_name:
+                visit(name)
+        extra = order[base:]
+        del order[base:]
         staging = cache / (package + ".staging")
         shutil.rmtree(staging, ignore_errors=True)
         (staging / "modules").mkdir(parents=True)
-        for key in order:
+        for key in order + extra:
             shutil.copy2(by_name[key], staging / "modules" / (key + ".ko"))
         (staging / "modules.order").write_text("\n".join(order) + "\n")
+        (staging / "modules.extra").write_text("".join(key + "\n" for key in extra))
         shutil.copy2(vmlinuz, staging / "vmlinuz")
         if not extract_vmlinux(vmlinuz, staging / "vmlinux"):
             log("could not unpack vmlinux from the bzImage; will boot the bzImage")
