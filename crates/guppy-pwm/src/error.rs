@@ -92,7 +92,7 @@ pub enum PwmError {
         address: u16,
     },
     /// The I2C device could not be opened (missing bus, no i2c-dev, permissions).
-    #[error("cannot open I2C bus {}: {source}", path.display())]
+    #[error("cannot open I2C bus {}", path.display())]
     Open {
         /// The device path.
         path: PathBuf,
@@ -111,7 +111,7 @@ pub enum PwmError {
         funcs: u64,
     },
     /// No chip answered at the address (or the start sequence failed).
-    #[error("no PCA9685 answers at {address:#04x} on {}: {source}", path.display())]
+    #[error("no PCA9685 answers at {address:#04x} on {}", path.display())]
     NoChip {
         /// The device path.
         path: PathBuf,
