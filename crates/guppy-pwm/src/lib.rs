@@ -27,6 +27,7 @@ pub mod bus;
 pub mod error;
 pub mod motor;
 pub mod output;
+pub mod params;
 pub mod regs;
 
 pub use bus::{BusError, I2cBus, LinuxI2c, Pca9685Model};

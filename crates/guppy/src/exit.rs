@@ -60,6 +60,9 @@ fn kind_is_input(error: &(dyn std::error::Error + 'static)) -> Option<bool> {
     if let Some(e) = error.downcast_ref::<guppy_sim::SimError>() {
         return Some(e.kind().is_input());
     }
+    if let Some(e) = error.downcast_ref::<guppy_drive::pwm::PwmParamsError>() {
+        return Some(e.is_input());
+    }
     if let Some(e) = error.downcast_ref::<guppy_pwm::PwmError>() {
         return Some(e.is_config_fault());
     }

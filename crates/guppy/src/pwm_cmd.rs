@@ -20,15 +20,24 @@ pub struct Args {
     /// The I2C bus the PCA9685 is on (/dev/i2c-1, ...).
     #[arg(long = "i2c", value_name = "DEVICE")]
     device: PathBuf,
-    /// The chip's 7-bit address, hex (0x40) or decimal.
-    #[arg(long, value_name = "ADDR", default_value = "0x40", value_parser = parse_address)]
-    address: u16,
-    /// Motors (one throttle per motor on each line; motor i on channel i, 1100-1900 us, 50 Hz).
+    /// The chip's 7-bit address, hex (0x40) or decimal [default: pwm_address, or 0x40].
+    #[arg(long, value_name = "ADDR", value_parser = parse_address)]
+    address: Option<u16>,
+    /// The PWM settings (pwm_channels, pwm_reversed, pwm_min_us, ..., docs/pwm.md) and the
+    /// motor count from this params file; without it motor i is on channel i, 1100-1900 us,
+    /// 50 Hz.
+    #[arg(long, value_name = "FILE", conflicts_with = "motors")]
+    params: Option<PathBuf>,
+    /// Node whose `ros__parameters` to read, with --params.
+    #[arg(long, default_value = guppy_config::DEFAULT_NODE_NAME)]
+    node_name: String,
+    /// Motors without --params (one throttle per motor on each line).
     #[arg(long, value_name = "N", default_value_t = 8)]
     motors: usize,
-    /// Seconds of neutral on every channel after start before any other pulse (ESC arming).
-    #[arg(long, value_name = "S", default_value_t = guppy_pwm::motor::DEFAULT_ARMING_S)]
-    arming: f64,
+    /// Seconds of neutral on every channel after start before any other pulse (ESC arming)
+    /// [default: pwm_arming_s, or 2].
+    #[arg(long, value_name = "S")]
+    arming: Option<f64>,
     /// Stop after this many seconds (holding the last stdin line); default: when stdin ends.
     #[arg(long, value_name = "S")]
     duration: Option<f64>,
@@ -45,12 +54,12 @@ fn parse_address(text: &str) -> Result<u16, String> {
     parsed.map_err(|_| format!("--address {text:?} is not a number (0x40 or 64)"))
 }
 
-/// Runs `guppy pwm`.
-pub fn run(args: Args) -> anyhow::Result<()> {
-    let duration = args
-        .duration
-        .map(|s| crate::flags::seconds(s, "--duration", true))
-        .transpose()?;
+/// The settings and the params file's address: from `--params`, or motor i on channel i.
+fn settings(args: &Args) -> anyhow::Result<(PwmConfig, Option<u16>)> {
+    if let Some(path) = &args.params {
+        let (params, config) = guppy_drive::pwm::load_pwm_params(path, &args.node_name)?;
+        return Ok((config, Some(params.address)));
+    }
     if !(1..=guppy_pwm::regs::CHANNELS).contains(&args.motors) {
         return Err(crate::InputError(format!(
             "--motors {}: the PCA9685 has 16 channels (1 to 16 motors)",
@@ -58,23 +67,34 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ))
         .into());
     }
-    let config = PwmConfig {
-        arming_s: args.arming,
-        ..PwmConfig::default_for(args.motors)
-    };
+    Ok((PwmConfig::default_for(args.motors), None))
+}
+
+/// Runs `guppy pwm`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let duration = args
+        .duration
+        .map(|s| crate::flags::seconds(s, "--duration", true))
+        .transpose()?;
+    let (mut config, file_address) = settings(&args)?;
+    if let Some(arming) = args.arming {
+        config.arming_s = arming;
+    }
+    let address = args.address.or(file_address).unwrap_or(0x40);
     // Bad settings are the caller's input (exit 2), found before the bus is touched.
     let timing = config.validate()?;
     let stop = crate::stop_on_signals_twice_exits()?;
     let motors = config.motors.len();
     let opened = Instant::now();
-    let mut out = Pca9685Output::open(&args.device, args.address, config, 0)?;
+    let arming_s = config.arming_s;
+    let mut out = Pca9685Output::open(&args.device, address, config, 0)?;
     let device = args.device.display().to_string();
     tracing::info!(
         "pwm: {motors} motors on {device} at {:#04x}, {:.3} Hz (prescale {}), arming {} s",
-        args.address,
+        address,
         timing.frequency_hz,
         timing.prescale,
-        args.arming
+        arming_s
     );
     // The shared line reader: 1 MiB per line at most, invalid UTF-8 named by its line.
     let open_stdin = || guppy_config::lines::Lines::new(std::io::stdin().lock());
