@@ -101,4 +101,17 @@ exec 4>&-
 printf '%s\n%s\n' "$TERM_LINE" "$BAD_LINE" | "$GUPPY" pwm --i2c "$DEV" $PARAMS_ARGS --arming 0 > "$R/bad.out" 2> "$R/bad.err"
 echo $? > "$R/bad.rc"
 dump bad.after $CH
+
+# 5. The params file's settings: a channel map, reversed motors, narrower limits, 100 Hz.
+mkfifo /dev/shm/params.in
+"$GUPPY" pwm --i2c "$DEV" --params "$R/pwm_params.yaml" --arming 0 < /dev/shm/params.in > "$R/params.out" 2> "$R/params.err" &
+pid=$!
+exec 5> /dev/shm/params.in
+echo "$PARAMS_LINE" >&5
+sleep "$TERM_WAIT"
+dump params.line
+exec 5>&-
+wait $pid
+echo $? > "$R/params.rc"
+dump params.end
 ev guest-end

@@ -59,6 +59,21 @@ LINES = [
 TERM_LINE = "0.5 -0.5 0.5 -0.5 0.5 -0.5 0.5 -0.5"
 BAD_LINE = "2 0 0 0 0 0 0 0"
 
+# The params-file phase: config/guppy.yaml with these PWM settings.
+PARAMS_FILE = HERE.parent.parent / "config" / "guppy.yaml"
+PARAMS_CHANNELS = [7, 6, 5, 4, 3, 2, 1, 0]
+PARAMS_REVERSED = [1, 6]
+PARAMS_MIN_US, PARAMS_MAX_US, PARAMS_FREQ_HZ = 1200.0, 1800.0, 100.0
+PARAMS_LINE = "1 -1 0.5 -0.5 0.25 -0.25 1 -1"
+PARAMS_EXTRA = (
+    "    thruster_output: pca9685\n"
+    f"    pwm_channels: {PARAMS_CHANNELS}\n"
+    f"    pwm_reversed: {PARAMS_REVERSED}\n"
+    f"    pwm_min_us: {PARAMS_MIN_US}\n"
+    f"    pwm_max_us: {PARAMS_MAX_US}\n"
+    f"    pwm_frequency_hz: {PARAMS_FREQ_HZ}\n"
+)
+
 MODE1_EXPECTED = 0xA0  # RESTART | AI as last written: i2c-stub keeps it (a real chip reads 0x20)
 MODE2_EXPECTED = 0x04  # OUTDRV
 
@@ -74,17 +89,31 @@ def half_up(x: float) -> int:
 PRESCALE = half_up(OSC_HZ / (4096 * FREQ_HZ)) - 1
 
 
-def pulse_us(throttle: float, reversed_: bool = False) -> float:
+def prescale_for(freq_hz: float) -> int:
+    return half_up(OSC_HZ / (4096 * freq_hz)) - 1
+
+
+def pulse_us(throttle: float, reversed_: bool = False, low: float = MIN_US, high: float = MAX_US) -> float:
     if throttle != throttle:
         throttle = 0.0
     throttle = max(-1.0, min(1.0, throttle))
     if reversed_:
         throttle = -throttle
-    return max(MIN_US, min(MAX_US, NEUTRAL_US + 400.0 * throttle))
+    return max(low, min(high, NEUTRAL_US + 400.0 * throttle))
 
 
-def off_count(pulse: float) -> int:
-    return max(1, min(4095, half_up(pulse * OSC_HZ / ((PRESCALE + 1) * 1e6))))
+def off_count(pulse: float, prescale: int = PRESCALE) -> int:
+    return max(1, min(4095, half_up(pulse * OSC_HZ / ((prescale + 1) * 1e6))))
+
+
+def params_expected() -> tuple[int, dict[int, int]]:
+    """The params phase: its prescale and the OFF count per channel."""
+    prescale = prescale_for(PARAMS_FREQ_HZ)
+    counts = {}
+    for motor, value in enumerate(float(v) for v in PARAMS_LINE.split()):
+        pulse = pulse_us(value, motor in PARAMS_REVERSED, PARAMS_MIN_US, PARAMS_MAX_US)
+        counts[PARAMS_CHANNELS[motor]] = off_count(pulse, prescale)
+    return prescale, counts
 
 
 NEUTRAL_COUNT = off_count(NEUTRAL_US)
@@ -170,7 +199,7 @@ def analyse(results: Path, checks: Checks) -> list[tuple[str, list[int]]]:
     table = []
     times = dump_times(results)
     events = event_times(results)
-    full = {"initial", "after-faults", "armed"}
+    full = {"initial", "after-faults", "armed", "params.line"}
     dumps = {name: parse_dump(results / f"dump.{name}", 0, 0xFF if name in full else 0x45) for name in times}
     checks.check(read_rc(results, "missing") == "2", "a missing bus: exit status 2",
                  f"exit {read_rc(results, 'missing')}: {(results / 'missing.err').read_text(errors='replace')[-300:]}")  # fmt: skip
@@ -224,6 +253,17 @@ def analyse(results: Path, checks: Checks) -> list[tuple[str, list[int]]]:
     check_counts(dumps.get("term.after"), [NEUTRAL_COUNT] * MOTORS, "after SIGTERM: neutral on every channel", checks)
     checks.check(read_rc(results, "bad") == "2", "a bad line: exit 2", f"exit {read_rc(results, 'bad')}")
     check_counts(dumps.get("bad.after"), [NEUTRAL_COUNT] * MOTORS, "after a bad line: neutral on every channel", checks)
+    prescale, by_channel = params_expected()
+    regs = dumps.get("params.line")
+    if regs is not None:
+        checks.check(regs[0xFE] == prescale, f"--params at {PARAMS_FREQ_HZ:g} Hz: PRE_SCALE = {prescale}", f"{regs[0xFE]}")
+    want = [by_channel[ch] for ch in range(MOTORS)]
+    check_counts(regs, want, f"--params (channels {PARAMS_CHANNELS}, reversed {PARAMS_REVERSED}, "
+                 f"{PARAMS_MIN_US:g}-{PARAMS_MAX_US:g} us): OFF counts by channel {want}", checks)  # fmt: skip
+    checks.check(read_rc(results, "params") == "0", "--params: exit 0", f"exit {read_rc(results, 'params')}")
+    neutral = off_count(NEUTRAL_US, prescale)
+    check_counts(dumps.get("params.end"), [neutral] * MOTORS, f"--params: neutral ({neutral}) at the end", checks)
+    table.append((f"{PARAMS_LINE} (--params)", want))
     return table
 
 
@@ -330,11 +370,17 @@ def main() -> int:
     shutil.rmtree(results, ignore_errors=True)
     results.mkdir()
     shutil.copy2(HERE / "pwm_guest.sh", results / "pwm_guest.sh")
+    params_text = PARAMS_FILE.read_text()
+    marker = "  ros__parameters:\n"
+    if marker not in params_text:
+        log(f"FAIL: {PARAMS_FILE} has no `{marker.strip()}` line")
+        return 1
+    (results / "pwm_params.yaml").write_text(params_text.replace(marker, marker + PARAMS_EXTRA, 1))
     (results / "params.env").write_text(
         f"GUPPY='{guppy}'\nARMING='{ARMING_S:g}'\nARMING_DUMPS='{ARMING_DUMPS}'\n"
         f"ARMED_WAIT='{ARMED_WAIT_S:g}'\nTERM_WAIT='{TERM_WAIT_S:g}'\nSETTLE='{SETTLE_S:g}'\nARMING_LINE='{ARMING_LINE}'\n"
         f"LINES='{';'.join(LINES)}'\nTERM_LINE='{TERM_LINE}'\nBAD_LINE='{BAD_LINE}'\n"
-        f"PARAMS_ARGS='--motors {MOTORS}'\n"
+        f"PARAMS_ARGS='--motors {MOTORS}'\nPARAMS_LINE='{PARAMS_LINE}'\n"
     )
     initrd = work / "initramfs.cpio"
     build_initramfs(kdir, results, initrd)
