@@ -13,7 +13,7 @@ use serde::Serialize;
 
 use std::path::Path;
 
-use guppy_config::ParamReadError;
+use guppy_config::{ParamMap, ParamReadError, ReadWarning};
 use guppy_pwm::bus::BusError;
 use guppy_pwm::params::{PWM, PwmParams};
 use guppy_pwm::{I2cBus, Pca9685Output, PwmConfig, PwmError};
@@ -31,7 +31,7 @@ pub enum PwmParamsError {
     #[error(transparent)]
     File(#[from] guppy_config::ConfigError),
     /// A PWM parameter has the wrong type or breaks its rule.
-    #[error("{source_name}: {error}")]
+    #[error("{source_name}")]
     Param {
         /// The file.
         source_name: String,
@@ -40,7 +40,7 @@ pub enum PwmParamsError {
         error: ParamReadError,
     },
     /// The settings do not fit the motors (more than 16, a channel list of another length).
-    #[error("{source_name}: {error}")]
+    #[error("{source_name}")]
     Pwm {
         /// The file.
         source_name: String,
@@ -69,24 +69,46 @@ pub fn load_pwm_params(
     node_name: &str,
 ) -> Result<(PwmParams, PwmConfig), PwmParamsError> {
     let loaded = guppy_config::load_params_file(path, node_name)?;
-    let motors = loaded.params.motor_count();
     let source_name = path.display().to_string();
+    pwm_settings(&loaded.map, loaded.params.motor_count(), &source_name)
+}
+
+/// The PWM settings in `map` (a params file's parameters, named `source_name` in errors) for
+/// `motors` motors: read, checked, and made a [`PwmConfig`].
+pub fn pwm_settings(
+    map: &ParamMap,
+    motors: usize,
+    source_name: &str,
+) -> Result<(PwmParams, PwmConfig), PwmParamsError> {
     let param_error = |error: ParamReadError| PwmParamsError::Param {
-        source_name: source_name.clone(),
+        source_name: source_name.to_owned(),
         error,
     };
     let mut params = PwmParams::default();
     for spec in PWM {
-        guppy_config::read_field(&loaded.map, spec, motors, &mut params).map_err(param_error)?;
+        guppy_config::read_field(map, spec, motors, &mut params).map_err(param_error)?;
     }
     params
         .validate()
         .map_err(|e| param_error(ParamReadError::Invalid(e)))?;
     let config = params.config(motors).map_err(|error| PwmParamsError::Pwm {
-        source_name: source_name.clone(),
+        source_name: source_name.to_owned(),
         error,
     })?;
     Ok((params, config))
+}
+
+/// `warnings` without the unknown-parameter warnings for the PWM table's names (they are read
+/// from the same block as the controller's).
+#[must_use]
+pub fn without_pwm_parameters(warnings: Vec<ReadWarning>) -> Vec<ReadWarning> {
+    warnings
+        .into_iter()
+        .filter(|w| {
+            !matches!(w, ReadWarning::UnknownParameter { name, .. }
+                if PWM.iter().any(|s| s.name == name))
+        })
+        .collect()
 }
 
 /// Something the loop reports while it runs, for the caller to log.
@@ -484,7 +506,8 @@ mod params_tests {
             let file = params_file(extra);
             let error = load_pwm_params(file.path(), guppy_config::DEFAULT_NODE_NAME).unwrap_err();
             assert!(error.is_input(), "{extra}: {error}");
-            let text = format!("{error}");
+            let text = std::error::Error::source(&error)
+                .map_or_else(|| error.to_string(), |cause| format!("{error}: {cause}"));
             assert!(text.contains(name), "{extra}: {text}");
         }
     }

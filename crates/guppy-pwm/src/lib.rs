@@ -29,6 +29,7 @@ pub mod motor;
 pub mod output;
 pub mod params;
 pub mod regs;
+pub mod report;
 
 pub use bus::{BusError, I2cBus, LinuxI2c, Pca9685Model};
 pub use error::PwmError;

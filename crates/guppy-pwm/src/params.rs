@@ -419,7 +419,7 @@ mod tests {
         );
         let e = with(&|p| p.frequency_hz = 450.0);
         assert!(e.contains("pwm_frequency_hz"), "{e}");
-        // 400 Hz is a 2500 us period (2507 at the prescale's 398.9 Hz): 2500 us does not fit.
+        // 400 Hz is prescale 14, 406.9 Hz, a 2457.6 us period: 2500 us does not fit.
         let e = with(&|p| {
             p.frequency_hz = 400.0;
             p.max_us = 2500.0;

@@ -1,7 +1,8 @@
 //! `guppy check`: validate a params file and describe what the vehicle can do with it
 //! ([`guppy_design::analysis`] computes the figures; the CAN bus budget is the node's own,
 //! [`guppy_can::T200Config::bus_load`], board state frames included), and the loops' gain
-//! and phase margins per axis on a simulated vehicle's nominal model ([`guppy_lab::margins`]).
+//! and phase margins per axis on a simulated vehicle's nominal model ([`guppy_lab::margins`]);
+//! with `thruster_output: pca9685` the PWM table per motor ([`guppy_pwm::report`]).
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -86,6 +87,21 @@ pub fn run(path: &Path, node_name: &str, plant: Plant) -> anyhow::Result<()> {
         tracing::warn!("{source}: CAN bus load above 50 %: {load}");
         warnings += 1;
     }
+    let motors = loaded.params.motor_count();
+    let (pwm, pwm_config) =
+        guppy_drive::pwm::pwm_settings(&loaded.map, motors, &source.to_string())?;
+    let output = match pwm.output {
+        guppy_pwm::params::OutputKind::Pca9685 => {
+            let timing = pwm_config.validate()?;
+            format!(
+                "Thruster output: pca9685 on {} at {:#04x}\n{}",
+                pwm.i2c_device,
+                pwm.address,
+                guppy_pwm::report::pwm_table(&pwm_config, &timing, &loaded.params)
+            )
+        }
+        other => format!("Thruster output: {}", other.name()),
+    };
     let margins = match plant.load(&loaded.params)? {
         Some((name, config)) => {
             let axes = axis_margins(&loaded.params, &config, node.can_tx_hz);
@@ -105,7 +121,7 @@ pub fn run(path: &Path, node_name: &str, plant: Plant) -> anyhow::Result<()> {
     };
     let report = Report {
         params: &loaded.params,
-        extra: &[budget, margins],
+        extra: &[budget, output, margins],
     };
     let ok = if warnings == 0 {
         "OK: the parameters are valid.".to_owned()

@@ -26,10 +26,12 @@ pub fn node_params(vehicle: Vehicle) -> anyhow::Result<guppy_node::config::NodeP
 }
 
 /// Loads a params file for `node_name`, reporting its warnings through `tracing`. The node's
-/// own parameters (guppy-node reads them from the same file) are not unknown.
+/// own parameters (guppy-node reads them from the same file) and the PWM output's are not
+/// unknown.
 pub fn load(path: &Path, node_name: &str) -> anyhow::Result<LoadedParams> {
     let mut loaded = load_params_file(path, node_name)?;
     loaded.warnings = guppy_node::config::without_node_parameters(loaded.warnings);
+    loaded.warnings = guppy_drive::pwm::without_pwm_parameters(loaded.warnings);
     crate::output::warn_each(&path.display().to_string(), &loaded.warnings);
     Ok(loaded)
 }
