@@ -72,7 +72,7 @@ pub struct PwmParams {
     pub frequency_hz: f64,
     /// The chip's oscillator (Hz).
     pub oscillator_hz: f64,
-    /// Channel per motor; empty: motor i on channel i.
+    /// Channel per motor; empty (not set): motor i on channel i.
     pub channels: Vec<f64>,
     /// Motors whose pulse is mirrored about neutral.
     pub reversed: Vec<usize>,
@@ -239,14 +239,14 @@ guppy_control::parameter_table! {
         rule: None,
     },
     PWM_CHANNELS = "pwm_channels" {
-        description: "The PCA9685 channel of each motor, in motor order; empty: motor i on channel i",
+        description: "The PCA9685 channel of each motor, in motor order (one per motor); not set: motor i on channel i",
         unit: "",
         runtime: false,
         why: "the chip has channels 0 to 15",
         value: Value::Reals {
             get: |p| Some(p.channels.clone()),
             set: |p, v| p.channels = v.to_vec(),
-            length: Length::PerMotor(1, "one channel per motor, or none"),
+            length: Length::PerMotor(1, "one channel per motor"),
             default: Some(&[]),
             limits: Limits::between(0.0, 15.0),
         },
