@@ -351,6 +351,7 @@ mod tests {
         config: PwmConfig,
         chip: &Pca9685Model,
         duration: Option<Duration>,
+        fail_after_start: u64,
     ) -> (Result<StopReason, BadInput>, PwmSummary, Vec<String>) {
         let motors = config.motors.len();
         let owned: Vec<Result<(usize, String), String>> = lines
@@ -362,6 +363,8 @@ mod tests {
         let stop = AtomicBool::new(false);
         let opened = Instant::now();
         let mut out = Pca9685Output::start(chip.clone(), config, 0).unwrap();
+        // Faults injected for the loop, not the start.
+        chip.fail_next(fail_after_start, EIO);
         let inputs = DriveInputs {
             rx: &rx,
             stop: &stop,
@@ -372,6 +375,36 @@ mod tests {
         let (outcome, summary) =
             drive_pwm_to_end("model", &mut out, &inputs, |e| events.push(e.to_string()));
         (outcome, summary, events)
+    }
+
+    /// Linux's EIO, as the kernel reports a transfer the chip did not complete.
+    const EIO: i32 = 5;
+
+    #[test]
+    fn failed_writes_are_reported_and_retried() {
+        let chip = Pca9685Model::new();
+        let mut config = PwmConfig::default_for(2);
+        config.arming_s = 0.0;
+        let (outcome, summary, events) = run(
+            &["0.5 -0.5"],
+            config,
+            &chip,
+            Some(Duration::from_millis(300)),
+            3,
+        );
+        assert_eq!(outcome.unwrap(), StopReason::Duration);
+        assert_eq!(summary.write_errors, 3, "{summary}");
+        assert!(
+            events.iter().any(|e| e.contains("failed so far")),
+            "{events:?}"
+        );
+        assert!(
+            events.iter().any(|e| e.contains("succeed again")),
+            "{events:?}"
+        );
+        assert_eq!(summary.neutral_confirmed, 2);
+        let neutral = guppy_pwm::regs::pulse_us(307, OSC, 121);
+        assert_eq!(chip.pulse_us(1, OSC), Some(neutral));
     }
 
     #[test]
@@ -385,6 +418,7 @@ mod tests {
             config,
             &chip,
             Some(Duration::from_millis(200)),
+            0,
         );
         assert_eq!(outcome.unwrap(), StopReason::Duration);
         assert!(events.iter().any(|e| e.contains("armed")), "{events:?}");
@@ -403,7 +437,7 @@ mod tests {
         let mut config = PwmConfig::default_for(1);
         // Longer than the run: no pulse but neutral may go out.
         config.arming_s = 60.0;
-        let (outcome, summary, _) = run(&["1"], config, &chip, Some(Duration::from_millis(100)));
+        let (outcome, summary, _) = run(&["1"], config, &chip, Some(Duration::from_millis(100)), 0);
         assert_eq!(outcome.unwrap(), StopReason::Duration);
         assert!(!summary.armed);
         assert_eq!(summary.neutral_updates, summary.updates);
@@ -414,7 +448,7 @@ mod tests {
         let chip = Pca9685Model::new();
         let mut config = PwmConfig::default_for(2);
         config.arming_s = 0.0;
-        let (outcome, summary, _) = run(&["0.5 0.5", "2 0"], config, &chip, None);
+        let (outcome, summary, _) = run(&["0.5 0.5", "2 0"], config, &chip, None, 0);
         assert!(matches!(outcome, Err(BadInput::Line { line: 2, .. })));
         assert_eq!(summary.stop, "bad-input");
         assert_eq!(summary.neutral_confirmed, 2);
