@@ -245,6 +245,18 @@ def corrupt():
     return mcap(good_chunk(0, 20) + good_chunk(20, 20) + record(0x06, garbage) + good_chunk(40, 20))
 
 
+def escape_topic():
+    """Item 12: good odometry, and an odometry channel of bad payloads (skipped, and named in
+    the output) whose topic holds an OSC title sequence, a colour escape and a newline followed
+    by a forged log line."""
+    records = declarations() + channel(7, 1, b"/evil\x1b]0;owned\x07\x1b[31m\n WARN forged line")
+    for k in range(1, 200):
+        t = k * 0.02
+        records += message(ODOM, int(t * 1e9), odometry(t, [0.0, 0.0, -1.0], [0.0] * 6))
+        records += message(7, int(t * 1e9), b"\x00\x01")  # not CDR odometry: skipped, named
+    return mcap(chunk(records, compressed=False))
+
+
 def alias_yaml(guppy_yaml):
     """Item 3: guppy's params, then a 600 KB scalar behind 100 aliases."""
     aliases = ", ".join(["*big"] * 100)
@@ -264,6 +276,7 @@ def main():
         "steps-10000.mcap": many_steps,
         "bomb.mcap": bomb,
         "corrupt-chunk.mcap": corrupt,
+        "escape-topic.mcap": escape_topic,
     }
     for name, make in files.items():
         data = make()

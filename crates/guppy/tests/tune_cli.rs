@@ -187,3 +187,112 @@ fn the_robust_objective_reports_the_set() {
     assert!(Path::new(&out_file).is_file(), "the tuned file");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `text` with every one-line flow list of a parameter (`    name: [a, b]  # c`) written as a
+/// block list (`    name:  # c` then `    - a` lines, at the key's indentation as PyYAML's
+/// default dump writes them), with `ending` as every line's end.
+fn block_style(text: &str, ending: &str) -> String {
+    let mut out = String::new();
+    for line in text.lines() {
+        let indent = &line[..line.len() - line.trim_start().len()];
+        let list = line
+            .split_once(": [")
+            .and_then(|(key, rest)| rest.split_once(']').map(|(items, tail)| (key, items, tail)));
+        match list {
+            Some((key, items, tail)) if !indent.is_empty() && !items.trim().is_empty() => {
+                out.push_str(&format!("{key}:{tail}{ending}"));
+                for item in items.split(',') {
+                    out.push_str(&format!("{indent}- {}{ending}", item.trim()));
+                }
+            }
+            _ => out.push_str(&format!("{line}{ending}")),
+        }
+    }
+    out
+}
+
+/// A params file whose lists are block lists, with CRLF line ends: `guppy tune` takes it,
+/// replaces only the tuned items and keeps every other byte, CRLF included; the written file
+/// reads back with the values the command prints for `ros2 param set`.
+#[test]
+fn tune_rewrites_block_lists_in_a_crlf_file() {
+    let dir = scratch_dir("tune-cli", "block");
+    let (input, tuned) = (path(&dir, "block.yaml"), path(&dir, "tuned.yaml"));
+    let block = block_style(&team_params(), "\r\n");
+    assert!(
+        block.contains("    pid_gains_vel_linear:  # N per m/s of body velocity error\r\n    - 20000.0\r\n    - 0.0\r\n"),
+        "{block}"
+    );
+    std::fs::write(&input, &block).expect("write");
+    let args = [
+        "tune",
+        "--vehicle",
+        "guppy",
+        "--params",
+        &input,
+        "--out",
+        &tuned,
+        "--seeds",
+        "1",
+        "--budget",
+        "6",
+    ];
+    let out = guppy(&args, "");
+    let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
+    // Six evaluations may leave a scenario failing (exit 1); the file is written either way.
+    assert!(
+        matches!(out.status.code(), Some(0 | 1)),
+        "{stdout}\n{stderr}"
+    );
+    let new = std::fs::read_to_string(&tuned).expect("the tuned file");
+    assert_eq!(
+        new.matches('\n').count(),
+        new.matches("\r\n").count(),
+        "CRLF kept"
+    );
+    let (old, new_lines): (Vec<&str>, Vec<&str>) =
+        (block.split('\n').collect(), new.split('\n').collect());
+    assert_eq!(old.len(), new_lines.len());
+    let differing: Vec<(&str, &str)> = old
+        .iter()
+        .zip(&new_lines)
+        .filter(|(a, b)| a != b)
+        .map(|(a, b)| (*a, *b))
+        .collect();
+    assert!(
+        !differing.is_empty(),
+        "the search changed something: {stdout}"
+    );
+    for (a, b) in &differing {
+        // Only items change, each for another number on a line like its own.
+        assert!(
+            a.trim_start().starts_with("- ") && b.trim_start().starts_with("- "),
+            "{a} / {b}"
+        );
+        assert_eq!(
+            a.len() - a.trim_start().len(),
+            b.len() - b.trim_start().len(),
+            "{a} / {b}"
+        );
+        assert!(b.ends_with('\r'), "{b:?}");
+    }
+
+    // What the command printed for a running node is what the file now says.
+    let written = guppy_config::read_param_map(&new, "control_chassis", "tuned").expect("reads");
+    let loaded = guppy_config::load_params_file(&tuned, "control_chassis").expect("validates");
+    let set_lines: Vec<&str> = stdout
+        .lines()
+        .filter(|l| l.starts_with("ros2 param set /control_chassis "))
+        .collect();
+    assert!(!set_lines.is_empty(), "{stdout}");
+    for line in set_lines {
+        let rest = &line["ros2 param set /control_chassis ".len()..];
+        let (name, value) = rest.split_once(' ').expect("name and value");
+        let value = value.trim_matches('"');
+        let in_file = written.get(name).expect("the file sets it").to_string();
+        assert_eq!(in_file, value, "{name}");
+        assert!(stdout.contains(&format!("{name} (line ")), "{stdout}");
+    }
+    assert!(loaded.params.pid_gains_vel_linear.p > 0.0);
+    let _ = std::fs::remove_dir_all(&dir);
+}
