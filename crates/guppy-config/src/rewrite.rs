@@ -214,12 +214,18 @@ fn apply(text: &str, edits: &[Edit]) -> String {
     let mut out = String::with_capacity(text.len() + 64);
     let mut at = 0;
     for (k, edit) in edits.iter().enumerate() {
+        if edit.start < at {
+            // Overlapping edits cannot come from distinct scalars; should they ever, the
+            // read-back check reports the parameters that did not take their value.
+            continue;
+        }
         out.push_str(&text[at..edit.start]);
         out.push_str(&edit.text);
         at = edit.end;
-        let last_on_line = edits
-            .get(k + 1)
-            .is_none_or(|next| text[edit.end..next.start].contains(['\n', '\r']));
+        let last_on_line = edits.get(k + 1).is_none_or(|next| {
+            text.get(edit.end..next.start)
+                .is_none_or(|gap| gap.contains(['\n', '\r']))
+        });
         if last_on_line {
             at = realign_comment(text, at, &mut out);
         }

@@ -293,9 +293,10 @@ fn list(
                 if let Some(why) = refused {
                     return Ok(Err(why));
                 }
-                let flow = events.text.as_bytes().get(events.byte(&start)) == Some(&b'[');
-                let one_line = (flow && mark.line() == start.line())
-                    .then(|| (events.byte(&start), events.byte(&mark) + 1));
+                let (open, close) = (events.byte(&start), events.byte(&mark));
+                let bytes = events.text.as_bytes();
+                let flow = bytes.get(open) == Some(&b'[') && bytes.get(close) == Some(&b']');
+                let one_line = (flow && mark.line() == start.line()).then_some((open, close + 1));
                 return Ok(Ok(Written::List { items, one_line }));
             }
             Event::Scalar(value, style, anchor, tag) => {
