@@ -14,7 +14,9 @@
 
 use guppy_control::params::ChassisControllerParams;
 
-use crate::{ConfigError, ParamMapExt, ParamValue, parse_params_str};
+use std::collections::HashMap;
+
+use crate::{ConfigError, ParamMap, ParamMapExt, ParamValue, parse_params_str};
 
 mod spans;
 
@@ -28,10 +30,11 @@ pub enum RewriteError {
     /// The file itself does not read.
     #[error("{0}")]
     Read(Box<ConfigError>),
-    /// No line of the node's sections sets the parameter.
+    /// No entry of the node's sections sets the parameter.
     #[error(
-        "{source_name}: no line `{name}: ...` in the section of node {node}; the file is \
-         rewritten line by line, so add `{name}: {value}` to that section and run again"
+        "{source_name}: no entry `{name}: ...` in the section of node {node}; values are \
+         replaced where the file writes them, so add `{name}: {value}` to that section and run \
+         again"
     )]
     NotInFile {
         /// File or source name.
@@ -100,6 +103,28 @@ pub fn rewrite_params(
     let (before, after) = (loaded.params.to_param_map(), wanted.to_param_map());
     let found = spans::locate(text, &loaded.node_keys)
         .map_err(|e| RewriteError::Read(Box::new(crate::syntax_error(&e, source_name))))?;
+    let (mut edits, mut changed) = plan(text, (&before, &after), &found, (node_name, source_name))?;
+    changed.sort_by_key(|(_, line)| *line);
+    edits.sort_by_key(|edit| edit.start);
+    let text = apply(text, &edits);
+    check_reads_back(&text, node_name, source_name, wanted)?;
+    Ok(Rewritten {
+        text,
+        lines: changed,
+    })
+}
+
+/// The edits to make, and each changed parameter with its key's line (1-based).
+type Plan = (Vec<Edit>, Vec<(String, usize)>);
+
+/// The edits that give each parameter of `after` that differs from `before` its new value
+/// where `found` says `text` writes it, and each such parameter with its key's line.
+fn plan(
+    text: &str,
+    (before, after): (&ParamMap, &ParamMap),
+    found: &HashMap<String, spans::Entry>,
+    (node_name, source_name): (&str, &str),
+) -> Result<Plan, RewriteError> {
     let mut edits = Vec::new();
     let mut changed = Vec::new();
     for (name, value) in after.iter() {
@@ -122,14 +147,7 @@ pub fn rewrite_params(
         edits.extend(edits_for(text, &written, value).map_err(|r| refused((entry.line, r)))?);
         changed.push((name.to_owned(), entry.line));
     }
-    changed.sort_by_key(|(_, line)| *line);
-    edits.sort_by_key(|edit| edit.start);
-    let text = apply(text, &edits);
-    check_reads_back(&text, node_name, source_name, wanted)?;
-    Ok(Rewritten {
-        text,
-        lines: changed,
-    })
+    Ok((edits, changed))
 }
 
 /// One replacement: bytes `start..end` of the file become `text`.

@@ -109,7 +109,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let started = Instant::now();
     let text = guppy_config::read_yaml_file(&args.params)?;
     let start = crate::vehicles::load(&args.params, &args.node_name)?.params;
-    // The file must take the tuned values line by line: found now, not after the search.
+    // The file must take the tuned values in place: found now, not after the search.
     guppy_config::rewrite::rewrite_params(
         &text,
         &args.node_name,
