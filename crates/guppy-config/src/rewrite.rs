@@ -114,6 +114,42 @@ pub fn rewrite_params(
     })
 }
 
+/// Checks that `text` (params file `source_name`, node `node_name`) sets each parameter of
+/// `names` in the node's sections where [`rewrite_params`] can replace its value (new values
+/// of the same type and length), before any long work that would end in writing them:
+/// the errors `rewrite_params` would give for these parameters, found now.
+pub fn check_replaceable<'a>(
+    text: &str,
+    node_name: &str,
+    source_name: &str,
+    names: impl IntoIterator<Item = &'a str>,
+) -> Result<(), RewriteError> {
+    let loaded = parse_params_str(text, node_name, source_name)
+        .map_err(|e| RewriteError::Read(Box::new(e)))?;
+    let found = spans::locate(text, &loaded.node_keys)
+        .map_err(|e| RewriteError::Read(Box::new(crate::syntax_error(&e, source_name))))?;
+    let current = loaded.params.to_param_map();
+    for name in names {
+        let Some(entry) = found.get(name) else {
+            return Err(RewriteError::NotInFile {
+                source_name: source_name.to_owned(),
+                name: name.to_owned(),
+                node: node_name.to_owned(),
+                value: current.get(name).map_or(String::new(), |v| v.to_string()),
+            });
+        };
+        if let Err((line, reason)) = &entry.value {
+            return Err(RewriteError::NotReplaceable {
+                source_name: source_name.to_owned(),
+                name: name.to_owned(),
+                line: *line,
+                reason: reason.clone(),
+            });
+        }
+    }
+    Ok(())
+}
+
 /// The edits to make, and each changed parameter with its key's line (1-based).
 type Plan = (Vec<Edit>, Vec<(String, usize)>);
 
@@ -639,5 +675,42 @@ mod tests {
         }
         // A block scalar is a string, which the reader refuses for a number.
         assert!(matches!(with("|-\n      0.1"), Err(RewriteError::Read(_))));
+    }
+
+    #[test]
+    fn the_parameters_to_change_are_checked_before_any_change() {
+        let (text, _) = shipped();
+        let names = [
+            "pid_gains_vel_linear",
+            "pose_integral_limit",
+            "hold_capture_speed",
+        ];
+        let check = |text: &str| check_replaceable(text, "control_chassis", "g.yaml", names);
+        assert!(check(&text).is_ok());
+        assert!(check(&to_block(&text, 2).replace('\n', "\r\n")).is_ok());
+        let old = line_of(&text, "pose_integral_limit").to_owned();
+        let shared = "other:\n  ros__parameters:\n    l: &l [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]\n";
+        let aliased = format!(
+            "{shared}{}",
+            text.replace(&old, "    pose_integral_limit: *l")
+        );
+        let alias_line = aliased
+            .split('\n')
+            .position(|l| l.ends_with(": *l"))
+            .expect("alias")
+            + 1;
+        let error = check(&aliased).expect_err("an alias");
+        assert!(
+            matches!(&error, RewriteError::NotReplaceable { name, line, .. }
+                if name == "pose_integral_limit" && *line == alias_line),
+            "{error:?}"
+        );
+        let without = text.replace(&format!("{old}\n"), "");
+        let error = check(&without).expect_err("not set");
+        assert!(
+            matches!(&error, RewriteError::NotInFile { name, value, .. }
+                if name == "pose_integral_limit" && value.starts_with('[')),
+            "{error:?}"
+        );
     }
 }

@@ -109,12 +109,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let started = Instant::now();
     let text = guppy_config::read_yaml_file(&args.params)?;
     let start = crate::vehicles::load(&args.params, &args.node_name)?.params;
-    // The file must take the tuned values in place: found now, not after the search.
-    guppy_config::rewrite::rewrite_params(
+    // Every parameter the search may change must be replaceable where the file writes it:
+    // found now, not after the search.
+    let tuned = KNOBS
+        .iter()
+        .flat_map(|knob| knob.parameters.iter().map(|(name, _)| *name));
+    guppy_config::rewrite::check_replaceable(
         &text,
         &args.node_name,
         &args.params.display().to_string(),
-        &start,
+        tuned,
     )?;
     let node = crate::vehicles::load_node_params(&args.params, &args.node_name)?;
     let settings = crate::vehicles::loop_settings(&node, start.motor_count())?;

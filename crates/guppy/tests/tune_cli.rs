@@ -130,7 +130,19 @@ fn bad_tune_arguments_are_input_errors() {
     let target = std::fs::canonicalize(&params).expect("the params file resolves");
     std::fs::hard_link(target, &linked).expect("hard link");
     let nowhere = path(&dir, "no-such-dir/out.yaml");
-    let cases: [(&[&str], &str); 7] = [
+    // A gain the search may change given by an alias: refused before the search.
+    let aliased = path(&dir, "aliased.yaml");
+    let shipped = std::fs::read_to_string(&params).expect("params");
+    let gains = shipped
+        .lines()
+        .find(|l| l.trim_start().starts_with("pid_gains_pose_angular:"))
+        .expect("the pose gains");
+    let with_alias = format!(
+        "other:\n  ros__parameters:\n    g: &g [16.0, 8.0, 0.0]\n{}",
+        shipped.replace(gains, "    pid_gains_pose_angular: *g")
+    );
+    std::fs::write(&aliased, with_alias).expect("write");
+    let cases: [(&[&str], &str); 8] = [
         (
             &["--params", &params, "--out", &params],
             "is the same file as the input",
@@ -155,6 +167,10 @@ fn bad_tune_arguments_are_input_errors() {
         (
             &["--model", &missing, "--params", &params, "--out", &out_file],
             "missing.yaml",
+        ),
+        (
+            &["--params", &aliased, "--out", &out_file],
+            "the value of `pid_gains_pose_angular` cannot be replaced in place: it is an alias",
         ),
     ];
     for (args, expected) in cases {
