@@ -35,8 +35,9 @@
 //!
 //! The line-oriented inputs are here too: [`lines`] (the one line reader and number parser)
 //! and [`replay`] (`guppy replay`'s JSON lines in and out); [`rewrite`] replaces parameters'
-//! values in a params file line by line, keeping the rest (`guppy tune`); [`output_file`]
-//! checks a tool's output path before its work and writes it atomically.
+//! values in a params file where the YAML parser places them, keeping every other byte
+//! (`guppy tune`); [`output_file`] checks a tool's output path before its work and writes it
+//! atomically.
 //!
 //! The node's own parameters are declared here too ([`node_params::NODE`]), below both the
 //! node and the simulator, which configure their watchdogs and thruster interface from them.

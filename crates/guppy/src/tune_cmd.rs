@@ -17,7 +17,7 @@ use guppy_config::output_file::OutputFile;
 use guppy_control::params::ChassisControllerParams;
 use guppy_lab::robust::{RobustRun, Spread};
 use guppy_lab::tune::seeds::{self, DEFAULT_MARGIN, SeedsRun};
-use guppy_lab::tune::{SearchSettings, TuneJob, Tuned, seeds_score, tune};
+use guppy_lab::tune::{KNOBS, SearchSettings, TuneJob, Tuned, seeds_score, tune};
 use guppy_sim::SimVehicle;
 use guppy_sim::scenario::ScenarioKind;
 
@@ -107,8 +107,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let started = Instant::now();
     let text = guppy_config::read_yaml_file(&args.params)?;
     let start = crate::vehicles::load(&args.params, &args.node_name)?.params;
-    // The file must take the tuned values line by line: found now, not after the search.
-    rewritten(&args, &text, &start)?;
+    // Every parameter the search may change must be replaceable where the file writes it:
+    // found now, not after the search.
+    let tuned = KNOBS
+        .iter()
+        .flat_map(|knob| knob.parameters.iter().map(|(name, _)| *name));
+    guppy_config::rewrite::check_replaceable(
+        &text,
+        &args.node_name,
+        &args.params.display().to_string(),
+        tuned,
+    )?;
     let node = crate::vehicles::load_node_params(&args.params, &args.node_name)?;
     let settings = crate::vehicles::loop_settings(&node, start.motor_count())?;
     let (vehicle_name, model) =
@@ -191,21 +200,6 @@ fn report(
     Ok(())
 }
 
-/// `text` with `params`' values rewritten line by line (refused if a line cannot take them).
-fn rewritten(
-    args: &Args,
-    text: &str,
-    params: &ChassisControllerParams,
-) -> anyhow::Result<guppy_config::rewrite::Rewritten> {
-    let source = args.params.display().to_string();
-    Ok(guppy_config::rewrite::rewrite_params(
-        text,
-        &args.node_name,
-        &source,
-        params,
-    )?)
-}
-
 /// Writes the params text with the tuned lines rewritten to `--out`, says which, and prints
 /// the `ros2 param set` line of each for a running node.
 fn write_tuned(
@@ -215,7 +209,8 @@ fn write_tuned(
     tuned: &ChassisControllerParams,
     out: &mut impl Write,
 ) -> anyhow::Result<()> {
-    let rewritten = rewritten(args, text, tuned)?;
+    let source = args.params.display().to_string();
+    let rewritten = guppy_config::rewrite::rewrite_params(text, &args.node_name, &source, tuned)?;
     output.write(rewritten.text.as_bytes())?;
     let lines: Vec<String> = rewritten
         .lines
