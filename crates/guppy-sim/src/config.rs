@@ -23,6 +23,9 @@
 //! | `thrusters.time_constant_s` | double | 0.1 | s, first-order lag |
 //! | `thrusters.pwm_rate_hz` | double | 50 | Hz |
 //! | `thrusters.frame_timeout_s` | double | 0.5 | s |
+//! | `thrusters.pwm_output` | string | `board` | what puts out the ESCs' pulses: `board` (the thruster board, exact pulses at `pwm_rate_hz`) or `pca9685` (rounded to the chip's 12-bit counts, about 4.88 us at 50 Hz, updated at the chip's actual frequency; `pwm_rate_hz` is then not used) |
+//! | `thrusters.pca9685_frequency_hz` | double | 50 | Hz asked of the PCA9685: > 0, at most 400, within the prescale's reach (3 to 255) from the oscillator; checked whichever output is chosen |
+//! | `thrusters.pca9685_oscillator_hz` | double | 25000000 | the PCA9685's oscillator (Hz), > 0 and at most 50 MHz |
 //! | `thrusters.faults` | 3 K doubles | none | per fault: motor index, time (s), thrust fraction left in [0, 1] (0: dead); the controller is not told |
 //! | `current.velocity_m_s` | 3 doubles | 0 | world ENU (m/s) |
 //! | `current.variation_sigma_m_s` | 3 doubles | 0 | Gauss-Markov spread per world axis (m/s) |
@@ -54,7 +57,7 @@ use crate::current::CurrentSettings;
 use crate::model::{STANDARD_GRAVITY_M_S2, VehicleModel};
 use crate::odometry::OdometrySettings;
 use crate::simulator::{DEFAULT_PHYSICS_RATE_HZ, SimConfig};
-use crate::thrusters::{ThrusterFault, ThrusterSettings};
+use crate::thrusters::{PwmOutput, ThrusterFault, ThrusterSettings};
 
 /// The node name simulated-vehicle files file their parameters under.
 pub const SIM_NODE_NAME: &str = "guppy_sim";
@@ -231,7 +234,40 @@ fn read_thrusters(r: &mut Reader<'_>) -> Result<ThrusterSettings, SimError> {
         frame_timeout_s: r
             .double("thrusters.frame_timeout_s")?
             .unwrap_or(t.frame_timeout_s),
+        pwm_output: read_pwm_output(r)?.unwrap_or(t.pwm_output),
+        pca9685_frequency_hz: r
+            .double("thrusters.pca9685_frequency_hz")?
+            .unwrap_or(t.pca9685_frequency_hz),
+        pca9685_oscillator_hz: r
+            .double("thrusters.pca9685_oscillator_hz")?
+            .unwrap_or(t.pca9685_oscillator_hz),
     })
+}
+
+/// `thrusters.pwm_output`: `board` or `pca9685`; `None` when absent.
+fn read_pwm_output(r: &mut Reader<'_>) -> Result<Option<PwmOutput>, SimError> {
+    const NAME: &str = "thrusters.pwm_output";
+    let Some(value) = r.get(NAME) else {
+        return Ok(None);
+    };
+    let names: Vec<&str> = PwmOutput::ALL.iter().map(|o| o.name()).collect();
+    let rule = format!("must be one of {}", names.join(", "));
+    match value {
+        ParamValue::String(name) => {
+            PwmOutput::from_name(name)
+                .map(Some)
+                .ok_or_else(|| SimError::InvalidParameter {
+                    name: NAME.to_owned(),
+                    value: format!("{name:?}"),
+                    rule,
+                })
+        }
+        other => Err(r.type_error(
+            NAME,
+            other.to_string(),
+            &format!("a string ({})", names.join(" or ")),
+        )),
+    }
 }
 
 /// The scheduled thruster faults: `thrusters.faults`, three numbers per fault (motor index,

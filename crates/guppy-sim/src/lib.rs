@@ -91,5 +91,5 @@ pub use error::{SimError, SimErrorKind};
 pub use model::VehicleModel;
 pub use odometry::{Odometry, OdometrySettings};
 pub use simulator::{SimConfig, SimSnapshot, SimState, Simulator, StepDiagnostics};
-pub use thrusters::{ThrusterFault, ThrusterMode, ThrusterSettings};
+pub use thrusters::{Pca9685Timing, PwmOutput, ThrusterFault, ThrusterMode, ThrusterSettings};
 pub use vehicles::{SimVehicle, load_builtin};

@@ -1,7 +1,7 @@
 //! Simulated-vehicle files: the shipped ones, their agreement with the controller's params
 //! files, and the errors and warnings for bad ones.
 
-use guppy_sim::{SimError, SimVehicle, SimWarning, parse_sim_str};
+use guppy_sim::{PwmOutput, SimError, SimVehicle, SimWarning, ThrusterSettings, parse_sim_str};
 use std::path::PathBuf;
 
 fn repo_file(path: &str) -> PathBuf {
@@ -86,12 +86,38 @@ fn a_minimal_file_gets_the_documented_defaults() {
     assert_eq!(config.seed, 0);
     assert_eq!(config.odometry.rate_hz, 50.0);
     assert_eq!(config.thrusters.time_constant_s, 0.1);
+    assert_eq!(config.thrusters, ThrusterSettings::default());
+    assert_eq!(config.thrusters.pwm_output, PwmOutput::Board);
+    assert_eq!(config.thrusters.pca9685_frequency_hz, 50.0);
+    assert_eq!(config.thrusters.pca9685_oscillator_hz, 25e6);
     assert_eq!(config.vehicle.water_density_kg_m3, 1000.0);
     // CB at the CG: not self-righting, which is worth a warning.
     assert!(matches!(
         loaded.warnings.as_slice(),
         [SimWarning::NotSelfRighting { .. }]
     ));
+}
+
+#[test]
+fn the_pca9685_output_is_read_with_its_figures() {
+    let text = format!(
+        "{MINIMAL}    thrusters:\n      pwm_output: pca9685\n      pca9685_frequency_hz: 100\n      pca9685_oscillator_hz: 26500000\n"
+    );
+    let loaded = parse_sim_str(&text, "pca.yaml").expect("loads");
+    let thrusters = loaded.config.thrusters;
+    assert_eq!(thrusters.pwm_output, PwmOutput::Pca9685);
+    assert_eq!(thrusters.pca9685_frequency_hz, 100.0);
+    assert_eq!(thrusters.pca9685_oscillator_hz, 26.5e6);
+    // 26.5e6 / (4096 x 100) = 64.7 -> prescale 64.
+    assert_eq!(thrusters.pca9685().expect("valid").prescale, 64);
+    assert!(
+        !loaded
+            .warnings
+            .iter()
+            .any(|w| matches!(w, SimWarning::UnknownParameter { .. })),
+        "{:?}",
+        loaded.warnings
+    );
 }
 
 #[test]
@@ -154,6 +180,22 @@ fn bad_files_are_errors_naming_the_parameter() {
         (
             "control_chassis:\n  ros__parameters:\n    robot_mass: 1\n".to_owned(),
             "guppy_sim",
+        ),
+        (
+            format!("{MINIMAL}    thrusters:\n      pwm_output: servo\n"),
+            "thrusters.pwm_output = \"servo\": must be one of board, pca9685",
+        ),
+        (
+            format!("{MINIMAL}    thrusters:\n      pwm_output: 1\n"),
+            "thrusters.pwm_output",
+        ),
+        (
+            format!("{MINIMAL}    thrusters:\n      pca9685_frequency_hz: 500\n"),
+            "thrusters.pca9685_frequency_hz = 500.0: must be > 0 and at most 400 Hz",
+        ),
+        (
+            format!("{MINIMAL}    thrusters:\n      pca9685_oscillator_hz: 0\n"),
+            "thrusters.pca9685_oscillator_hz = 0.0: must be > 0 and at most 50000000 Hz",
         ),
     ];
     for (text, needle) in cases {

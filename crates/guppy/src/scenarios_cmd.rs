@@ -35,6 +35,9 @@ pub fn setup(args: &Args) -> anyhow::Result<Setup> {
     if let Some(seed) = args.seed {
         sim_config.seed = seed;
     }
+    if let Some(output) = args.pwm_output {
+        sim_config.thrusters.pwm_output = output;
+    }
     let vehicle = args.vehicle.unwrap_or(SimVehicle::Guppy);
     let node_name = guppy_config::DEFAULT_NODE_NAME;
     let (params, node) = match &args.params {

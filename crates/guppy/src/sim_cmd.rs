@@ -3,7 +3,8 @@
 //! - `guppy sim [--vehicle NAME] [--scenario NAME] [--seed N] [--report DIR] [--json]
 //!   [--record FILE.mcap]`: the closed-loop scenarios of [`guppy_sim::scenario`], the controller
 //!   against the simulated vehicle; a table (or the metrics JSON), the report, exit status 0
-//!   only if every threshold holds.
+//!   only if every threshold holds. `--pwm-output pca9685` drives the simulated ESCs from a
+//!   PCA9685 (quantised pulses) whatever the vehicle file says.
 //! - `guppy sim --vehicle NAME --open-loop FILE.csv`: per-motor forces in, true states out
 //!   (see [`guppy_sim::open_loop`] for both CSV formats); `-` reads stdin.
 //!
@@ -14,7 +15,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use guppy_sim::scenario::ScenarioKind;
-use guppy_sim::{SimConfig, SimVehicle, load_sim_file};
+use guppy_sim::{PwmOutput, SimConfig, SimVehicle, load_sim_file};
 
 use crate::InputError;
 
@@ -57,6 +58,19 @@ pub struct Args {
     /// CDR with the message definitions).
     #[arg(long, value_name = "FILE.mcap", conflicts_with = "open_loop")]
     pub(crate) record: Option<PathBuf>,
+    /// What puts out the simulated ESCs' pulses, over the vehicle file's thrusters.pwm_output:
+    /// board (the thruster board's exact pulses) or pca9685 (rounded to the chip's 12-bit
+    /// counts, updated at its frequency; thrusters.pca9685_* from the vehicle file).
+    #[arg(long, value_name = "OUTPUT", value_parser = parse_pwm_output, conflicts_with = "open_loop")]
+    pub(crate) pwm_output: Option<PwmOutput>,
+}
+
+/// `--pwm-output NAME`.
+fn parse_pwm_output(name: &str) -> Result<PwmOutput, String> {
+    PwmOutput::from_name(name).ok_or_else(|| {
+        let names: Vec<&str> = PwmOutput::ALL.iter().map(|o| o.name()).collect();
+        format!("unknown PWM output {name:?}: one of {}", names.join(", "))
+    })
 }
 
 /// `--scenario NAME`.
