@@ -2,11 +2,15 @@
 //! and the JSON has the documented shape.
 
 use std::process::Command;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// Numbers the runs, so that tests running at once never share a report directory.
+static RUNS: AtomicUsize = AtomicUsize::new(0);
 
 fn sim_json(vehicle: &str, extra: &[&str]) -> serde_json::Value {
     let report = std::env::temp_dir().join(format!(
         "guppy-sim-test-{vehicle}-{}-{}",
-        extra.len(),
+        RUNS.fetch_add(1, Ordering::Relaxed),
         std::process::id()
     ));
     let out = Command::new(env!("CARGO_BIN_EXE_guppy"))
@@ -93,37 +97,65 @@ fn metric(json: &serde_json::Value, scenario: &str, name: &str) -> f64 {
 #[test]
 fn every_scenario_meets_its_contract_on_both_vehicles() {
     for vehicle in ["guppy", "bluerov2-heavy"] {
-        let json = sim_json(vehicle, &[]);
-        let names: Vec<&str> = json["scenarios"]
-            .as_array()
-            .expect("scenarios")
-            .iter()
-            .map(|s| s["name"].as_str().expect("name"))
-            .collect();
-        assert_eq!(
-            names,
-            [
-                "hold",
-                "steps",
-                "release",
-                "square",
-                "tilt",
-                "saturation",
-                "thruster-out",
-                "dropout",
-                "states",
-                "estop"
-            ]
-        );
-        for &(scenario, name, min, max) in CONTRACT {
-            let value = metric(&json, scenario, name);
-            assert!(
-                (min - SLACK..=max + SLACK).contains(&value),
-                "{vehicle} {scenario}: {name} = {value}, contract {min} to {max}"
-            );
-        }
-        assert_eq!(json["pass"], true, "{vehicle}");
+        meets_the_contract(vehicle, &sim_json(vehicle, &[]));
     }
+}
+
+/// With a PCA9685's quantised pulses (`--pwm-output pca9685`: 4.88 us counts, 50.03 Hz) every
+/// scenario still meets its contract on both vehicles, and the flag does change the run.
+#[test]
+fn every_scenario_meets_its_contract_with_pca9685_pulses() {
+    for vehicle in ["guppy", "bluerov2-heavy"] {
+        let json = sim_json(vehicle, &["--pwm-output", "pca9685"]);
+        meets_the_contract(vehicle, &json);
+        let board = sim_json(vehicle, &["--scenario", "hold", "--pwm-output", "board"]);
+        let attitude = |json| metric(json, "hold", "rms_attitude_error_deg");
+        assert_ne!(attitude(&json), attitude(&board), "{vehicle}");
+    }
+    let out = Command::new(env!("CARGO_BIN_EXE_guppy"))
+        .args(["sim", "--pwm-output", "servo", "--report"])
+        .arg(std::env::temp_dir().join("guppy-sim-unknown-output"))
+        .output()
+        .expect("guppy sim runs");
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("servo") && stderr.contains("board, pca9685"),
+        "{stderr}"
+    );
+}
+
+/// Every default scenario ran, in order, and every judged metric is within the contract.
+fn meets_the_contract(vehicle: &str, json: &serde_json::Value) {
+    let names: Vec<&str> = json["scenarios"]
+        .as_array()
+        .expect("scenarios")
+        .iter()
+        .map(|s| s["name"].as_str().expect("name"))
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "hold",
+            "steps",
+            "release",
+            "square",
+            "tilt",
+            "saturation",
+            "thruster-out",
+            "dropout",
+            "states",
+            "estop"
+        ]
+    );
+    for &(scenario, name, min, max) in CONTRACT {
+        let value = metric(json, scenario, name);
+        assert!(
+            (min - SLACK..=max + SLACK).contains(&value),
+            "{vehicle} {scenario}: {name} = {value}, contract {min} to {max}"
+        );
+    }
+    assert_eq!(json["pass"], true, "{vehicle}");
 }
 
 /// The dropout's thrust-off delay follows `odom_timeout` from the params file.
