@@ -21,7 +21,7 @@
 //! | `motor_positions` | 5 N doubles | required | x, y, z (m), phi, theta (deg) per motor, as in the controller's params |
 //! | `thrusters.supply_voltage_v` | double | 16 | V |
 //! | `thrusters.time_constant_s` | double | 0.1 | s, first-order lag |
-//! | `thrusters.pwm_rate_hz` | double | 50 | Hz |
+//! | `thrusters.pwm_rate_hz` | double | 50 | Hz, the board's PWM updates (`pwm_output: board`) |
 //! | `thrusters.frame_timeout_s` | double | 0.5 | s |
 //! | `thrusters.pwm_output` | string | `board` | what puts out the ESCs' pulses: `board` (the thruster board, exact pulses at `pwm_rate_hz`) or `pca9685` (rounded to the chip's 12-bit counts, about 4.88 us at 50 Hz, updated at the chip's actual frequency; `pwm_rate_hz` is then not used) |
 //! | `thrusters.pca9685_frequency_hz` | double | 50 | Hz asked of the PCA9685: > 0, at most 400, within the prescale's reach (3 to 255) from the oscillator; checked whichever output is chosen |
