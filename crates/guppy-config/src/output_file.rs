@@ -4,7 +4,8 @@
 //! [`OutputFile::check`] runs first: the target is not a directory, it is none of the command's
 //! inputs (the same device and inode, so a hard link or a symlink to the params file or the
 //! recording is caught as well as the same name), and its directory takes a new file (a probe
-//! file is created there and removed). [`OutputFile::write`] then writes a temporary file in
+//! file is created there and removed); [`OutputFile::reserve`] checks, as well, that the
+//! directory has room for the file's expected size. [`OutputFile::write`] then writes a temporary file in
 //! the same directory, syncs it, renames it over the target and syncs the directory: the target
 //! is either its old self or the whole new file, never a truncated one (a full disk fails the
 //! write or the sync, and the temporary file is removed).
@@ -33,7 +34,7 @@ pub enum OutputFileError {
         path: PathBuf,
     },
     /// The output's directory does not take a new file (missing, read-only, ...).
-    #[error("cannot write in {}: {source}", dir.display())]
+    #[error("cannot write in {}", dir.display())]
     NotWritable {
         /// The directory.
         dir: PathBuf,
@@ -41,8 +42,20 @@ pub enum OutputFileError {
         #[source]
         source: std::io::Error,
     },
+    /// The directory has no room for the file: [`OutputFile::reserve`] could not write and
+    /// sync a probe of its expected size.
+    #[error("no room for {bytes} bytes in {} (checked before the work)", dir.display())]
+    NoRoom {
+        /// The directory.
+        dir: PathBuf,
+        /// The bytes asked for.
+        bytes: usize,
+        /// What the file system said.
+        #[source]
+        source: std::io::Error,
+    },
     /// Writing, syncing or renaming failed (a full disk, an I/O error); the target is unchanged.
-    #[error("cannot write {}: {source} (the file is unchanged)", path.display())]
+    #[error("cannot write {} (the file is unchanged)", path.display())]
     Write {
         /// The output path.
         path: PathBuf,
@@ -55,7 +68,10 @@ pub enum OutputFileError {
 impl OutputFileError {
     /// Whether the command's arguments are at fault (exit status 2), rather than the system.
     pub fn is_input(&self) -> bool {
-        !matches!(self, OutputFileError::Write { .. })
+        !matches!(
+            self,
+            OutputFileError::Write { .. } | OutputFileError::NoRoom { .. }
+        )
     }
 }
 
@@ -103,6 +119,19 @@ impl OutputFile {
         Ok(output)
     }
 
+    /// Checks that the directory has room for `bytes` more: a probe of that size is written,
+    /// synced (so a full disk refuses it now, not after the work) and removed.
+    pub fn reserve(&self, bytes: usize) -> Result<(), OutputFileError> {
+        let probe = self.temporary_path();
+        let result = write_zeros(&probe, bytes);
+        let _ = fs::remove_file(&probe);
+        result.map_err(|source| OutputFileError::NoRoom {
+            dir: self.dir.clone(),
+            bytes,
+            source,
+        })
+    }
+
     /// The path to be written.
     pub fn path(&self) -> &Path {
         &self.path
@@ -145,6 +174,19 @@ impl OutputFile {
         self.dir
             .join(format!(".{name}.{}.{sequence}.tmp", std::process::id()))
     }
+}
+
+/// Writes `bytes` zero bytes to the new file `path` and syncs it.
+fn write_zeros(path: &Path, bytes: usize) -> std::io::Result<()> {
+    let mut file = create_new(path)?;
+    let block = [0u8; 4096];
+    let mut left = bytes;
+    while left > 0 {
+        let n = left.min(block.len());
+        file.write_all(&block[..n])?;
+        left -= n;
+    }
+    file.sync_all()
 }
 
 fn create_new(path: &Path) -> std::io::Result<File> {
@@ -193,6 +235,14 @@ mod tests {
         assert_eq!(fs::read_to_string(&path).expect("read"), "new content");
         let names: Vec<_> = fs::read_dir(&dir).expect("dir").collect();
         assert_eq!(names.len(), 1, "only the output is left");
+    }
+
+    #[test]
+    fn a_reservation_with_room_leaves_nothing_behind() {
+        let dir = scratch("reserve");
+        let out = OutputFile::check(&dir.join("out.yaml"), &[]).expect("writable");
+        out.reserve(100_000).expect("room for 100 kB");
+        assert_eq!(fs::read_dir(&dir).expect("dir").count(), 0);
     }
 
     #[test]

@@ -106,6 +106,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let output = output_file(&args)?;
     let started = Instant::now();
     let text = guppy_config::read_yaml_file(&args.params)?;
+    // The tuned file is the params text with a few numbers changed: room for it twice over.
+    output
+        .reserve(2 * text.len())
+        .with_context(|| format!("--out {}", args.out.display()))?;
     let start = crate::vehicles::load(&args.params, &args.node_name)?.params;
     // Every parameter the search may change must be replaceable where the file writes it:
     // found now, not after the search.

@@ -312,3 +312,38 @@ fn tune_rewrites_block_lists_in_a_crlf_file() {
     assert!(loaded.params.pid_gains_vel_linear.p > 0.0);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// On a full file system the output is refused before the search (exit 1, nothing written),
+/// not after it: a small tmpfs, filled, in a mount namespace of its own (root only; CI runs
+/// as root, elsewhere the test says why it did not run).
+#[test]
+fn a_full_disk_is_found_before_the_search() {
+    // SAFETY: getuid has no preconditions and cannot fail.
+    if unsafe { libc::getuid() } != 0 {
+        eprintln!("skipped: mounting a tmpfs needs root");
+        return;
+    }
+    let dir = scratch_dir("tune-cli", "full-disk");
+    let input = path(&dir, "team.yaml");
+    std::fs::write(&input, team_params()).expect("write");
+    let mount = dir.join("full");
+    std::fs::create_dir_all(&mount).expect("mount point");
+    let script = format!(
+        "mount -t tmpfs -o size=64k none {m} && (head -c 1048576 /dev/zero > {m}/filler || true) \
+         && exec \"$0\" tune --vehicle guppy --seeds 1 --budget 2 --params {input} \
+         --out {m}/tuned.yaml",
+        m = mount.display()
+    );
+    let out = std::process::Command::new("unshare")
+        .args(["-m", "sh", "-c", &script, env!("CARGO_BIN_EXE_guppy")])
+        .output()
+        .expect("unshare runs");
+    let stderr = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("no room for"), "{stderr}");
+    assert!(stderr.contains("No space left on device"), "{stderr}");
+    assert!(
+        !stderr.contains("tuning "),
+        "the search must not start: {stderr}"
+    );
+}
