@@ -8,12 +8,14 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use guppy_can::BusVerdict;
+use guppy_can::{BusLoad, BusVerdict};
 use guppy_control::params::ChassisControllerParams;
 use guppy_design::analysis::{Report, thruster_curve_excess};
 use guppy_design::margins::{MIN_GAIN_MARGIN_DB, MIN_PHASE_MARGIN_DEG};
 use guppy_lab::margins::{axis_margins, margins_table, poor_loops};
 use guppy_sim::{SimConfig, SimVehicle};
+
+use guppy_node::config::NodeParams;
 
 use crate::{InputError, vehicles};
 
@@ -75,50 +77,15 @@ pub fn run(path: &Path, node_name: &str, plant: Plant) -> anyhow::Result<()> {
         tracing::warn!("{source}: {excess}");
         warnings += 1;
     }
-    let can = guppy_node::node::can_config(&node, loaded.params.motor_count())
-        .with_context(|| source.to_string())?;
-    let load = can.bus_load();
-    let budget = format!(
-        "CAN bus (can_interface {}, can_tx_hz {}, can_bitrate {}, can_board_state_hz {}): {load}",
-        node.can_interface, node.can_tx_hz, node.can_bitrate, node.can_board_state_hz
-    );
+    let (budget, load) = can_section(&node, &loaded.params, &source.to_string())?;
     let verdict = load.verdict();
     if verdict == BusVerdict::Warn {
         tracing::warn!("{source}: CAN bus load above 50 %: {load}");
         warnings += 1;
     }
-    let motors = loaded.params.motor_count();
-    let (pwm, pwm_config) =
-        guppy_drive::pwm::pwm_settings(&loaded.map, motors, &source.to_string())?;
-    let output = match pwm.output {
-        guppy_pwm::params::OutputKind::Pca9685 => {
-            let timing = pwm_config.validate()?;
-            format!(
-                "Thruster output: pca9685 on {} at {:#04x}\n{}",
-                pwm.i2c_device,
-                pwm.address,
-                guppy_pwm::report::pwm_table(&pwm_config, &timing, &loaded.params)
-            )
-        }
-        other => format!("Thruster output: {}", other.name()),
-    };
-    let margins = match plant.load(&loaded.params)? {
-        Some((name, config)) => {
-            let axes = axis_margins(&loaded.params, &config, node.can_tx_hz);
-            let poor = poor_loops(&axes);
-            for what in &poor {
-                tracing::warn!(
-                    "{source}: {what} under {MIN_PHASE_MARGIN_DEG} deg / {MIN_GAIN_MARGIN_DB} dB"
-                );
-            }
-            warnings += poor.len();
-            margins_table(&name, &axes)
-        }
-        None => format!(
-            "Loop margins: no built-in vehicle weighs robot_mass {} kg; give --vehicle or --model",
-            loaded.params.robot_mass
-        ),
-    };
+    let output = output_section(&loaded, &source.to_string())?;
+    let (margins, poor) = margins_section(&loaded.params, &node, plant, &source.to_string())?;
+    warnings += poor;
     let report = Report {
         params: &loaded.params,
         extra: &[budget, output, margins],
@@ -144,4 +111,63 @@ pub fn run(path: &Path, node_name: &str, plant: Plant) -> anyhow::Result<()> {
         .into());
     }
     Ok(())
+}
+
+/// The CAN bus budget line, and the load it judges.
+fn can_section(
+    node: &NodeParams,
+    params: &ChassisControllerParams,
+    source: &str,
+) -> anyhow::Result<(String, BusLoad)> {
+    let can =
+        guppy_node::node::can_config(node, params.motor_count()).context(source.to_owned())?;
+    let load = can.bus_load();
+    let line = format!(
+        "CAN bus (can_interface {}, can_tx_hz {}, can_bitrate {}, can_board_state_hz {}): {load}",
+        node.can_interface, node.can_tx_hz, node.can_bitrate, node.can_board_state_hz
+    );
+    Ok((line, load))
+}
+
+/// The thruster output: its name, and with a PCA9685 the PWM table per motor.
+fn output_section(loaded: &guppy_config::LoadedParams, source: &str) -> anyhow::Result<String> {
+    let motors = loaded.params.motor_count();
+    let (pwm, pwm_config) = guppy_drive::pwm::pwm_settings(&loaded.map, motors, source)?;
+    Ok(match pwm.output {
+        guppy_pwm::params::OutputKind::Pca9685 => {
+            let timing = pwm_config.validate()?;
+            format!(
+                "Thruster output: pca9685 on {} at {:#04x}\n{}",
+                pwm.i2c_device,
+                pwm.address,
+                guppy_pwm::report::pwm_table(&pwm_config, &timing, &loaded.params)
+            )
+        }
+        other => format!("Thruster output: {}", other.name()),
+    })
+}
+
+/// The loop margins on `plant` (or why there are none), and how many loops are poor (each
+/// logged as a warning).
+fn margins_section(
+    params: &ChassisControllerParams,
+    node: &NodeParams,
+    plant: Plant,
+    source: &str,
+) -> anyhow::Result<(String, usize)> {
+    let Some((name, config)) = plant.load(params)? else {
+        let text = format!(
+            "Loop margins: no built-in vehicle weighs robot_mass {} kg; give --vehicle or --model",
+            params.robot_mass
+        );
+        return Ok((text, 0));
+    };
+    let axes = axis_margins(params, &config, node.can_tx_hz);
+    let poor = poor_loops(&axes);
+    for what in &poor {
+        tracing::warn!(
+            "{source}: {what} under {MIN_PHASE_MARGIN_DEG} deg / {MIN_GAIN_MARGIN_DB} dB"
+        );
+    }
+    Ok((margins_table(&name, &axes), poor.len()))
 }
