@@ -100,28 +100,33 @@ fn output_file(args: &Args) -> anyhow::Result<OutputFile> {
     OutputFile::check(&args.out, &inputs).with_context(|| format!("--out {}", args.out.display()))
 }
 
+/// What would otherwise fail after the search: the output's file system has room for the
+/// tuned file (the params text with a few numbers changed: room for it twice over), and every
+/// parameter the search may change is replaceable where the params file writes it.
+fn check_before_the_search(args: &Args, output: &OutputFile, text: &str) -> anyhow::Result<()> {
+    output
+        .reserve(2 * text.len())
+        .with_context(|| format!("--out {}", args.out.display()))?;
+    let tuned = KNOBS
+        .iter()
+        .flat_map(|knob| knob.parameters.iter().map(|(name, _)| *name));
+    guppy_config::rewrite::check_replaceable(
+        text,
+        &args.node_name,
+        &args.params.display().to_string(),
+        tuned,
+    )?;
+    Ok(())
+}
+
 /// Runs `guppy tune`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     check_args(&args)?;
     let output = output_file(&args)?;
     let started = Instant::now();
     let text = guppy_config::read_yaml_file(&args.params)?;
-    // The tuned file is the params text with a few numbers changed: room for it twice over.
-    output
-        .reserve(2 * text.len())
-        .with_context(|| format!("--out {}", args.out.display()))?;
     let start = crate::vehicles::load(&args.params, &args.node_name)?.params;
-    // Every parameter the search may change must be replaceable where the file writes it:
-    // found now, not after the search.
-    let tuned = KNOBS
-        .iter()
-        .flat_map(|knob| knob.parameters.iter().map(|(name, _)| *name));
-    guppy_config::rewrite::check_replaceable(
-        &text,
-        &args.node_name,
-        &args.params.display().to_string(),
-        tuned,
-    )?;
+    check_before_the_search(&args, &output, &text)?;
     let node = crate::vehicles::load_node_params(&args.params, &args.node_name)?;
     let settings = crate::vehicles::loop_settings(&node, start.motor_count())?;
     let (vehicle_name, model) =
