@@ -51,3 +51,16 @@ pub fn json_lines<T: serde::Serialize>(out: &mut impl Write, rows: &[T]) -> anyh
     }
     Ok(())
 }
+
+/// A bench loop's summary on stderr (`guppy t200`, `guppy pwm`), and with `--stats-json` the
+/// same as one JSON line after it.
+pub fn summary_to_stderr<T: std::fmt::Display + serde::Serialize>(
+    summary: &T,
+    json: bool,
+) -> anyhow::Result<()> {
+    eprintln!("{summary}");
+    if json {
+        eprintln!("{}", serde_json::to_string(summary)?);
+    }
+    Ok(())
+}

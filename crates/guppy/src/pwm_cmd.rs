@@ -106,10 +106,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         opened,
     };
     let (outcome, summary) = drive_pwm_to_end(&device, &mut out, &inputs, log_event);
-    eprintln!("{summary}");
-    if args.stats_json {
-        eprintln!("{}", serde_json::to_string(&summary)?);
-    }
+    crate::output::summary_to_stderr(&summary, args.stats_json)?;
     drop(out);
     outcome.map(|_| ()).map_err(anyhow::Error::new)
 }

@@ -142,10 +142,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         opened,
     };
     let (outcome, summary) = drive_to_end(iface_name, &mut iface, &inputs, log_event);
-    eprintln!("{summary}");
-    if args.stats_json {
-        eprintln!("{}", serde_json::to_string(&summary)?);
-    }
+    crate::output::summary_to_stderr(&summary, args.stats_json)?;
     drop(iface);
     // A bad line is guppy_can's BadInput: the input's fault, exit status 2.
     outcome.map(|_| ()).map_err(anyhow::Error::new)
