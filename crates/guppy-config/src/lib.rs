@@ -40,7 +40,8 @@
 //! atomically.
 //!
 //! The node's own parameters are declared here too ([`node_params::NODE`]), below both the
-//! node and the simulator, which configure their watchdogs and thruster interface from them.
+//! node and the simulator, which configure their watchdogs and thruster interface from them;
+//! the PCA9685 output's are read here through guppy-pwm's table ([`pwm_params`]).
 //!
 //! No logging: warnings come back in [`LoadedParams::warnings`] for the caller to report.
 
@@ -52,6 +53,7 @@ mod node;
 pub mod node_params;
 pub mod output_file;
 pub mod param_map;
+pub mod pwm_params;
 pub mod replay;
 pub mod rewrite;
 pub mod vehicles;

@@ -11,105 +11,14 @@ use std::time::{Duration, Instant};
 
 use serde::Serialize;
 
-use std::path::Path;
-
-use guppy_config::{ParamMap, ParamReadError, ReadWarning};
 use guppy_pwm::bus::BusError;
-use guppy_pwm::params::{PWM, PwmParams};
-use guppy_pwm::{I2cBus, Pca9685Output, PwmConfig, PwmError};
+use guppy_pwm::{I2cBus, Pca9685Output};
 
 use crate::{BadInput, DriveInput, DriveInputs, StopReason};
 
 /// How long the loop waits for a line before it writes again (a failed write is retried at
 /// this pace; a line that arrives is applied at once).
 pub const RETRY_PERIOD: Duration = Duration::from_millis(20);
-
-/// Why the PWM settings of a params file could not be used (the input's fault, every one).
-#[derive(Debug, thiserror::Error)]
-pub enum PwmParamsError {
-    /// The file could not be read, or its controller parameters are invalid.
-    #[error(transparent)]
-    File(#[from] guppy_config::ConfigError),
-    /// A PWM parameter has the wrong type or breaks its rule.
-    #[error("{source_name}")]
-    Param {
-        /// The file.
-        source_name: String,
-        /// What is wrong.
-        #[source]
-        error: ParamReadError,
-    },
-    /// The settings do not fit the motors (more than 16, a channel list of another length).
-    #[error("{source_name}")]
-    Pwm {
-        /// The file.
-        source_name: String,
-        /// What is wrong.
-        #[source]
-        error: PwmError,
-    },
-}
-
-impl PwmParamsError {
-    /// Whether the input is at fault: always, but for a file that could not be read.
-    #[must_use]
-    pub fn is_input(&self) -> bool {
-        match self {
-            PwmParamsError::File(e) => e.kind().is_input(),
-            PwmParamsError::Param { .. } | PwmParamsError::Pwm { .. } => true,
-        }
-    }
-}
-
-/// The PWM settings (guppy-pwm's [`PWM`] table) of node `node_name` in the params file at
-/// `path`, for its controller's motors: the parameters read, checked, and made a
-/// [`PwmConfig`].
-pub fn load_pwm_params(
-    path: &Path,
-    node_name: &str,
-) -> Result<(PwmParams, PwmConfig), PwmParamsError> {
-    let loaded = guppy_config::load_params_file(path, node_name)?;
-    let source_name = path.display().to_string();
-    pwm_settings(&loaded.map, loaded.params.motor_count(), &source_name)
-}
-
-/// The PWM settings in `map` (a params file's parameters, named `source_name` in errors) for
-/// `motors` motors: read, checked, and made a [`PwmConfig`].
-pub fn pwm_settings(
-    map: &ParamMap,
-    motors: usize,
-    source_name: &str,
-) -> Result<(PwmParams, PwmConfig), PwmParamsError> {
-    let param_error = |error: ParamReadError| PwmParamsError::Param {
-        source_name: source_name.to_owned(),
-        error,
-    };
-    let mut params = PwmParams::default();
-    for spec in PWM {
-        guppy_config::read_field(map, spec, motors, &mut params).map_err(param_error)?;
-    }
-    params
-        .validate()
-        .map_err(|e| param_error(ParamReadError::Invalid(e)))?;
-    let config = params.config(motors).map_err(|error| PwmParamsError::Pwm {
-        source_name: source_name.to_owned(),
-        error,
-    })?;
-    Ok((params, config))
-}
-
-/// `warnings` without the unknown-parameter warnings for the PWM table's names (they are read
-/// from the same block as the controller's).
-#[must_use]
-pub fn without_pwm_parameters(warnings: Vec<ReadWarning>) -> Vec<ReadWarning> {
-    warnings
-        .into_iter()
-        .filter(|w| {
-            !matches!(w, ReadWarning::UnknownParameter { name, .. }
-                if PWM.iter().any(|s| s.name == name))
-        })
-        .collect()
-}
 
 /// Something the loop reports while it runs, for the caller to log.
 #[derive(Debug, Clone, Copy)]
@@ -452,97 +361,5 @@ mod tests {
         assert!(matches!(outcome, Err(BadInput::Line { line: 2, .. })));
         assert_eq!(summary.stop, "bad-input");
         assert_eq!(summary.neutral_confirmed, 2);
-    }
-}
-
-#[cfg(test)]
-mod params_tests {
-    use super::*;
-    use guppy_config::Vehicle;
-
-    /// Guppy's params file with `extra` lines added to its `ros__parameters`.
-    fn params_file(extra: &str) -> tempfile_path::TempFile {
-        let text = Vehicle::Guppy.params_text().replacen(
-            "  ros__parameters:\n",
-            &format!("  ros__parameters:\n{extra}"),
-            1,
-        );
-        tempfile_path::TempFile::new(&text)
-    }
-
-    mod tempfile_path {
-        use std::path::{Path, PathBuf};
-        use std::sync::atomic::{AtomicU32, Ordering};
-
-        /// A file in the temporary directory, removed on drop.
-        pub struct TempFile(PathBuf);
-
-        impl TempFile {
-            pub fn new(text: &str) -> Self {
-                static NEXT: AtomicU32 = AtomicU32::new(0);
-                let n = NEXT.fetch_add(1, Ordering::Relaxed);
-                let path = std::env::temp_dir()
-                    .join(format!("guppy-pwm-params-{}-{n}.yaml", std::process::id()));
-                std::fs::write(&path, text).unwrap();
-                Self(path)
-            }
-
-            pub fn path(&self) -> &Path {
-                &self.0
-            }
-        }
-
-        impl Drop for TempFile {
-            fn drop(&mut self) {
-                let _ = std::fs::remove_file(&self.0);
-            }
-        }
-    }
-
-    #[test]
-    fn the_params_files_pwm_settings_are_read() {
-        let file = params_file(
-            "    thruster_output: pca9685\n    pwm_channels: [7, 6, 5, 4, 3, 2, 1, 0]\n    \
-             pwm_reversed: [1, 6]\n    pwm_address: 65\n    pwm_frequency_hz: 100.0\n    \
-             pwm_arming_s: 1.5\n",
-        );
-        let (params, config) =
-            load_pwm_params(file.path(), guppy_config::DEFAULT_NODE_NAME).unwrap();
-        assert_eq!(params.address, 65);
-        assert_eq!(config.motors.len(), 8);
-        assert_eq!(config.motors[0].channel, 7);
-        assert!(config.motors[1].reversed && config.motors[6].reversed);
-        assert!(!config.motors[0].reversed);
-        assert_eq!(config.frequency_hz, 100.0);
-        assert_eq!(config.arming_s, 1.5);
-    }
-
-    #[test]
-    fn bad_pwm_settings_name_the_parameter() {
-        for (extra, name) in [
-            (
-                "    pwm_channels: [0, 1, 2, 3, 4, 5, 6, 6]\n",
-                "pwm_channels",
-            ),
-            ("    pwm_channels: [0, 1, 2]\n", "pwm_channels"),
-            (
-                "    pwm_channels: [0, 1, 2, 3, 4, 5, 6, 16]\n",
-                "pwm_channels",
-            ),
-            ("    pwm_max_us: 2600.0\n", "pwm_max_us"),
-            (
-                "    pwm_frequency_hz: 400.0\n    pwm_max_us: 2500.0\n",
-                "pwm_frequency_hz",
-            ),
-            ("    pwm_reversed: [9]\n", "pwm_reversed"),
-            ("    thruster_output: pwm\n", "thruster_output"),
-        ] {
-            let file = params_file(extra);
-            let error = load_pwm_params(file.path(), guppy_config::DEFAULT_NODE_NAME).unwrap_err();
-            assert!(error.is_input(), "{extra}: {error}");
-            let text = std::error::Error::source(&error)
-                .map_or_else(|| error.to_string(), |cause| format!("{error}: {cause}"));
-            assert!(text.contains(name), "{extra}: {text}");
-        }
     }
 }

@@ -5,7 +5,8 @@
 //! type name through [`RosMessage`] / [`RosService`].
 //!
 //! Brief overview:
-//! - [`builtin_interfaces::Time`], [`std_msgs::Header`], [`std_msgs::Float32`];
+//! - [`builtin_interfaces::Time`], [`std_msgs::Header`], [`std_msgs::Float32`],
+//!   [`std_msgs::UInt16MultiArray`] (with its layout types);
 //! - [`geometry_msgs`]: `Vector3`, `Point`, `Quaternion` (ROS order x, y, z, w), `Pose`,
 //!   `PoseStamped`, `Twist`, `Wrench`, `WrenchStamped`, with-covariance variants;
 //! - [`nav_msgs::Odometry`] (pose in the world frame `odom`, twist in the body frame

@@ -15,6 +15,9 @@ pub const WRENCH_ACHIEVED_TOPIC: &str = "wrench_achieved";
 pub const GROUND_TRUTH_TOPIC: &str = "/sim/ground_truth";
 /// Prefix of the motor force topics (`/sim/motor_forces/m_0`, ...; std_msgs/Float32, N).
 pub const MOTOR_FORCE_PREFIX: &str = "/sim/motor_forces/m_";
+/// The node's pulse-width topic, relative to its name (std_msgs/UInt16MultiArray: every
+/// motor's ESC pulse in us, motor order, published with the motor forces).
+pub const THRUSTER_PULSES_TOPIC: &str = "thruster_pulses";
 /// The node's hold target topic, relative to its name (geometry_msgs/PoseStamped, `odom`: the
 /// world pose station keeping holds, published only while a hold target is in force).
 pub const HOLD_TARGET_TOPIC: &str = "hold_target";

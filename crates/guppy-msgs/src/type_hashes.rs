@@ -15,7 +15,7 @@ use crate::geometry_msgs::{
 };
 use crate::guppy_msgs::{SetHoldPose, State};
 use crate::nav_msgs::Odometry;
-use crate::std_msgs::{Float32, Header};
+use crate::std_msgs::{Float32, Header, MultiArrayDimension, MultiArrayLayout, UInt16MultiArray};
 use crate::{RosMessage, RosService};
 
 /// The types of ros2-client's own endpoints (not guppy-msgs types): `/rosout`,
@@ -102,6 +102,9 @@ pub fn all() -> Vec<(String, &'static str)> {
         message::<Time>(),
         message::<Header>(),
         message::<Float32>(),
+        message::<MultiArrayDimension>(),
+        message::<MultiArrayLayout>(),
+        message::<UInt16MultiArray>(),
         message::<Vector3>(),
         message::<Point>(),
         message::<Quaternion>(),

@@ -14,8 +14,11 @@ use std::path::{Path, PathBuf};
 use guppy_config::{ParamMap, ParamMapExt, ReadWarning};
 use guppy_control::params::ChassisControllerParams;
 
+use guppy_config::pwm_params::{pwm_settings, without_pwm_parameters};
+use guppy_pwm::PwmConfig;
+use guppy_pwm::params::PwmParams;
+
 use crate::error::NodeError;
-use guppy_pwm::params::OutputKind;
 
 pub use guppy_config::node_params::{
     DEFAULT_CAN_INTERFACE, DEFAULT_CMD_TIMEOUT_S, DEFAULT_ODOM_TIMEOUT_S, DEFAULT_ODOM_TOPIC,
@@ -30,6 +33,10 @@ pub struct NodeConfig {
     pub controller: ChassisControllerParams,
     /// The node's own parameters, validated.
     pub node: NodeParams,
+    /// The thruster output (`thruster_output`) and the PCA9685's settings (`pwm_*`), validated.
+    pub pwm: PwmParams,
+    /// The PCA9685's settings for the controller's motors (also the pulse-width topic's map).
+    pub pwm_config: PwmConfig,
     /// The controller's warnings, without the unknown-parameter warnings for node parameters.
     pub warnings: Vec<ReadWarning>,
     /// The files read, in order.
@@ -115,76 +122,47 @@ pub fn config_from_map(
     let node = NodeParams::from_param_map(map).map_err(|error| NodeError::Config {
         message: format!("{source}: {error}"),
     })?;
-    check_thruster_output(map, source)?;
+    let (pwm, pwm_config) = pwm_settings(map, controller.motor_count(), source)?;
     Ok(NodeConfig {
         controller,
         node,
+        pwm,
+        pwm_config,
         warnings: without_pwm_parameters(without_node_parameters(warnings)),
         sources,
     })
-}
-
-/// The node drives the CAN board (or nothing, with `--no-can`). Until it can drive the
-/// PCA9685 output, a params file asking for another output is refused, rather than the node
-/// driving the CAN interface instead.
-fn check_thruster_output(map: &ParamMap, source: &str) -> Result<(), NodeError> {
-    let Some(value) = map.get(guppy_pwm::params::names::THRUSTER_OUTPUT) else {
-        return Ok(());
-    };
-    let kind = match value {
-        guppy_config::ParamValue::String(name) => OutputKind::from_name(name),
-        _ => None,
-    };
-    let hint = match kind {
-        Some(OutputKind::Can) => return Ok(()),
-        Some(OutputKind::None) => "for no thruster output run the node with --no-can",
-        _ => "ESCs on a PCA9685 are driven by `guppy pwm` for now (docs/pwm.md)",
-    };
-    Err(NodeError::Config {
-        message: format!(
-            "{source}: {} = {value}: the node drives only the CAN board so far (can); {hint}",
-            guppy_pwm::params::names::THRUSTER_OUTPUT
-        ),
-    })
-}
-
-/// Drops the "unknown parameter" warnings for the PWM output's parameters (declared in
-/// `guppy_pwm::params::PWM`; `guppy check` and `guppy pwm` read them).
-fn without_pwm_parameters(warnings: Vec<ReadWarning>) -> Vec<ReadWarning> {
-    let is_pwm = |name: &str| guppy_pwm::params::PWM.iter().any(|spec| spec.name == name);
-    warnings
-        .into_iter()
-        .filter(|warning| {
-            !matches!(warning, ReadWarning::UnknownParameter { name, .. } if is_pwm(name))
-        })
-        .collect()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use guppy_config::ParamValue;
+    use guppy_pwm::params::OutputKind;
 
     #[test]
-    fn an_output_the_node_cannot_drive_is_refused_and_pwm_names_are_known() {
+    fn the_thruster_output_and_pwm_settings_are_read() {
         let guppy = guppy_config::vehicles::Vehicle::Guppy;
         let mut map = guppy_config::read_param_map(guppy.params_text(), "control_chassis", "guppy")
             .expect("the built-in file");
-        map.insert("pwm_channels", vec![0i64, 1, 2, 3, 4, 5, 6, 7]);
-        map.insert("thruster_output", "CAN");
-        let config = config_from_map(&map, "test", Vec::new()).expect("can is driven");
-        assert!(config.warnings.is_empty(), "{:?}", config.warnings);
-        for (output, hint) in [("pca9685", "guppy pwm"), ("none", "--no-can")] {
-            map.insert("thruster_output", output);
-            let error = config_from_map(&map, "test", Vec::new())
-                .expect_err("refused")
-                .to_string();
-            assert!(
-                error.contains(&format!("thruster_output = \"{output}\"")),
-                "{error}"
-            );
-            assert!(error.contains(hint), "{error}");
+        map.insert("pwm_channels", vec![7i64, 6, 5, 4, 3, 2, 1, 0]);
+        for (name, output) in [
+            ("CAN", OutputKind::Can),
+            ("pca9685", OutputKind::Pca9685),
+            ("none", OutputKind::None),
+        ] {
+            map.insert("thruster_output", name);
+            let config = config_from_map(&map, "test", Vec::new()).expect("valid");
+            assert!(config.warnings.is_empty(), "{:?}", config.warnings);
+            assert_eq!(config.pwm.output, output);
+            assert_eq!(config.pwm_config.motors[0].channel, 7);
         }
+        map.insert("pwm_channels", vec![0i64, 1, 2, 3, 4, 5, 6, 6]);
+        let error = config_from_map(&map, "test", Vec::new()).expect_err("refused");
+        assert!(error.kind().is_input());
+        let cause = std::error::Error::source(&error)
+            .expect("the rule")
+            .to_string();
+        assert!(cause.contains("pwm_channels"), "{error}: {cause}");
     }
 
     #[test]

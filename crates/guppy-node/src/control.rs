@@ -29,7 +29,9 @@ use guppy_control::tick::{OutputCommand, ThrusterOutput, TickInputs, VehicleTick
 use nalgebra::Vector6;
 
 use crate::clock::{mono_ns, sleep_until_ns, wait_until_ns};
-use crate::shared::{CanStatus, ControlCommand, ControlEnds, LoopCounters, LoopOutputs, Returned};
+use crate::shared::{
+    ControlCommand, ControlEnds, LoopCounters, LoopOutputs, OutputStatus, Returned,
+};
 use crate::wake::Woken;
 
 /// Most commands taken from the queue per tick (the rest wait for the next tick).
@@ -38,28 +40,29 @@ const COMMANDS_PER_TICK: usize = 4;
 /// 10 000 ticks a second.
 pub const MIN_TICK_GAP_NS: u64 = 100_000;
 
-/// Where the throttles go besides the ROS topics: the T200 board over CAN (`Some` interface),
-/// or nowhere ([`NoThrusters`]). The node's outputs report the CAN status, if any.
-pub trait NodeOutput: ThrusterOutput<Status = Option<CanStatus>> + Send {}
+/// Where the throttles go besides the ROS topics: the T200 board over CAN, ESCs on a
+/// PCA9685 ([`crate::thrusters::NodeThrusters`]), or nowhere ([`NoThrusters`]). The node's
+/// outputs report the output's status, if any.
+pub trait NodeOutput: ThrusterOutput<Status = Option<OutputStatus>> + Send {}
 
-impl<T: ThrusterOutput<Status = Option<CanStatus>> + Send + ?Sized> NodeOutput for T {}
+impl<T: ThrusterOutput<Status = Option<OutputStatus>> + Send + ?Sized> NodeOutput for T {}
 
-/// No thrusters besides the topics (`--no-can`).
+/// No thrusters besides the topics.
 #[derive(Debug, Default)]
 pub struct NoThrusters;
 
 impl ThrusterOutput for NoThrusters {
-    type Status = Option<CanStatus>;
+    type Status = Option<OutputStatus>;
 
     fn board_status(&mut self, _: u64) -> BoardStatus {
         BoardStatus::default()
     }
 
-    fn update(&mut self, _: u64, _: &OutputCommand<'_>) -> Option<CanStatus> {
+    fn update(&mut self, _: u64, _: &OutputCommand<'_>) -> Option<OutputStatus> {
         None
     }
 
-    fn shutdown(&mut self) -> Option<CanStatus> {
+    fn shutdown(&mut self) -> Option<OutputStatus> {
         None
     }
 }
@@ -219,7 +222,7 @@ impl<T: NodeOutput> ControlLoop<T> {
             dt_s: d.dt_s,
             period_ns: self.period_ns(),
             counters: self.counters,
-            can: outcome.status,
+            output: outcome.status,
             stopped: false,
         };
         self.ends.outputs.write(self.last);
@@ -229,9 +232,10 @@ impl<T: NodeOutput> ControlLoop<T> {
         &self.last
     }
 
-    /// Zeroes every output, stops the thrusters (CAN zeros) and publishes the final outputs.
+    /// Zeroes every output, stops the thrusters (CAN zeros, PWM neutral) and publishes the
+    /// final outputs.
     pub fn finish(&mut self) -> LoopOutputs {
-        let can = self.tick.shutdown();
+        let output = self.tick.shutdown();
         let mut last = self.last;
         last.thrust_n = [0.0; MAX_MOTORS];
         last.throttle = [0.0; MAX_MOTORS];
@@ -240,7 +244,7 @@ impl<T: NodeOutput> ControlLoop<T> {
         last.active = false;
         last.holding = false;
         last.stopped = true;
-        last.can = can.or(last.can);
+        last.output = output.or(last.output);
         last.counters = self.counters;
         self.last = last;
         self.ends.outputs.write(last);

@@ -6,7 +6,9 @@ use guppy_msgs::builtin_interfaces::Time;
 use guppy_msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
 use guppy_msgs::std_msgs::Header;
 
-use crate::shared::{LoopCounters, LoopOutputs};
+use guppy_pwm::PwmStatus;
+
+use crate::shared::{CanStatus, LoopCounters, LoopOutputs, OutputStatus};
 
 /// Percentiles of a set of samples (same unit as the samples).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -299,73 +301,153 @@ fn per_motor(counts: &[u64]) -> String {
     parts.join(",")
 }
 
-/// The CAN interface's status: frames, errors (by kind and by motor), the board's disable
-/// reasons; after shutdown, which motors' zeros the driver's queue took (ERROR if not all).
-fn can_status(node_name: &str, out: &LoopOutputs) -> DiagnosticStatus {
-    match &out.can {
+/// The thruster output's status: the CAN interface's or the PCA9685's.
+fn output_status(node_name: &str, out: &LoopOutputs) -> DiagnosticStatus {
+    match &out.output {
         None => DiagnosticStatus {
             level: DiagnosticStatus::OK,
-            name: format!("{node_name}: CAN"),
-            message: "not in use (--no-can)".to_owned(),
+            name: format!("{node_name}: thrusters"),
+            message: "no thruster output (topics only)".to_owned(),
             hardware_id: String::new(),
             values: vec![],
         },
-        Some(can) => {
-            let c = &can.counters;
-            let errors: u64 =
-                c.send_errors.iter().sum::<u64>() + c.receive_errors.iter().sum::<u64>();
-            let reasons = can.disable_reasons;
-            let motors = out.motor_count.min(c.motor_frames_sent.len());
-            let (level, message) = match c.shutdown_zeros {
-                Some(zeros) if !zeros.all_confirmed() => {
-                    (DiagnosticStatus::ERROR, format!("stopped: {zeros}"))
-                }
-                Some(zeros) => (DiagnosticStatus::OK, format!("stopped: {zeros}")),
-                None if errors > 0 => (DiagnosticStatus::WARN, reasons.to_string()),
-                None => (DiagnosticStatus::OK, reasons.to_string()),
-            };
-            DiagnosticStatus {
-                level,
-                name: format!("{node_name}: CAN"),
-                message,
-                hardware_id: String::new(),
-                values: vec![
-                    kv("frames_sent", c.frames_sent),
-                    kv("frames_failed", c.frames_failed),
-                    kv("can_errors", errors),
-                    kv("send_errors", c.send_errors.iter().sum::<u64>()),
-                    kv("receive_errors", c.receive_errors.iter().sum::<u64>()),
-                    kv(
-                        "last_send_error",
-                        c.last_send_error
-                            .map_or_else(|| "none".to_owned(), |k| k.to_string()),
-                    ),
-                    kv(
-                        "frames_sent_per_motor",
-                        per_motor(&c.motor_frames_sent[..motors]),
-                    ),
-                    kv(
-                        "frames_failed_per_motor",
-                        per_motor(&c.motor_frames_failed[..motors]),
-                    ),
-                    kv("late_frames_sent", c.late_frames_sent),
-                    kv(
-                        "shutdown_zeros",
-                        c.shutdown_zeros
-                            .map_or_else(|| "not shut down".to_owned(), |z| z.to_string()),
-                    ),
-                    kv("rounds", c.rounds),
-                    kv("disabled_rounds", c.disabled_rounds),
-                    kv("estop_engaged", reasons.estop_engaged),
-                    kv("heartbeat_ok", reasons.heartbeat.is_none()),
-                    kv("output", reasons.to_string()),
-                    kv(
-                        "controller_disabled_ticks_total",
-                        out.counters.supervisor.board_disabled_ticks,
-                    ),
-                ],
-            }
+        Some(OutputStatus::Can(can)) => can_status(node_name, out, can),
+        Some(OutputStatus::Pwm(pwm)) => pwm_status(node_name, out, pwm),
+    }
+}
+
+/// The CAN interface's status: frames, errors (by kind and by motor), the board's disable
+/// reasons; after shutdown, which motors' zeros the driver's queue took (ERROR if not all).
+fn can_status(node_name: &str, out: &LoopOutputs, can: &CanStatus) -> DiagnosticStatus {
+    let c = &can.counters;
+    let errors: u64 = c.send_errors.iter().sum::<u64>() + c.receive_errors.iter().sum::<u64>();
+    let reasons = can.disable_reasons;
+    let motors = out.motor_count.min(c.motor_frames_sent.len());
+    let (level, message) = match c.shutdown_zeros {
+        Some(zeros) if !zeros.all_confirmed() => {
+            (DiagnosticStatus::ERROR, format!("stopped: {zeros}"))
         }
+        Some(zeros) => (DiagnosticStatus::OK, format!("stopped: {zeros}")),
+        None if errors > 0 => (DiagnosticStatus::WARN, reasons.to_string()),
+        None => (DiagnosticStatus::OK, reasons.to_string()),
+    };
+    DiagnosticStatus {
+        level,
+        name: format!("{node_name}: CAN"),
+        message,
+        hardware_id: String::new(),
+        values: vec![
+            kv("frames_sent", c.frames_sent),
+            kv("frames_failed", c.frames_failed),
+            kv("can_errors", errors),
+            kv("send_errors", c.send_errors.iter().sum::<u64>()),
+            kv("receive_errors", c.receive_errors.iter().sum::<u64>()),
+            kv(
+                "last_send_error",
+                c.last_send_error
+                    .map_or_else(|| "none".to_owned(), |k| k.to_string()),
+            ),
+            kv(
+                "frames_sent_per_motor",
+                per_motor(&c.motor_frames_sent[..motors]),
+            ),
+            kv(
+                "frames_failed_per_motor",
+                per_motor(&c.motor_frames_failed[..motors]),
+            ),
+            kv("late_frames_sent", c.late_frames_sent),
+            kv(
+                "shutdown_zeros",
+                c.shutdown_zeros
+                    .map_or_else(|| "not shut down".to_owned(), |z| z.to_string()),
+            ),
+            kv("rounds", c.rounds),
+            kv("disabled_rounds", c.disabled_rounds),
+            kv("estop_engaged", reasons.estop_engaged),
+            kv("heartbeat_ok", reasons.heartbeat.is_none()),
+            kv("output", reasons.to_string()),
+            kv(
+                "controller_disabled_ticks_total",
+                out.counters.supervisor.board_disabled_ticks,
+            ),
+        ],
+    }
+}
+
+/// The PCA9685's status: arming, writes, I2C errors (by motor; a failing motor is retried
+/// every tick), the counts last commanded; after shutdown, which motors' neutral the chip
+/// took (ERROR if not all).
+fn pwm_status(node_name: &str, out: &LoopOutputs, pwm: &PwmStatus) -> DiagnosticStatus {
+    let motors = out.motor_count.min(pwm.motor_errors.len());
+    let used = if motors >= 16 {
+        u16::MAX
+    } else {
+        (1u16 << motors) - 1
+    };
+    let last_error = pwm
+        .last_error
+        .map_or_else(|| "none".to_owned(), |e| e.to_string());
+    let (level, message) = match pwm.shutdown_neutral {
+        Some(took) if took & used != used => (
+            DiagnosticStatus::ERROR,
+            format!(
+                "stopped: neutral not taken by motors {}",
+                motor_list(used & !took)
+            ),
+        ),
+        Some(_) => (
+            DiagnosticStatus::OK,
+            "stopped: neutral on every motor".to_owned(),
+        ),
+        None if pwm.failing != 0 => (
+            DiagnosticStatus::ERROR,
+            format!(
+                "I2C writes failing for motors {} ({last_error}); retried every tick",
+                motor_list(pwm.failing)
+            ),
+        ),
+        None if pwm.write_errors > 0 => (
+            DiagnosticStatus::WARN,
+            format!("{} I2C write errors since start", pwm.write_errors),
+        ),
+        None if !pwm.armed => (DiagnosticStatus::OK, "arming the ESCs: neutral".to_owned()),
+        None => (DiagnosticStatus::OK, "driving".to_owned()),
+    };
+    let counts: Vec<u64> = pwm.counts[..motors].iter().map(|&c| u64::from(c)).collect();
+    DiagnosticStatus {
+        level,
+        name: format!("{node_name}: PCA9685"),
+        message,
+        hardware_id: String::new(),
+        values: vec![
+            kv("armed", pwm.armed),
+            kv("updates", pwm.updates),
+            kv("neutral_updates", pwm.neutral_updates),
+            kv("writes", pwm.writes),
+            kv("write_errors", pwm.write_errors),
+            kv(
+                "write_errors_per_motor",
+                per_motor(&pwm.motor_errors[..motors]),
+            ),
+            kv("failing_motors", motor_list(pwm.failing)),
+            kv("last_error", last_error),
+            kv("off_counts_per_motor", per_motor(&counts)),
+            kv("nan_throttles", pwm.nan_throttles),
+            kv("count_mismatches", pwm.count_mismatches),
+        ],
+    }
+}
+
+/// `1,4` for bits 1 and 4; `none` for no bit.
+fn motor_list(bits: u16) -> String {
+    let motors: Vec<String> = (0..16)
+        .filter(|i| bits & (1 << i) != 0)
+        .map(|i: u16| i.to_string())
+        .collect();
+    if motors.is_empty() {
+        "none".to_owned()
+    } else {
+        motors.join(",")
     }
 }
 
@@ -387,7 +469,7 @@ pub fn diagnostic_array(
         status: vec![
             loop_status(node_name, out, window),
             control_status(node_name, out, window, ros),
-            can_status(node_name, out),
+            output_status(node_name, out),
         ],
     }
 }
@@ -414,13 +496,12 @@ mod tests {
         use crate::shared::CanStatus;
         use guppy_can::{MotorSet, ZeroReport};
 
-        let mut out = LoopOutputs::initial(3, VehicleState::Holding, 1_000_000);
+        let out = LoopOutputs::initial(3, VehicleState::Holding, 1_000_000);
         let mut can = CanStatus::default();
         can.counters.motor_frames_sent[..3].copy_from_slice(&[90, 95, 100]);
         can.counters.motor_frames_failed[..3].copy_from_slice(&[10, 5, 0]);
         can.counters.send_errors[guppy_can::ErrorKind::NoBufferSpace.index()] = 15;
-        out.can = Some(can);
-        let status = can_status("n", &out);
+        let status = can_status("n", &out, &can);
         let value = |status: &DiagnosticStatus, key: &str| {
             status
                 .values
@@ -442,13 +523,55 @@ mod tests {
             confirmed,
             ..ZeroReport::default()
         });
-        out.can = Some(can);
-        let status = can_status("n", &out);
+        let status = can_status("n", &out, &can);
         assert_eq!(status.level, DiagnosticStatus::ERROR);
         assert_eq!(
             status.message,
             "stopped: zero confirmed on 2 of 3 motors, not on m1"
         );
+    }
+
+    #[test]
+    fn pca9685_errors_per_motor_and_the_shutdown_neutral() {
+        let out = LoopOutputs::initial(3, VehicleState::Holding, 1_000_000);
+        let value = |status: &DiagnosticStatus, key: &str| {
+            status
+                .values
+                .iter()
+                .find(|v| v.key == key)
+                .map(|v| v.value.clone())
+                .expect(key)
+        };
+        let mut pwm = PwmStatus {
+            armed: true,
+            ..PwmStatus::default()
+        };
+        pwm.counts[..3].copy_from_slice(&[307, 389, 225]);
+        let status = pwm_status("n", &out, &pwm);
+        assert_eq!(status.name, "n: PCA9685");
+        assert_eq!(
+            (status.level, status.message.as_str()),
+            (DiagnosticStatus::OK, "driving")
+        );
+        assert_eq!(value(&status, "off_counts_per_motor"), "307,389,225");
+
+        pwm.motor_errors[..3].copy_from_slice(&[0, 4, 0]);
+        pwm.write_errors = 4;
+        pwm.failing = 1 << 1;
+        let status = pwm_status("n", &out, &pwm);
+        assert_eq!(status.level, DiagnosticStatus::ERROR);
+        assert!(status.message.contains("motors 1"), "{}", status.message);
+        assert_eq!(value(&status, "write_errors_per_motor"), "0,4,0");
+        assert_eq!(value(&status, "failing_motors"), "1");
+
+        pwm.failing = 0;
+        assert_eq!(pwm_status("n", &out, &pwm).level, DiagnosticStatus::WARN);
+        pwm.shutdown_neutral = Some(0b101);
+        let status = pwm_status("n", &out, &pwm);
+        assert_eq!(status.level, DiagnosticStatus::ERROR);
+        assert!(status.message.contains("motors 1"), "{}", status.message);
+        pwm.shutdown_neutral = Some(0b111);
+        assert_eq!(pwm_status("n", &out, &pwm).level, DiagnosticStatus::OK);
     }
 
     #[test]

@@ -38,6 +38,12 @@ pub enum NodeError {
         /// What went wrong.
         message: String,
     },
+    /// The PCA9685 output's settings (`thruster_output`, `pwm_*`) are invalid.
+    #[error(transparent)]
+    PwmSettings(#[from] guppy_config::pwm_params::PwmParamsError),
+    /// The PCA9685 could not be started (missing bus, no chip answering, bad settings).
+    #[error("PCA9685 output (run with --no-can to drive no thrusters)")]
+    Pwm(#[source] guppy_pwm::PwmError),
     /// DDS / ROS 2 set-up failed.
     #[error("ROS 2 / DDS: {0}")]
     Ros(String),
@@ -72,6 +78,10 @@ pub enum NodeErrorKind {
     Environment,
     /// The CAN interface could not be opened or configured.
     Can,
+    /// The PCA9685 output's settings are invalid.
+    PwmSettings,
+    /// The PCA9685 could not be started.
+    Pwm,
     /// DDS / ROS 2 set-up failed.
     Ros,
     /// The controller could not be built.
@@ -83,12 +93,17 @@ pub enum NodeErrorKind {
 }
 
 impl NodeErrorKind {
-    /// Whether the user's input (arguments, files, environment, the CAN interface named) is
-    /// at fault.
+    /// Whether the user's input (arguments, files, environment, the CAN interface or the I2C
+    /// bus and chip named) is at fault.
     pub fn is_input(self) -> bool {
         matches!(
             self,
-            Self::Parameter | Self::Config | Self::Environment | Self::Can
+            Self::Parameter
+                | Self::Config
+                | Self::Environment
+                | Self::Can
+                | Self::PwmSettings
+                | Self::Pwm
         )
     }
 }
@@ -101,6 +116,8 @@ impl NodeError {
             Self::Config { .. } => NodeErrorKind::Config,
             Self::Environment { .. } => NodeErrorKind::Environment,
             Self::Can { .. } => NodeErrorKind::Can,
+            Self::PwmSettings(_) => NodeErrorKind::PwmSettings,
+            Self::Pwm(_) => NodeErrorKind::Pwm,
             Self::Ros(_) => NodeErrorKind::Ros,
             Self::Controller(_) => NodeErrorKind::Controller,
             Self::Thread(_) => NodeErrorKind::Thread,

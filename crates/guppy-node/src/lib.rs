@@ -8,8 +8,10 @@
 //! - [`node::run_node`]: the node. A ROS side (one thread, async) and a control thread
 //!   ([`control::ControlLoop`]) joined by lock-free cells and bounded queues ([`shared`]).
 //! - [`control`]: the control thread: absolute-deadline ticks at `dt_us`, watchdogs, the
-//!   vehicle state ([`guppy_control::VehicleState`]), the controller, CAN output
-//!   ([`control::ThrusterOutput`]).
+//!   vehicle state ([`guppy_control::VehicleState`]), the controller, the thruster output
+//!   ([`control::NodeOutput`]).
+//! - [`thrusters`]: the output `thruster_output` names: Guppy's board over CAN, ESCs on a
+//!   PCA9685 over I2C, or none.
 //! - [`config`]: the params files: controller parameters plus the node's own
 //!   ([`config::NodeParams`]).
 //! - [`param_bridge`]: `ros2 param set` validated and applied between ticks.
@@ -42,6 +44,7 @@ pub mod ros_env;
 pub mod shared;
 pub mod state_topic;
 mod tasks;
+pub mod thrusters;
 pub mod wake;
 
 pub use error::{NodeError, NodeErrorKind, ros};

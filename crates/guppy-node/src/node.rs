@@ -11,11 +11,13 @@
 //! | pub | `/sim/motor_forces/m_0..m_{N-1}` | std_msgs/Float32 (N) | reliable, volatile, 10 |
 //! | pub | `/control_chassis/wrench_desired` | geometry_msgs/WrenchStamped (base_link) | default |
 //! | pub | `/control_chassis/wrench_achieved` | geometry_msgs/WrenchStamped (base_link) | default |
+//! | pub | `/control_chassis/thruster_pulses` | std_msgs/UInt16MultiArray: every motor's ESC pulse (us), motor order, with the motor forces ([`crate::thrusters::PulseWidths`]) | default |
 //! | pub | `/control_chassis/hold_target` | geometry_msgs/PoseStamped (odom), only while a hold target is in force | default |
 //! | pub | `/diagnostics` | diagnostic_msgs/DiagnosticArray, 1 Hz | default |
 //! | srv | `/reset_holding_pose` | guppy_msgs/SetHoldPose | default |
 //!
-//! Shutdown (SIGINT, SIGTERM): the control thread stops and zeroes CAN, then zero forces are
+//! Shutdown (SIGINT, SIGTERM): the control thread stops and zeroes the thruster output (CAN
+//! zeros, PCA9685 neutral), then zero forces are
 //! published on every motor topic, and the node leaves the graph as its participant is
 //! dropped.
 
@@ -27,7 +29,7 @@ use std::time::{Duration, Instant};
 
 use async_io::Timer;
 use futures::{FutureExt, pin_mut};
-use guppy_can::{MonoTime, T200Config, T200Interface};
+use guppy_can::T200Config;
 use guppy_control::controller::{
     ChassisController, MAX_POSITION_M, MAX_SPEED, Odometry, unit_quaternion,
 };
@@ -37,14 +39,14 @@ use guppy_msgs::diagnostic_msgs::DiagnosticArray;
 use guppy_msgs::geometry_msgs::{PoseStamped, Twist, WrenchStamped};
 use guppy_msgs::guppy_msgs::{SetHoldPose, SetHoldPoseRequest, SetHoldPoseResponse, State};
 use guppy_msgs::nav_msgs;
-use guppy_msgs::std_msgs::Float32;
+use guppy_msgs::std_msgs::{Float32, UInt16MultiArray};
 use nalgebra::{Quaternion, Vector6};
 use ros2_client::parameters::ParameterDescriptor;
 use ros2_client::{NodeName, NodeOptions, Server, ServiceTypeName, Subscription};
 
-use crate::clock::{RealtimeReport, make_current_thread_realtime, minimise_timer_slack, mono_ns};
+use crate::clock::{RealtimeReport, make_current_thread_realtime, minimise_timer_slack};
 use crate::config::{NodeConfig, NodeParams};
-use crate::control::{ControlLoop, LoopTiming, NoThrusters, NodeOutput};
+use crate::control::{ControlLoop, LoopTiming};
 use crate::diagnostics::RosCounters;
 use crate::error::{NodeError, ros};
 use crate::log_limit::RateLimit;
@@ -53,9 +55,11 @@ use crate::ros_env::{Exact, RosEnv, default_qos, latched_qos, latest_qos, ros_na
 use crate::shared::{ControlEnds, LoopOutputs, RosEnds, channels};
 use crate::state_topic::STATE_TOPIC;
 use crate::tasks::{self, HoldLink, LoopReaders, Outputs};
+use crate::thrusters::{NodeThrusters, OutputChoice, PulseWidths};
 
 pub use guppy_msgs::topics::{
-    HOLD_TARGET_TOPIC, MOTOR_FORCE_PREFIX, WRENCH_ACHIEVED_TOPIC, WRENCH_DESIRED_TOPIC,
+    HOLD_TARGET_TOPIC, MOTOR_FORCE_PREFIX, THRUSTER_PULSES_TOPIC, WRENCH_ACHIEVED_TOPIC,
+    WRENCH_DESIRED_TOPIC,
 };
 
 /// The `/sim/motor_forces/m_<motor>` topic (std_msgs/Float32, default QoS), as the node
@@ -73,15 +77,6 @@ pub fn motor_force_topic(
 }
 /// The hold-pose service.
 pub const HOLD_SERVICE: &str = "/reset_holding_pose";
-
-/// Where the throttles go besides the topics.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub enum CanChoice {
-    /// No CAN (`--no-can`).
-    None,
-    /// This SocketCAN interface.
-    Interface(String),
-}
 
 /// `--realtime` settings.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -101,8 +96,8 @@ pub struct NodeRunOptions {
     pub namespace: String,
     /// Parameters.
     pub config: NodeConfig,
-    /// CAN output.
-    pub can: CanChoice,
+    /// The thruster output besides the topics.
+    pub output: OutputChoice,
     /// Real-time control thread.
     pub realtime: Option<RealtimeOptions>,
     /// Loop timing.
@@ -210,7 +205,7 @@ pub fn hold_from_request(request: &SetHoldPoseRequest) -> Result<HoldCommand, St
     })
 }
 
-fn spawn_control_thread<T: NodeOutput + 'static>(
+fn spawn_control_thread<T: crate::control::NodeOutput + 'static>(
     mut control: ControlLoop<T>,
     realtime: Option<RealtimeOptions>,
     timing: LoopTiming,
@@ -246,33 +241,6 @@ pub fn log_realtime_report(report: &RealtimeReport) {
             tracing::info!("--realtime: {line}");
         }
     }
-}
-
-/// Opens the CAN output (or none). First thing at start-up: a missing interface is an error
-/// before anything joins the graph.
-fn open_thrusters(
-    options: &NodeRunOptions,
-    motors: usize,
-) -> Result<Box<dyn NodeOutput>, NodeError> {
-    let CanChoice::Interface(iface) = &options.can else {
-        return Ok(Box::new(NoThrusters));
-    };
-    let node = &options.config.node;
-    let interface = T200Interface::open(
-        iface,
-        can_config(node, motors)?,
-        MonoTime::from_ns(mono_ns()),
-    )
-    .map_err(|e| NodeError::Can {
-        iface: iface.clone(),
-        message: e.to_string(),
-    })?;
-    tracing::info!(
-        "CAN {iface}: {motors} motors, {} Hz, bus load {}",
-        node.can_tx_hz,
-        interface.bus_load()
-    );
-    Ok(Box::new(Some(interface)))
 }
 
 /// The node's options: every parameter declared, `ros2 param set` checked and applied through
@@ -369,6 +337,7 @@ fn subscribe(node: &mut ros2_client::Node, odom_topic: &str) -> Result<Inputs, N
 /// name), diagnostics.
 fn advertise(
     node: &mut ros2_client::Node,
+    config: &NodeConfig,
     motors: usize,
     fq_name: &str,
 ) -> Result<Outputs, NodeError> {
@@ -405,6 +374,17 @@ fn advertise(
     let hold_target = node
         .create_publisher(&target_topic, None)
         .map_err(ros("hold target publisher"))?;
+    let pulses_name = format!("{}/{THRUSTER_PULSES_TOPIC}", fq_name.trim_end_matches('/'));
+    let pulses_topic = node
+        .create_topic(
+            &ros_name(&pulses_name)?,
+            type_name::<UInt16MultiArray>(),
+            &default_qos(),
+        )
+        .map_err(ros("thruster pulses topic"))?;
+    let pulses = node
+        .create_publisher(&pulses_topic, None)
+        .map_err(ros("thruster pulses publisher"))?;
     let diag_topic = node
         .create_topic(
             &ros_name("/diagnostics")?,
@@ -417,6 +397,8 @@ fn advertise(
         desired,
         achieved,
         hold_target,
+        pulses,
+        pulse_widths: PulseWidths::new(config),
         diagnostics: node
             .create_publisher(&diag_topic, None)
             .map_err(ros("/diagnostics publisher"))?,
@@ -457,7 +439,7 @@ fn eventfd_error(e: std::io::Error) -> NodeError {
 fn start_control(
     controller: ChassisController,
     ends: ControlEnds,
-    thrusters: Box<dyn NodeOutput>,
+    thrusters: NodeThrusters,
     options: &NodeRunOptions,
 ) -> Result<std::thread::JoinHandle<LoopOutputs>, NodeError> {
     let settings = options.config.node.supervisor_settings();
@@ -476,7 +458,7 @@ fn spin_logged(spinner: ros2_client::Spinner) -> impl std::future::Future<Output
 
 /// Starts the control thread and logs what `--realtime` got.
 fn start_control_thread(
-    control: ControlLoop<Box<dyn NodeOutput>>,
+    control: ControlLoop<NodeThrusters>,
     options: &NodeRunOptions,
 ) -> Result<std::thread::JoinHandle<LoopOutputs>, NodeError> {
     let (handle, report_rx) = spawn_control_thread(control, options.realtime, options.timing)?;
@@ -490,15 +472,18 @@ fn log_start(options: &NodeRunOptions, fq_name: &str, motors: usize) {
     let config = &options.config;
     tracing::info!(
         "{fq_name}: {motors} motors, loop {} Hz, initial state {}, odometry on {}, cmd_timeout \
-         {} s, odom_timeout {} s, CAN {}",
+         {} s, odom_timeout {} s, thrusters: {}",
         config.controller.loop_rate_hz(),
         config.node.initial_state,
         config.node.odom_topic,
         config.node.cmd_timeout_s,
         config.node.odom_timeout_s,
-        match &options.can {
-            CanChoice::None => "off".to_owned(),
-            CanChoice::Interface(i) => i.clone(),
+        match &options.output {
+            OutputChoice::None => "none (topics only)".to_owned(),
+            OutputChoice::Configured { can_interface } => match config.pwm.output {
+                guppy_pwm::params::OutputKind::Can => format!("CAN {can_interface}"),
+                kind => kind.name().to_owned(),
+            },
         }
     );
 }
@@ -554,7 +539,7 @@ fn join_graph(
         .map_err(ros("node"))?;
     let fq_name = node.fully_qualified_name();
     let inputs = subscribe(&mut node, &options.config.node.odom_topic)?;
-    let publishers = advertise(&mut node, motors, &fq_name)?;
+    let publishers = advertise(&mut node, &options.config, motors, &fq_name)?;
     let server = hold_server(&mut node, env)?;
     Ok(Graph {
         node,
@@ -582,7 +567,7 @@ pub fn run_node(options: NodeRunOptions, env: RosEnv) -> Result<NodeSummary, Nod
     let config = &options.config;
     let controller = ChassisController::new(&config.controller)?;
     let motors = controller.motor_count();
-    let thrusters = open_thrusters(&options, motors)?;
+    let thrusters = NodeThrusters::open(&options.output, config, motors)?;
     tracing::info!("ROS 2: {}", env.describe());
     let context = env.context_with_topic_limits(&parameter_request_limits(&options)?)?;
 
@@ -692,12 +677,14 @@ fn stop_control(
     Ok(NodeSummary { last, ros })
 }
 
-/// Zeros on every motor topic and both wrenches, a few times (reliable, but a peer may have
-/// joined late), then time for the DDS writer threads to deliver before the participant goes.
+/// Zeros on every motor topic and both wrenches, neutral pulses, a few times (reliable, but a
+/// peer may have joined late), then time for the DDS writer threads to deliver before the
+/// participant goes.
 fn publish_zeros(publishers: &Outputs, motors: usize) {
     let zeros = vec![0.0; motors];
     for _ in 0..3 {
-        publishers.publish(&zeros, &Vector6::zeros(), &Vector6::zeros());
+        let neutral = publishers.pulse_widths.neutral();
+        publishers.publish(&zeros, neutral, &Vector6::zeros(), &Vector6::zeros());
         std::thread::sleep(Duration::from_millis(20));
     }
     std::thread::sleep(Duration::from_millis(100));

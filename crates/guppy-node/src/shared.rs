@@ -76,6 +76,8 @@ impl Acks {
     }
 }
 
+/// The thruster output's status (CAN or PCA9685), copied out every tick.
+pub use crate::thrusters::OutputStatus;
 /// CAN status, copied out of the interface every tick.
 pub use guppy_can::CanStatus;
 
@@ -146,8 +148,8 @@ pub struct LoopOutputs {
     pub period_ns: u64,
     /// Counters since start.
     pub counters: LoopCounters,
-    /// CAN status, when CAN is in use.
-    pub can: Option<CanStatus>,
+    /// The thruster output's status (CAN or PCA9685), when one is in use.
+    pub output: Option<OutputStatus>,
     /// The control thread has stopped and zeroed every output.
     pub stopped: bool,
 }
@@ -177,7 +179,7 @@ impl LoopOutputs {
             dt_s: 0.0,
             period_ns,
             counters: LoopCounters::default(),
-            can: None,
+            output: None,
             stopped: false,
         }
     }

@@ -18,7 +18,7 @@ use guppy_msgs::diagnostic_msgs::DiagnosticArray;
 use guppy_msgs::geometry_msgs::{PoseStamped, Twist, WrenchStamped};
 use guppy_msgs::guppy_msgs::{SetHoldPoseRequest, SetHoldPoseResponse, State};
 use guppy_msgs::nav_msgs;
-use guppy_msgs::std_msgs::Float32;
+use guppy_msgs::std_msgs::{Float32, MultiArrayDimension, MultiArrayLayout, UInt16MultiArray};
 use nalgebra::Vector6;
 use ros2_client::{Publisher, Server, Subscription};
 
@@ -31,6 +31,7 @@ use crate::param_bridge::ParamGate;
 use crate::ros_env::{Exact, MAX_FRAME_ID_BYTES};
 use crate::shared::{Acks, ControlCommand, LoopOutputs, Returned, Stamped};
 use crate::state_topic::{STATE_TOPIC, StateDedup, unmatched_publishers};
+use crate::thrusters::PulseWidths;
 use crate::wake::Wake;
 use ros2_client::Context;
 use ros2_client::dds::rustdds::GUID;
@@ -323,15 +324,21 @@ pub(crate) struct Outputs {
     pub achieved: Publisher<WrenchStamped>,
     /// `<node>/hold_target`.
     pub hold_target: Publisher<PoseStamped>,
+    /// `<node>/thruster_pulses`.
+    pub pulses: Publisher<UInt16MultiArray>,
+    /// What goes on it.
+    pub pulse_widths: PulseWidths,
     /// `/diagnostics`.
     pub diagnostics: Publisher<DiagnosticArray>,
 }
 
 impl Outputs {
-    /// Publishes these thrusts and wrenches; returns how many publications failed.
+    /// Publishes these thrusts, pulse widths (us) and wrenches; returns how many
+    /// publications failed.
     pub(crate) fn publish(
         &self,
         thrust_n: &[f64],
+        pulses_us: Vec<u16>,
         desired: &Vector6<f64>,
         achieved: &Vector6<f64>,
     ) -> u64 {
@@ -340,6 +347,7 @@ impl Outputs {
             let data = *thrust as f32;
             failed += u64::from(publisher.publish(Float32 { data }).is_err());
         }
+        failed += u64::from(self.pulses.publish(pulse_msg(pulses_us)).is_err());
         let stamp = Time::now();
         failed += u64::from(self.desired.publish(wrench_msg(desired, stamp)).is_err());
         failed += u64::from(self.achieved.publish(wrench_msg(achieved, stamp)).is_err());
@@ -366,6 +374,22 @@ impl Outputs {
             },
         };
         u64::from(self.hold_target.publish(message).is_err())
+    }
+}
+
+/// The pulse widths (us) as one `motor` dimension.
+fn pulse_msg(pulses_us: Vec<u16>) -> UInt16MultiArray {
+    let motors = u32::try_from(pulses_us.len()).unwrap_or(u32::MAX);
+    UInt16MultiArray {
+        layout: MultiArrayLayout {
+            dim: vec![MultiArrayDimension {
+                label: "motor".to_owned(),
+                size: motors,
+                stride: motors,
+            }],
+            data_offset: 0,
+        },
+        data: pulses_us,
     }
 }
 
@@ -448,8 +472,12 @@ pub(crate) async fn publisher(
         }
         let out = *readers.outputs.borrow_mut().read();
         last = Instant::now();
-        let failed = outputs.publish(&out.thrust_n, &out.wrench_desired, &out.wrench_achieved)
-            + outputs.publish_hold_target(&out);
+        let failed = outputs.publish(
+            &out.thrust_n,
+            outputs.pulse_widths.of(&out),
+            &out.wrench_desired,
+            &out.wrench_achieved,
+        ) + outputs.publish_hold_target(&out);
         {
             let mut c = counters.borrow_mut();
             c.publish_errors += failed;

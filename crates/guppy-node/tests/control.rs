@@ -9,6 +9,7 @@ use guppy_control::controller::ChassisController;
 use guppy_control::station_keeping::{HoldCommand, HoldType, Pose};
 use guppy_node::control::{ControlLoop, LoopTiming, NoThrusters};
 use guppy_node::shared::{ControlCommand, Returned};
+use guppy_node::thrusters::NodeThrusters;
 use nalgebra::Vector6;
 use std::sync::atomic::Ordering;
 
@@ -251,7 +252,7 @@ fn board_estop_disables_the_controller_until_released() {
     };
     let interface = T200Interface::new(bus.clone(), config, guppy_can::MonoTime::ZERO)
         .expect("interface on the loopback bus");
-    let (mut control, mut ros) = make_loop(Some(interface), VehicleState::Holding);
+    let (mut control, mut ros) = make_loop(can_output(interface), VehicleState::Holding);
     let mut t = 0;
     let mut step = |control: &mut guppy_node::control::ControlLoop<_>, ros: &mut _| {
         feed_odometry(ros, ms(t), 0.1);
@@ -279,7 +280,11 @@ fn board_estop_disables_the_controller_until_released() {
         "zero on the sim topics too"
     );
     assert!(stopped.counters.supervisor.board_disabled_ticks >= 1);
-    assert!(stopped.can.is_some_and(|c| c.disable_reasons.estop_engaged));
+    assert!(
+        stopped
+            .output
+            .is_some_and(|o| o.can().is_some_and(|c| c.disable_reasons.estop_engaged))
+    );
 
     bus.inject(encode_estop(
         EstopStatus::Released,
@@ -379,7 +384,7 @@ fn new_input_sends_its_can_round_early_within_the_rate() {
     };
     let interface = T200Interface::new(bus.clone(), config, guppy_can::MonoTime::from_ns(ms(0)))
         .expect("interface on the loopback bus");
-    let (mut control, mut ros) = make_loop(Some(interface), VehicleState::Holding);
+    let (mut control, mut ros) = make_loop(can_output(interface), VehicleState::Holding);
     feed_odometry(&mut ros, ms(0), 0.1);
     control.step(ms(0));
     bus.take_sent();
@@ -406,4 +411,59 @@ fn new_input_sends_its_can_round_early_within_the_rate() {
     }
     let frames = bus.take_sent().len();
     assert!(frames <= 808, "{frames} frames in 1 s");
+}
+
+/// The node's PCA9685 output (on the emulated chip): neutral while the ESCs arm, pulses once
+/// armed, neutral in the very tick DISABLED arrives, and neutral after the loop finishes.
+#[test]
+fn pca9685_output_arms_goes_neutral_on_disabled_and_at_shutdown() {
+    use guppy_pwm::{Pca9685Model, Pca9685Output, PwmConfig};
+
+    let chip = Pca9685Model::new();
+    let mut config = PwmConfig::default_for(8);
+    config.arming_s = 0.1;
+    let output = Pca9685Output::start(chip.clone(), config, ms(0)).expect("chip");
+    let thrusters = NodeThrusters::<guppy_can::LoopbackBus, _>::Pwm(output);
+    let (mut control, mut ros) = make_loop(thrusters, VehicleState::Holding);
+    let pulses = |chip: &Pca9685Model| -> Vec<f64> {
+        (0..8)
+            .map(|c| chip.pulse_us(c, 25e6).expect("channel on"))
+            .collect()
+    };
+    let neutral = |pulses: &[f64]| pulses.iter().all(|p| (p - 1500.0).abs() < 5.0);
+    for t in 0..100 {
+        feed_odometry(&mut ros, ms(t), 0.3);
+        let out = *control.step(ms(t));
+        assert!(out.active, "the controller drives while the ESCs arm");
+        assert!(neutral(&pulses(&chip)), "tick {t}: neutral while arming");
+    }
+    feed_odometry(&mut ros, ms(100), 0.3);
+    let out = *control.step(ms(100));
+    assert!(
+        out.output
+            .and_then(|o| o.pwm().copied())
+            .is_some_and(|p| p.armed)
+    );
+    assert!(
+        !neutral(&pulses(&chip)),
+        "pulses once armed: {:?}",
+        pulses(&chip)
+    );
+
+    feed_state(&mut ros, ms(101), VehicleState::Disabled);
+    feed_odometry(&mut ros, ms(101), 0.3);
+    assert!(!control.step(ms(101)).active);
+    assert!(
+        neutral(&pulses(&chip)),
+        "neutral in the tick DISABLED arrives"
+    );
+
+    feed_state(&mut ros, ms(102), VehicleState::Holding);
+    feed_odometry(&mut ros, ms(102), 0.3);
+    control.step(ms(102));
+    assert!(!neutral(&pulses(&chip)), "driving again");
+    let last = control.finish();
+    assert!(neutral(&pulses(&chip)), "neutral at shutdown");
+    let (confirmed, line) = guppy_node::thrusters::outputs_at_stop(&last);
+    assert!(confirmed, "{line}");
 }

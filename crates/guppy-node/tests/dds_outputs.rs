@@ -19,8 +19,9 @@ use guppy_msgs::nav_msgs;
 use guppy_msgs::std_msgs::Float32;
 use guppy_node::config::load_config;
 use guppy_node::control::LoopTiming;
-use guppy_node::node::{CanChoice, NodeRunOptions, motor_force_topic, run_node};
+use guppy_node::node::{NodeRunOptions, motor_force_topic, run_node};
 use guppy_node::ros_env::{RosEnv, default_qos, ros_name, type_name};
+use guppy_node::thrusters::OutputChoice;
 use nalgebra::{UnitQuaternion, Vector3, Vector6};
 use ros2_client::{NodeName, NodeOptions, Publisher, ServiceMapping, Subscription};
 
@@ -102,7 +103,7 @@ fn each_new_odometry_sample_gets_its_motor_forces_published() {
                 node_name: "control_chassis".to_owned(),
                 namespace: "/".to_owned(),
                 config,
-                can: CanChoice::None,
+                output: OutputChoice::None,
                 realtime: None,
                 timing: LoopTiming::default(),
                 run_for: Some(Duration::from_secs(120)),

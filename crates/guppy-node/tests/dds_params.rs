@@ -20,8 +20,9 @@ use guppy_config::ParamMap;
 use guppy_node::NodeError;
 use guppy_node::config::load_config;
 use guppy_node::control::LoopTiming;
-use guppy_node::node::{CanChoice, NodeRunOptions, NodeSummary, run_node};
+use guppy_node::node::{NodeRunOptions, NodeSummary, run_node};
 use guppy_node::ros_env::RosEnv;
+use guppy_node::thrusters::OutputChoice;
 use ros2_client::qos::History;
 use ros2_client::rcl_interfaces::{
     DescribeParametersRequest, DescribeParametersResponse, GetParametersRequest,
@@ -111,7 +112,7 @@ fn spawn_node(stop: Arc<AtomicBool>, domain_id: u16) -> JoinHandle<Result<NodeSu
                 node_name: "control_chassis".to_owned(),
                 namespace: "/".to_owned(),
                 config,
-                can: CanChoice::None,
+                output: OutputChoice::None,
                 realtime: None,
                 timing: LoopTiming::default(),
                 run_for: Some(Duration::from_secs(60)),

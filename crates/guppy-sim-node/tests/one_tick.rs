@@ -15,6 +15,7 @@ use guppy_control::controller::ChassisController;
 use guppy_control::station_keeping::{HoldCommand, HoldType, Pose};
 use guppy_node::control::ControlLoop;
 use guppy_node::shared::{ControlCommand, LoopOutputs, Stamped, channels};
+use guppy_node::thrusters::NodeThrusters;
 use guppy_sim::closed_loop::{ClosedLoop, LoopSettings, TickRecord};
 use guppy_sim::{SimVehicle, load_builtin};
 use nalgebra::{UnitQuaternion, Vector3, Vector6};
@@ -76,7 +77,8 @@ fn node_and_simulator_send_the_same_frames_at_the_same_ticks() {
         1_000_000,
     ))
     .expect("ends");
-    let mut node = ControlLoop::new(controller, ends, Some(interface), settings.supervisor);
+    let thrusters = NodeThrusters::<_, guppy_pwm::Pca9685Model>::Can(interface);
+    let mut node = ControlLoop::new(controller, ends, thrusters, settings.supervisor);
 
     let mut hold_id = 0;
     let mut last = guppy_control::tick::TickInputs::default();

@@ -132,7 +132,7 @@ fn can_section(
 /// The thruster output: its name, and with a PCA9685 the PWM table per motor.
 fn output_section(loaded: &guppy_config::LoadedParams, source: &str) -> anyhow::Result<String> {
     let motors = loaded.params.motor_count();
-    let (pwm, pwm_config) = guppy_drive::pwm::pwm_settings(&loaded.map, motors, source)?;
+    let (pwm, pwm_config) = guppy_config::pwm_params::pwm_settings(&loaded.map, motors, source)?;
     Ok(match pwm.output {
         guppy_pwm::params::OutputKind::Pca9685 => {
             let timing = pwm_config.validate()?;

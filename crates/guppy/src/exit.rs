@@ -60,7 +60,7 @@ fn kind_is_input(error: &(dyn std::error::Error + 'static)) -> Option<bool> {
     if let Some(e) = error.downcast_ref::<guppy_sim::SimError>() {
         return Some(e.kind().is_input());
     }
-    if let Some(e) = error.downcast_ref::<guppy_drive::pwm::PwmParamsError>() {
+    if let Some(e) = error.downcast_ref::<guppy_config::pwm_params::PwmParamsError>() {
         return Some(e.is_input());
     }
     if let Some(e) = error.downcast_ref::<guppy_pwm::PwmError>() {

@@ -10,8 +10,9 @@ use guppy_node::bench::{
 };
 use guppy_node::config::{NodeConfig, load_config, parse_overrides};
 use guppy_node::control::LoopTiming;
-use guppy_node::node::{CanChoice, NodeRunOptions, RealtimeOptions, run_node};
+use guppy_node::node::{NodeRunOptions, RealtimeOptions, run_node};
 use guppy_node::ros_env::RosEnv;
+use guppy_node::thrusters::{OutputChoice, outputs_at_stop};
 
 use crate::InputError;
 
@@ -54,7 +55,7 @@ pub struct NodeArgs {
     /// SocketCAN interface of the thruster board [default: can_interface from the params].
     #[arg(long, value_name = "IFACE", conflicts_with = "no_can")]
     can: Option<String>,
-    /// Drive no thrusters over CAN (the ROS topics only).
+    /// Drive no thrusters (the ROS topics only), whatever thruster_output says.
     #[arg(long)]
     no_can: bool,
     /// Stop after this many seconds (as if SIGTERM arrived).
@@ -112,18 +113,17 @@ fn load(args: &NodeSetup) -> anyhow::Result<NodeConfig> {
 /// `guppy node`.
 pub fn run_node_cmd(args: NodeArgs) -> anyhow::Result<()> {
     let config = load(&args.setup)?;
-    let can = if args.no_can {
-        CanChoice::None
+    let output = if args.no_can {
+        OutputChoice::None
     } else {
-        let iface = args.can.as_ref().unwrap_or(&config.node.can_interface);
-        CanChoice::Interface(iface.clone())
+        output_choice(args.can.as_deref(), &config)?
     };
     let env = RosEnv::from_env()?;
     let options = NodeRunOptions {
         node_name: args.setup.node_name.clone(),
         namespace: args.namespace.clone(),
         config,
-        can,
+        output,
         realtime: realtime(&args.setup),
         timing: timing(&args.setup),
         run_for: seconds(args.run_for, "--run-for")?,
@@ -131,7 +131,7 @@ pub fn run_node_cmd(args: NodeArgs) -> anyhow::Result<()> {
     };
     let summary = run_node(options, env)?;
     let c = summary.last.counters;
-    let (confirmed, outputs) = outputs_at_stop(summary.last.can.as_ref());
+    let (confirmed, outputs) = outputs_at_stop(&summary.last);
     let line = format!(
         "stopped: {} ticks, {} overruns, {} saturated ticks, odometry lost {} times, {} \
          messages rejected; {outputs}",
@@ -149,32 +149,19 @@ pub fn run_node_cmd(args: NodeArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// What the final log line says of the outputs: the topics are zeroed by the control thread
-/// itself; on CAN, only what the shutdown's zeros confirmed. `false` when a motor's zero was
-/// not confirmed.
-fn outputs_at_stop(can: Option<&guppy_node::shared::CanStatus>) -> (bool, String) {
-    match can.map(|can| can.counters.shutdown_zeros) {
-        None => (true, "topic outputs at zero (no CAN)".to_owned()),
-        Some(None) => (
-            false,
-            "topic outputs at zero; CAN zeros not sent".to_owned(),
-        ),
-        Some(Some(zeros)) if zeros.all_confirmed() => (
-            true,
-            format!(
-                "topic outputs at zero; CAN {zeros} ({:.0} ms)",
-                zeros.elapsed.as_secs_f64() * 1e3
-            ),
-        ),
-        Some(Some(zeros)) => (
-            false,
-            format!(
-                "topic outputs at zero; CAN {zeros} (gave up after {:.0} ms; the board zeroes a \
-                 motor 500 ms after its last frame)",
-                zeros.elapsed.as_secs_f64() * 1e3
-            ),
-        ),
+/// The output the params name, `--can` naming the board's interface (only with
+/// `thruster_output: can`).
+fn output_choice(can: Option<&str>, config: &NodeConfig) -> anyhow::Result<OutputChoice> {
+    let kind = config.pwm.output;
+    if can.is_some() && kind != guppy_pwm::params::OutputKind::Can {
+        anyhow::bail!(crate::InputError(format!(
+            "--can is for thruster_output: can, and the params say thruster_output: {}",
+            kind.name()
+        )));
     }
+    Ok(OutputChoice::Configured {
+        can_interface: can.unwrap_or(&config.node.can_interface).to_owned(),
+    })
 }
 
 fn realtime(args: &NodeSetup) -> Option<RealtimeOptions> {
@@ -258,45 +245,4 @@ pub fn latency_bench(args: LatencyBenchArgs) -> anyhow::Result<()> {
     }
     print!("{}", results.report(publish_hz, config.controller.dt_us));
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use guppy_can::{MotorSet, ZeroReport};
-    use guppy_node::shared::CanStatus;
-
-    /// The final line says what the shutdown's zeros confirmed, never "every output at zero"
-    /// on its own word.
-    #[test]
-    fn the_final_line_says_what_was_confirmed() {
-        assert_eq!(
-            outputs_at_stop(None),
-            (true, "topic outputs at zero (no CAN)".into())
-        );
-        let mut can = CanStatus::default();
-        assert!(!outputs_at_stop(Some(&can)).0);
-        let mut report = ZeroReport {
-            motors: 8,
-            confirmed: MotorSet::first(8),
-            elapsed: Duration::from_millis(20),
-            ..ZeroReport::default()
-        };
-        can.counters.shutdown_zeros = Some(report);
-        assert_eq!(
-            outputs_at_stop(Some(&can)),
-            (
-                true,
-                "topic outputs at zero; CAN zero confirmed on 8 of 8 motors (20 ms)".into()
-            )
-        );
-        report.confirmed.remove(3);
-        can.counters.shutdown_zeros = Some(report);
-        let (confirmed, text) = outputs_at_stop(Some(&can));
-        assert!(!confirmed);
-        assert!(
-            text.contains("zero confirmed on 7 of 8 motors, not on m3 (gave up after 20 ms"),
-            "{text}"
-        );
-    }
 }

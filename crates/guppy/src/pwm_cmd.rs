@@ -57,7 +57,7 @@ fn parse_address(text: &str) -> Result<u16, String> {
 /// The settings and the params file's address: from `--params`, or motor i on channel i.
 fn settings(args: &Args) -> anyhow::Result<(PwmConfig, Option<u16>)> {
     if let Some(path) = &args.params {
-        let (params, config) = guppy_drive::pwm::load_pwm_params(path, &args.node_name)?;
+        let (params, config) = guppy_config::pwm_params::load_pwm_params(path, &args.node_name)?;
         return Ok((config, Some(params.address)));
     }
     if !(1..=guppy_pwm::regs::CHANNELS).contains(&args.motors) {

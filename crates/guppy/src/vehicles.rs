@@ -31,7 +31,7 @@ pub fn node_params(vehicle: Vehicle) -> anyhow::Result<guppy_node::config::NodeP
 pub fn load(path: &Path, node_name: &str) -> anyhow::Result<LoadedParams> {
     let mut loaded = load_params_file(path, node_name)?;
     loaded.warnings = guppy_node::config::without_node_parameters(loaded.warnings);
-    loaded.warnings = guppy_drive::pwm::without_pwm_parameters(loaded.warnings);
+    loaded.warnings = guppy_config::pwm_params::without_pwm_parameters(loaded.warnings);
     crate::output::warn_each(&path.display().to_string(), &loaded.warnings);
     Ok(loaded)
 }

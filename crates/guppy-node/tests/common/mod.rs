@@ -7,7 +7,8 @@ use guppy_control::params::ChassisControllerParams;
 use guppy_control::supervisor::{BoardStatus, SupervisorSettings};
 use guppy_control::tick::{OutputCommand, ThrusterOutput};
 use guppy_node::control::{ControlLoop, NodeOutput};
-use guppy_node::shared::{CanStatus, LoopOutputs, RosEnds, Stamped, channels};
+use guppy_node::shared::{LoopOutputs, OutputStatus, RosEnds, Stamped, channels};
+use guppy_node::thrusters::NodeThrusters;
 use nalgebra::{Quaternion, Vector3, Vector6};
 use std::sync::{Arc, Mutex};
 
@@ -35,13 +36,13 @@ pub struct Record {
 pub struct Recorder(pub Arc<Mutex<Record>>);
 
 impl ThrusterOutput for Recorder {
-    type Status = Option<CanStatus>;
+    type Status = Option<OutputStatus>;
 
     fn board_status(&mut self, _now_ns: u64) -> BoardStatus {
         BoardStatus::default()
     }
 
-    fn update(&mut self, _now_ns: u64, command: &OutputCommand<'_>) -> Option<CanStatus> {
+    fn update(&mut self, _now_ns: u64, command: &OutputCommand<'_>) -> Option<OutputStatus> {
         let mut record = self.0.lock().expect("recorder");
         record
             .updates
@@ -50,10 +51,17 @@ impl ThrusterOutput for Recorder {
         None
     }
 
-    fn shutdown(&mut self) -> Option<CanStatus> {
+    fn shutdown(&mut self) -> Option<OutputStatus> {
         self.0.lock().expect("recorder").shutdowns += 1;
         None
     }
+}
+
+/// The node's CAN output on an in-memory bus.
+pub fn can_output(
+    interface: guppy_can::T200Interface<guppy_can::LoopbackBus>,
+) -> NodeThrusters<guppy_can::LoopbackBus, guppy_pwm::Pca9685Model> {
+    NodeThrusters::Can(interface)
 }
 
 /// A loop on Guppy's parameters with 0.5 s / 0.25 s timeouts and the given initial state.
