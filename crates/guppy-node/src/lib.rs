@@ -19,7 +19,8 @@
 //! - [`ros_env`]: `ROS_DOMAIN_ID`, `ROS_LOCALHOST_ONLY`, `ROS_AUTOMATIC_DISCOVERY_RANGE`,
 //!   `RMW_IMPLEMENTATION`; topic and QoS helpers.
 //! - [`state_topic`]: `/state` from latching and volatile publishers alike, and the report
-//!   of publishers that match neither subscription.
+//!   of publishers that match neither subscription; [`state_pub`]: `guppy state`, a latched
+//!   `/state` publisher for bench tests.
 //! - [`bench`]: the control-loop jitter benchmark and the DDS latency probe.
 //! - [`excite`]: `guppy excite`, an identification run's bounded `/cmd_vel` sequence.
 //! - [`clock`]: `CLOCK_MONOTONIC`, absolute sleeps, `--realtime`.
@@ -42,6 +43,7 @@ pub mod outputs_ready;
 pub mod param_bridge;
 pub mod ros_env;
 pub mod shared;
+pub mod state_pub;
 pub mod state_topic;
 mod tasks;
 pub mod thrusters;

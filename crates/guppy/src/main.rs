@@ -19,6 +19,7 @@ mod robust_cmd;
 mod scenarios_cmd;
 mod sim_cmd;
 mod sim_node_cmd;
+mod state_cmd;
 mod t200_cmd;
 mod tune_cmd;
 mod vehicles;
@@ -102,7 +103,8 @@ enum Command {
     /// several seeds (or on a robustness set, --robust N); writes the params file with only
     /// the tuned lines changed.
     Tune(tune_cmd::Args),
-    /// The control_chassis ROS 2 node (DDS, real-time control thread, CAN).
+    /// The control_chassis ROS 2 node (DDS, real-time control thread, thrusters on CAN or a
+    /// PCA9685).
     Node(node_cmd::NodeArgs),
     /// The simulated vehicle as a ROS 2 node (motor forces in, odometry out), playing
     /// Gazebo's part.
@@ -111,6 +113,9 @@ enum Command {
     /// axis) for the node to follow while the pool run is recorded; Enter, SIGINT or SIGTERM
     /// stops it with zero commands.
     Excite(excite_cmd::ExciteArgs),
+    /// Publish the vehicle state on /state, latched (as a state manager does), until SIGINT
+    /// or SIGTERM: for bench tests without the team's state manager.
+    State(state_cmd::StateArgs),
 }
 
 /// An error caused by what the user gave us (exit status 2).
@@ -203,5 +208,6 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Node(args) => node_cmd::run_node_cmd(args),
         Command::SimNode(args) => sim_node_cmd::run_sim_node_cmd(args),
         Command::Excite(args) => excite_cmd::run_excite_cmd(args),
+        Command::State(args) => state_cmd::run_state_cmd(args),
     }
 }
