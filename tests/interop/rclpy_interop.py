@@ -39,7 +39,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import QoSProfile
-from std_msgs.msg import Float32
+from std_msgs.msg import Float32, UInt16MultiArray
 
 try:  # built from ros/guppy_msgs by tests/ros/colcon.sh (Kilted) and sourced by rclpy.sh
     from guppy_msgs.msg import State
@@ -236,6 +236,7 @@ def test_graph_as_ros2_node_info_sees_it(domain):
             "/control_chassis/wrench_desired": "geometry_msgs/msg/WrenchStamped",
             "/control_chassis/wrench_achieved": "geometry_msgs/msg/WrenchStamped",
             "/control_chassis/hold_target": "geometry_msgs/msg/PoseStamped",
+            "/control_chassis/thruster_pulses": "std_msgs/msg/UInt16MultiArray",
             "/diagnostics": "diagnostic_msgs/msg/DiagnosticArray",
             "/rosout": "rcl_interfaces/msg/Log",
         })
@@ -299,6 +300,7 @@ def test_every_endpoint_announces_its_type_hash(domain):
         wanted = {"rt/cmd_vel", "rt/odometry/filtered", "rt/state", "rt/diagnostics", "rt/rosout",
                   "rt/parameter_events", "rt/control_chassis/wrench_desired",
                   "rt/control_chassis/wrench_achieved", "rt/control_chassis/hold_target",
+                  "rt/control_chassis/thruster_pulses",
                   "rq/reset_holding_poseRequest",
                   "rr/reset_holding_poseReply"}
         wanted.update(f"rt/sim/motor_forces/m_{i}" for i in range(MOTORS))
@@ -337,11 +339,34 @@ def test_every_endpoint_announces_its_type_hash(domain):
         peer.close()
 
 
+PULSES = "/control_chassis/thruster_pulses"
+
+
+def check_pulses(peer):
+    """The pulse-width topic as a team's board reads it: one `motor` dimension of 8, every
+    pulse within 1100-1900 us, above 1500 us exactly where the motor's force is forward
+    (Guppy's params have no pwm_* settings: 1500 + 400 x throttle)."""
+    def agrees():
+        msg, latest = peer.latest(PULSES), forces(peer)
+        if msg is None or any(m is None for m in latest):
+            return False
+        return all((p > 1500) == (m.data > 0) for p, m in zip(msg.data, latest) if abs(m.data) > 2.0)
+
+    check(wait_until(agrees, 10.0, poll=0.05), f"pulses {peer.latest(PULSES)} against forces {forces(peer)}")
+    msg = peer.latest(PULSES)
+    dims = [(d.label, d.size, d.stride) for d in msg.layout.dim]
+    check(dims == [("motor", MOTORS, MOTORS)], f"layout {dims}")
+    check(len(msg.data) == MOTORS and all(1100 <= p <= 1900 for p in msg.data), f"pulses {list(msg.data)}")
+    print(f"    (pulses {list(msg.data)} us)")
+
+
 def test_topics_in_and_out(domain):
-    """Odometry and /cmd_vel in; every motor force, both wrenches and /diagnostics out: a
-    surge command shows in wrench_desired, and /diagnostics carries the node's figures."""
+    """Odometry and /cmd_vel in; every motor force, the pulse widths, both wrenches and
+    /diagnostics out: a surge command shows in wrench_desired, the pulses follow the forces,
+    and /diagnostics carries the node's figures."""
     peer = Peer(domain)
     subscribe_forces(peer)
+    peer.subscribe(PULSES, UInt16MultiArray)
     for topic in ("/control_chassis/wrench_desired", "/control_chassis/wrench_achieved"):
         peer.subscribe(topic, WrenchStamped)
     peer.subscribe("/diagnostics", DiagnosticArray)
@@ -352,6 +377,7 @@ def test_topics_in_and_out(domain):
     try:
         check(wait_until(lambda: thrusting(peer), 30.0), f"no thrust on every motor: {forces(peer)}")
         check(all(math.isfinite(m.data) for m in forces(peer)), f"forces {forces(peer)}")
+        check_pulses(peer)
         desired = "/control_chassis/wrench_desired"
         check(wait_until(lambda: peer.latest(desired) is not None
                          and peer.latest("/control_chassis/wrench_achieved") is not None, 10.0),
@@ -559,9 +585,10 @@ def test_a_ten_thousand_parameter_request_is_answered(domain):
 
 def test_odometry_loss_zeroes_every_force(domain):
     """When the odometry stops every force is zero within odom_timeout + 0.1 s (issue 5's
-    functional limit) and /diagnostics reports ERROR."""
+    functional limit), every pulse neutral, and /diagnostics reports ERROR."""
     peer = Peer(domain)
     subscribe_forces(peer)
+    peer.subscribe(PULSES, UInt16MultiArray)
     peer.subscribe("/diagnostics", DiagnosticArray)
     feed = OdometryFeed(peer)
     feed.start()
@@ -575,6 +602,8 @@ def test_odometry_loss_zeroes_every_force(domain):
               f"forces not zero 5 s after the odometry stopped: {forces(peer)}")
         zero_at = max(next(t for t, m in peer.samples(f"/sim/motor_forces/m_{i}") if m.data == 0.0)
                       for i in range(MOTORS))
+        check(wait_until(lambda: list(peer.latest(PULSES).data) == [1500] * MOTORS, 2.0),
+              f"pulses with the odometry gone: {list(peer.latest(PULSES).data)}")
         check(zero_at - last <= ODOM_TIMEOUT + 0.1,
               f"forces zero {zero_at - last:.3f} s after the last odometry (limit {ODOM_TIMEOUT + 0.1:.2f} s)")
         peer.clear("/diagnostics")

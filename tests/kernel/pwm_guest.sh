@@ -114,4 +114,60 @@ exec 5>&-
 wait $pid
 echo $? > "$R/params.rc"
 dump params.end
+
+# 6. The node: thruster_output pca9685 on the stub (default channel map, 50 Hz), odometry
+# from guppy sim-node and the state from guppy state, over DDS on the guest's loopback.
+ip link set lo up
+ip link set lo multicast on
+ip route add 224.0.0.0/4 dev lo
+# seen TEXT N: waits (at most 60 s) until the node's log has TEXT at least N times.
+seen() {
+    n=0
+    while [ "$(grep -c "$1" "$R/node.err" 2>/dev/null)" -lt "$2" ] && [ $n -lt 300 ]; do
+        sleep 0.2
+        n=$((n + 1))
+    done
+}
+"$GUPPY" sim-node --vehicle guppy --run-for 400 > "$R/simnode.out" 2> "$R/simnode.err" &
+sim=$!
+# MODE1 back to 0: the node's start sequence ends with 0xa0 again.
+$BB i2cset -y "$BUS" 0x40 0x00 0x00 b
+ev node-start
+"$GUPPY" node --params "$R/pwm_node.yaml" --param "pwm_i2c_device=$DEV" \
+    --param initial_state=HOLDING --param dt_us=10000 --param odom_timeout=2.0 --run-for 400 \
+    > "$R/node.out" 2> "$R/node.err" &
+node=$!
+n=0
+while [ "$($BB i2cget -y "$BUS" 0x40 0x00 b 2>/dev/null)" != "0xa0" ] && [ $n -lt 600 ]; do
+    sleep 0.05
+    n=$((n + 1))
+done
+ev node-started
+i=0
+while [ $i -lt "$NODE_DUMPS" ]; do
+    dump node.$i $CH
+    i=$((i + 1))
+    sleep 0.5
+done
+"$GUPPY" state DISABLED --duration 400 > "$R/state1.out" 2> "$R/state1.err" &
+st=$!
+seen "state DISABLED$" 1
+ev node-disabled
+sleep "$SETTLE"
+dump node.disabled $CH
+kill -TERM $st
+wait $st
+"$GUPPY" state HOLDING --duration 400 > "$R/state2.out" 2> "$R/state2.err" &
+st=$!
+seen "state HOLDING$" 1
+ev node-holding
+sleep 2
+dump node.holding
+ev node-sigterm
+kill -TERM $node
+wait $node
+echo $? > "$R/node.rc"
+dump node.term $CH
+kill -TERM $st $sim
+wait $st $sim
 ev guest-end

@@ -10,7 +10,10 @@ This script computes the expected registers on its own, from the datasheet's for
 rounding half up; the pulse 1500 + 400 t us clamped to 1100..1900), and compares: MODE1,
 MODE2, PRE_SCALE, every used channel's ON/OFF registers, unused channels untouched; neutral
 during the arming time, after the end of input, after SIGTERM and after a bad line; exit
-statuses (0, 0, 2; 2 for a missing bus and for no chip at the address).
+statuses (0, 0, 2; 2 for a missing bus and for no chip at the address). Then the node
+(`thruster_output: pca9685`) drives the stub in the guest, with odometry from `guppy sim-node`
+and the state from `guppy state` over DDS on the guest's loopback: neutral on every channel
+through its arming time, pulses once armed, neutral once DISABLED arrives and after SIGTERM.
 
 Usage: pwm_kernel_test.py --guppy PATH [--cache DIR] [--work DIR] [--keep]
        pwm_kernel_test.py --prepare [--cache DIR]   (download the kernel only)
@@ -72,6 +75,16 @@ PARAMS_EXTRA = (
     f"    pwm_min_us: {PARAMS_MIN_US}\n"
     f"    pwm_max_us: {PARAMS_MAX_US}\n"
     f"    pwm_frequency_hz: {PARAMS_FREQ_HZ}\n"
+)
+
+# The node phase: config/guppy.yaml driving the stub (default channel map, 50 Hz), HOLDING
+# from the start (--param), odometry from `guppy sim-node` in the guest; a 100 Hz loop keeps
+# the emulated machine's load down. Dumps about every second through the arming time and after.
+NODE_ARMING_S = 20.0
+NODE_DUMPS = 14
+NODE_EXTRA = (
+    "    thruster_output: pca9685\n"
+    f"    pwm_arming_s: {NODE_ARMING_S}\n"
 )
 
 MODE1_EXPECTED = 0xA0  # RESTART | AI as last written: i2c-stub keeps it (a real chip reads 0x20)
@@ -264,7 +277,48 @@ def analyse(results: Path, checks: Checks) -> list[tuple[str, list[int]]]:
     neutral = off_count(NEUTRAL_US, prescale)
     check_counts(dumps.get("params.end"), [neutral] * MOTORS, f"--params: neutral ({neutral}) at the end", checks)
     table.append((f"{PARAMS_LINE} (--params)", want))
+    analyse_node(results, dumps, times, events, checks)
     return table
+
+
+def is_neutral(regs: list[int] | None) -> bool:
+    return regs is not None and all(channel(regs, ch) == (0, NEUTRAL_COUNT, 0, 0) for ch in range(MOTORS))
+
+
+def analyse_node(results: Path, dumps: dict, times: dict, events: dict, checks: Checks) -> None:
+    """The node phase: neutral while the ESCs arm although it drives, pulses after, neutral
+    in the tick DISABLED arrives and after SIGTERM."""
+    start = events.get("node-start")
+    started = events.get("node-started")
+    node_err = (results / "node.err").read_text(errors="replace") if (results / "node.err").exists() else ""
+    if start is None or started is None:
+        checks.check(False, "node: the start sequence ran", node_err[-500:])
+        return
+    arming_end = start + NODE_ARMING_S
+    during = [f"node.{i}" for i in range(NODE_DUMPS) if f"node.{i}" in times and times[f"node.{i}"][1] < arming_end]
+    after = [f"node.{i}" for i in range(NODE_DUMPS)
+             if f"node.{i}" in times and times[f"node.{i}"][0] > started + NODE_ARMING_S + 1.0]  # fmt: skip
+    checks.check(len(during) >= 2, "node: at least two dumps during the arming time", f"{len(during)}")
+    bad = [n for n in during if not is_neutral(dumps.get(n))]
+    checks.check(not bad, f"node: neutral ({NEUTRAL_COUNT}) on every channel in all {len(during)} dumps of the "
+                 f"{NODE_ARMING_S:g} s arming time", f"not neutral: {bad}")  # fmt: skip
+    driving = [n for n in after if dumps.get(n) is not None and not is_neutral(dumps[n])]
+    checks.check(bool(driving), "node: pulses other than neutral once armed (holding depth, buoyant)",
+                 f"{len(after)} dumps after arming, none driving")  # fmt: skip
+    lo, hi = off_count(MIN_US), off_count(MAX_US)
+    within = all(lo <= channel(dumps[n], ch)[1] <= hi for n in driving for ch in range(MOTORS))
+    checks.check(within, f"node: every OFF count within {lo}..{hi} (1100-1900 us)")
+    checks.check(is_neutral(dumps.get("node.disabled")), "node: neutral on every channel once DISABLED arrived")
+    holding = dumps.get("node.holding")
+    checks.check(holding is not None and not is_neutral(holding), "node: pulses again after HOLDING")
+    if holding is not None:
+        checks.check(holding[0xFE] == PRESCALE, f"node: PRE_SCALE = {PRESCALE}", f"{holding[0xFE]}")
+    checks.check(read_rc(results, "node") == "0", "node: SIGTERM, exit 0", f"exit {read_rc(results, 'node')}: {node_err[-500:]}")
+    check_counts(dumps.get("node.term"), [NEUTRAL_COUNT] * MOTORS, "node: neutral on every channel after SIGTERM", checks)
+    checks.check("PCA9685 neutral on all 8 motors" in node_err, "node: its exit line says every ESC took neutral",
+                 node_err[-300:])  # fmt: skip
+    first = [channel(dumps[n], ch)[1] for n in driving[:1] for ch in range(MOTORS)]
+    log(f"node: {len(during)} dumps during arming all neutral; first driving dump OFF counts {first}")
 
 
 INIT = r"""#!/bin/busybox sh
@@ -323,7 +377,7 @@ def boot(qemu: str, kdir: Path, initrd: Path, results: Path, console: Path) -> t
             cmd = ckt.qemu_command(qemu, kernel, initrd, results, accel)
             log(f"booting {kernel.name} under QEMU {accel.upper()}")
             watchdog = 30.0 if (accel == "kvm" or kernel.name == "vmlinux") else None
-            rc, init_seen = ckt.run_vm(cmd, console, watchdog, timeout_s=240.0)
+            rc, init_seen = ckt.run_vm(cmd, console, watchdog, timeout_s=420.0)
             if init_seen:
                 return accel, kernel, rc
             log(f"{kernel.name} under {accel} did not reach init (exit {rc}); trying the next way")
@@ -376,11 +430,12 @@ def main() -> int:
         log(f"FAIL: {PARAMS_FILE} has no `{marker.strip()}` line")
         return 1
     (results / "pwm_params.yaml").write_text(params_text.replace(marker, marker + PARAMS_EXTRA, 1))
+    (results / "pwm_node.yaml").write_text(params_text.replace(marker, marker + NODE_EXTRA, 1))
     (results / "params.env").write_text(
         f"GUPPY='{guppy}'\nARMING='{ARMING_S:g}'\nARMING_DUMPS='{ARMING_DUMPS}'\n"
         f"ARMED_WAIT='{ARMED_WAIT_S:g}'\nTERM_WAIT='{TERM_WAIT_S:g}'\nSETTLE='{SETTLE_S:g}'\nARMING_LINE='{ARMING_LINE}'\n"
         f"LINES='{';'.join(LINES)}'\nTERM_LINE='{TERM_LINE}'\nBAD_LINE='{BAD_LINE}'\n"
-        f"PARAMS_ARGS='--motors {MOTORS}'\nPARAMS_LINE='{PARAMS_LINE}'\n"
+        f"PARAMS_ARGS='--motors {MOTORS}'\nPARAMS_LINE='{PARAMS_LINE}'\nNODE_DUMPS='{NODE_DUMPS}'\n"
     )
     initrd = work / "initramfs.cpio"
     build_initramfs(kdir, results, initrd)
@@ -412,7 +467,7 @@ def main() -> int:
     else:
         checks.check(False, "the guest wrote its results")
     if checks.failed:
-        for name in ["guest.log", "run.err", "term.err", "bad.err"]:
+        for name in ["guest.log", "run.err", "term.err", "bad.err", "node.err", "simnode.err", "state1.err"]:
             path = results / name
             if path.exists():
                 log(f"{name} tail:\n" + path.read_text(errors="replace")[-2000:])
