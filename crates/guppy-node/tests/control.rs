@@ -462,6 +462,30 @@ fn pca9685_output_arms_goes_neutral_on_disabled_and_at_shutdown() {
     feed_odometry(&mut ros, ms(102), 0.3);
     control.step(ms(102));
     assert!(!neutral(&pulses(&chip)), "driving again");
+
+    // A failing bus: counted per motor, the loop goes on, retried and recovered next tick.
+    chip.fail_next(2, libc::EIO);
+    feed_odometry(&mut ros, ms(103), -0.3);
+    let out = *control.step(ms(103));
+    let pwm = out
+        .output
+        .and_then(|o| o.pwm().copied())
+        .expect("PCA9685 status");
+    assert!(
+        out.active && pwm.write_errors == 2 && pwm.failing != 0,
+        "{pwm:?}"
+    );
+    feed_odometry(&mut ros, ms(104), -0.3);
+    let pwm = control
+        .step(ms(104))
+        .output
+        .and_then(|o| o.pwm().copied())
+        .expect("status");
+    assert_eq!(
+        (pwm.write_errors, pwm.failing),
+        (2, 0),
+        "retried and written"
+    );
     let last = control.finish();
     assert!(neutral(&pulses(&chip)), "neutral at shutdown");
     let (confirmed, line) = guppy_node::thrusters::outputs_at_stop(&last);
