@@ -34,12 +34,11 @@ use guppy_control::controller::{
     ChassisController, MAX_POSITION_M, MAX_SPEED, Odometry, unit_quaternion,
 };
 use guppy_control::station_keeping::{HoldCommand, HoldType, Pose};
-use guppy_msgs::RosService;
-use guppy_msgs::diagnostic_msgs::DiagnosticArray;
-use guppy_msgs::geometry_msgs::{PoseStamped, Twist, WrenchStamped};
+use guppy_msgs::geometry_msgs::Twist;
 use guppy_msgs::guppy_msgs::{SetHoldPose, SetHoldPoseRequest, SetHoldPoseResponse, State};
 use guppy_msgs::nav_msgs;
-use guppy_msgs::std_msgs::{Float32, UInt16MultiArray};
+use guppy_msgs::std_msgs::Float32;
+use guppy_msgs::{RosMessage, RosService};
 use nalgebra::{Quaternion, Vector6};
 use ros2_client::parameters::ParameterDescriptor;
 use ros2_client::{NodeName, NodeOptions, Server, ServiceTypeName, Subscription};
@@ -333,8 +332,21 @@ fn subscribe(node: &mut ros2_client::Node, odom_topic: &str) -> Result<Inputs, N
     })
 }
 
-/// The node's publishers: motor forces, its two wrenches and hold target (under its own
-/// name), diagnostics.
+/// A publisher on `topic` (ROS name) with ROS's default QoS.
+fn default_publisher<M: RosMessage + serde::Serialize>(
+    node: &mut ros2_client::Node,
+    topic: &str,
+) -> Result<ros2_client::Publisher<M>, NodeError> {
+    let what = || format!("{topic} publisher");
+    let topic = node
+        .create_topic(&ros_name(topic)?, type_name::<M>(), &default_qos())
+        .map_err(|e| NodeError::Ros(format!("{}: {e:?}", what())))?;
+    node.create_publisher(&topic, None)
+        .map_err(|e| NodeError::Ros(format!("{}: {e:?}", what())))
+}
+
+/// The node's publishers: motor forces, its two wrenches, hold target and pulse widths (under
+/// its own name), diagnostics.
 fn advertise(
     node: &mut ros2_client::Node,
     config: &NodeConfig,
@@ -349,59 +361,15 @@ fn advertise(
                 .map_err(ros("motor force publisher"))?,
         );
     }
-    let mut wrench = |name: &str| {
-        let name = format!("{}/{name}", fq_name.trim_end_matches('/'));
-        let topic = node
-            .create_topic(
-                &ros_name(&name)?,
-                type_name::<WrenchStamped>(),
-                &default_qos(),
-            )
-            .map_err(ros("wrench topic"))?;
-        node.create_publisher(&topic, None)
-            .map_err(ros("wrench publisher"))
-    };
-    let desired = wrench(WRENCH_DESIRED_TOPIC)?;
-    let achieved = wrench(WRENCH_ACHIEVED_TOPIC)?;
-    let target_name = format!("{}/{HOLD_TARGET_TOPIC}", fq_name.trim_end_matches('/'));
-    let target_topic = node
-        .create_topic(
-            &ros_name(&target_name)?,
-            type_name::<PoseStamped>(),
-            &default_qos(),
-        )
-        .map_err(ros("hold target topic"))?;
-    let hold_target = node
-        .create_publisher(&target_topic, None)
-        .map_err(ros("hold target publisher"))?;
-    let pulses_name = format!("{}/{THRUSTER_PULSES_TOPIC}", fq_name.trim_end_matches('/'));
-    let pulses_topic = node
-        .create_topic(
-            &ros_name(&pulses_name)?,
-            type_name::<UInt16MultiArray>(),
-            &default_qos(),
-        )
-        .map_err(ros("thruster pulses topic"))?;
-    let pulses = node
-        .create_publisher(&pulses_topic, None)
-        .map_err(ros("thruster pulses publisher"))?;
-    let diag_topic = node
-        .create_topic(
-            &ros_name("/diagnostics")?,
-            type_name::<DiagnosticArray>(),
-            &default_qos(),
-        )
-        .map_err(ros("/diagnostics topic"))?;
+    let own = |topic: &str| format!("{}/{topic}", fq_name.trim_end_matches('/'));
     Ok(Outputs {
         forces,
-        desired,
-        achieved,
-        hold_target,
-        pulses,
+        desired: default_publisher(node, &own(WRENCH_DESIRED_TOPIC))?,
+        achieved: default_publisher(node, &own(WRENCH_ACHIEVED_TOPIC))?,
+        hold_target: default_publisher(node, &own(HOLD_TARGET_TOPIC))?,
+        pulses: default_publisher(node, &own(THRUSTER_PULSES_TOPIC))?,
         pulse_widths: PulseWidths::new(config),
-        diagnostics: node
-            .create_publisher(&diag_topic, None)
-            .map_err(ros("/diagnostics publisher"))?,
+        diagnostics: default_publisher(node, "/diagnostics")?,
     })
 }
 
