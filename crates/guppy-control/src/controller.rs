@@ -35,6 +35,7 @@ use crate::feedforward::{drag_feedforward, restoring_wrench};
 use crate::params::ChassisControllerParams;
 use crate::pid::{Pid, PidLimits, Saturation};
 use crate::shaping::{Shaper, ShapingLimits};
+use crate::sources::Feedback;
 use crate::station_keeping::{AxisMode, HoldCommand, Pose, StationKeeper, StationKeepingSettings};
 use crate::thruster::{ThrottleMap, ThrusterError};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3, Vector6};
@@ -255,6 +256,8 @@ pub struct ChassisController {
     carried: [f64; 6],
     disabled: [bool; MAX_MOTORS],
     was_enabled: bool,
+    /// How each axis is controlled, from the sources that are fresh ([`crate::sources`]).
+    feedback: [Feedback; 6],
 }
 
 impl ChassisController {
@@ -279,6 +282,7 @@ impl ChassisController {
             carried: [0.0; 6],
             disabled: [false; MAX_MOTORS],
             was_enabled: false,
+            feedback: [Feedback::Full; 6],
         };
         controller.velocity_limits = velocity_limits(params);
         controller.set_disabled_motors(&params.disabled_motors)?;
@@ -298,6 +302,22 @@ impl ChassisController {
         self.was_holding = previous.was_holding;
         self.carried = previous.carried;
         self.was_enabled = previous.was_enabled;
+        self.feedback = previous.feedback;
+    }
+
+    /// How each axis is controlled from the next tick on (all [`Feedback::Full`] unless set):
+    /// the supervisor sets it every tick from the fresh sources. An axis without
+    /// [`Feedback::Full`] holds no pose (its target follows the vehicle, and is taken where the
+    /// vehicle is when the pose source returns); with [`Feedback::FeedForward`] its velocity
+    /// loop is off too. [`Feedback::Off`] counts as feed-forward here: the supervisor gives
+    /// zero thrust when every axis is off.
+    pub fn set_feedback(&mut self, feedback: [Feedback; 6]) {
+        self.feedback = feedback;
+    }
+
+    /// How each axis is controlled.
+    pub fn feedback(&self) -> &[Feedback; 6] {
+        &self.feedback
     }
 
     /// The parameters in use.
@@ -359,6 +379,8 @@ impl ChassisController {
         }
 
         let learned = self.keeper.integrals();
+        self.keeper
+            .set_pose_free(std::array::from_fn(|k| self.feedback[k] != Feedback::Full));
         let hold = self.keeper.update(
             &self.keeping,
             &inputs.command,
@@ -461,6 +483,11 @@ impl ChassisController {
                 // takes the steady disturbances, and an integral of -v here would fight the
                 // pose loop whenever it moves the vehicle (a new hold target).
                 saturation = Saturation::Both;
+            }
+            if matches!(self.feedback[k], Feedback::FeedForward | Feedback::Off) {
+                // No velocity measurement: the model's terms alone drive this axis.
+                self.velocity_pids[k].reset();
+                continue;
             }
             let gains = if k < 3 {
                 &self.params.pid_gains_vel_linear

@@ -36,6 +36,7 @@ pub mod params;
 pub mod pid;
 pub mod rng;
 pub mod shaping;
+pub mod sources;
 pub mod station_keeping;
 pub mod supervisor;
 pub mod thruster;

@@ -149,6 +149,10 @@ pub struct StationKeeper {
     target: Pose,
     modes: [AxisMode; 6],
     pids: [Pid; 6],
+    /// Axes without a pose measurement this tick ([`Self::set_pose_free`]).
+    free: [bool; 6],
+    /// The same, the tick before.
+    was_free: [bool; 6],
 }
 
 const ROLL: usize = 3;
@@ -181,6 +185,14 @@ impl StationKeeper {
         if let Some(pid) = self.pids.get_mut(axis) {
             pid.set_integral(value, limit);
         }
+    }
+
+    /// Marks the axes that have no pose measurement from the next update on (odometry lost,
+    /// x and y from no sensor): they hold nothing, their target follows the vehicle, and when
+    /// the measurement returns the target is taken where the vehicle is then (what it did
+    /// meanwhile was not seen, so holding the old target could mean a jump).
+    pub fn set_pose_free(&mut self, free: [bool; 6]) {
+        self.free = free;
     }
 
     /// Each axis's mode.
@@ -253,8 +265,13 @@ impl StationKeeper {
         dt_s: f64,
         saturation: &[Saturation; 6],
     ) -> HoldOutput {
-        let follow = self.advance_modes(settings, command, twist, dt_s);
-        let locked: [bool; 6] = std::array::from_fn(|k| self.modes[k] == AxisMode::Holding);
+        let mut follow = self.advance_modes(settings, command, twist, dt_s);
+        for ((follows, free), was_free) in follow.iter_mut().zip(self.free).zip(self.was_free) {
+            *follows |= free || was_free;
+        }
+        self.was_free = self.free;
+        let locked: [bool; 6] =
+            std::array::from_fn(|k| self.modes[k] == AxisMode::Holding && !self.free[k]);
 
         // Error in body axes; the axes that follow take the vehicle's own value, which moves
         // their part of the target with the vehicle.

@@ -7,7 +7,11 @@
 //! in the simulator) and decides:
 //! - **vehicle state**: the latest `/state`, or `initial_state` until one arrives. STARTUP,
 //!   DISABLED and FAULT give zero thrust ([`VehicleState::drives`]);
-//! - **odometry watchdog**: odometry older than `odom_timeout` (or none yet) gives zero thrust;
+//! - **odometry watchdog**: odometry older than `odom_timeout` (or none yet) is stale. Each
+//!   axis's mode then comes from the other sources that are fresh (IMU, pressure, DVL, each
+//!   with its own timeout: [`crate::sources`]): with a fresh IMU the vehicle keeps its
+//!   attitude, heading and depth; with no fresh attitude source (or with
+//!   [`OdometryLoss::ZeroThrust`]) thrust is zero;
 //! - **cmd_vel watchdog**: a command older than `cmd_timeout` (or none yet) counts as a zero
 //!   command, so the vehicle stops and holds where it is;
 //! - **the thruster board's disable reasons** (e-stop engaged, heartbeat lost) give zero thrust;
@@ -23,6 +27,8 @@ use nalgebra::Vector6;
 
 use crate::MAX_MOTORS;
 use crate::controller::{ChassisController, Inputs, Odometry, Outputs};
+pub use crate::sources::OdometryLoss;
+use crate::sources::{AxisSource, SensorInputs, SensorSettings, SourceFusion, Water};
 use crate::station_keeping::HoldCommand;
 use crate::vehicle_state::VehicleState;
 
@@ -117,7 +123,8 @@ pub struct SupervisorCounters {
     pub saturated_ticks: u64,
     /// Steps the controller refused its inputs.
     pub fault_ticks: u64,
-    /// Steps with zero thrust because the odometry was stale or missing (in a driving state).
+    /// Steps in a driving state with the odometry stale or missing (zero thrust unless the
+    /// other sources drove: [`Self::degraded_ticks`]).
     pub odom_stale_ticks: u64,
     /// Times the odometry went stale (fresh -> stale transitions).
     pub odom_lost: u64,
@@ -129,6 +136,10 @@ pub struct SupervisorCounters {
     pub holds_applied: u64,
     /// Hold requests dropped because thrust was off.
     pub holds_dropped: u64,
+    /// Steps driven without odometry, from the other sources (a driving state).
+    pub degraded_ticks: u64,
+    /// Times the axes' modes changed ([`Decision::axes`]).
+    pub mode_changes: u64,
 }
 
 /// What one step decided, with the controller's outputs.
@@ -158,6 +169,10 @@ pub struct Decision {
     pub throttle: [f64; MAX_MOTORS],
     /// Number of motors (the length of the meaningful part of `thrust_n` and `throttle`).
     pub motor_count: usize,
+    /// Each axis's mode and source `[x, y, z, roll, pitch, yaw]` ([`crate::sources`]).
+    pub axes: [AxisSource; 6],
+    /// The axes' modes differ from the previous step's.
+    pub mode_changed: bool,
 }
 
 impl Decision {
@@ -185,6 +200,9 @@ pub struct Supervisor {
     last_step_ns: Option<u64>,
     odom_was_fresh: bool,
     counters: SupervisorCounters,
+    sensor_settings: SensorSettings,
+    fusion: SourceFusion,
+    last_axes: Option<[AxisSource; 6]>,
 }
 
 impl Supervisor {
@@ -196,7 +214,20 @@ impl Supervisor {
             last_step_ns: None,
             odom_was_fresh: false,
             counters: SupervisorCounters::default(),
+            sensor_settings: SensorSettings::default(),
+            fusion: SourceFusion::default(),
+            last_axes: None,
         }
+    }
+
+    /// The sensors' timeouts and conversions in force.
+    pub fn sensor_settings(&self) -> &SensorSettings {
+        &self.sensor_settings
+    }
+
+    /// New sensor timeouts and conversions, from the next step on.
+    pub fn set_sensor_settings(&mut self, settings: SensorSettings) {
+        self.sensor_settings = settings;
     }
 
     /// The controller.
@@ -237,9 +268,20 @@ impl Supervisor {
         &self.counters
     }
 
-    /// One step at `now_ns`: gate, controller tick with the measured dt, zeroed outputs unless
-    /// driving. Does not allocate.
+    /// One step at `now_ns` with odometry as the only source (no IMU, pressure or DVL): as
+    /// [`Self::step_with_sensors`] with none of them.
     pub fn step(&mut self, now_ns: u64, inputs: &SupervisorInputs) -> Decision {
+        self.step_with_sensors(now_ns, inputs, &SensorInputs::default())
+    }
+
+    /// One step at `now_ns`: gate, each axis's mode from the fresh sources, controller tick
+    /// with the measured dt, zeroed outputs unless driving. Does not allocate.
+    pub fn step_with_sensors(
+        &mut self,
+        now_ns: u64,
+        inputs: &SupervisorInputs,
+        sensors: &SensorInputs,
+    ) -> Decision {
         let dt_ns = match self.last_step_ns {
             Some(last) => now_ns.saturating_sub(last),
             None => self.period_ns(),
@@ -253,14 +295,28 @@ impl Supervisor {
         let cmd_fresh = cmd_age_ns.is_some_and(|age| age <= self.settings.cmd_timeout_ns);
         let odom_fresh = odom_age_ns.is_some_and(|age| age <= self.settings.odom_timeout_ns);
         let board_blocked = inputs.board.blocks();
-        let enabled = state.drives() && odom_fresh && !board_blocked;
+        let params = self.controller.params();
+        let water = Water {
+            density: params.water_density,
+            gravity: params.gravity,
+        };
+        let fused = self.fusion.update(
+            now_ns,
+            &inputs.odometry,
+            odom_fresh,
+            sensors,
+            &self.sensor_settings,
+            water,
+        );
+        self.controller.set_feedback(fused.feedback());
+        let enabled = state.drives() && fused.drives() && !board_blocked;
         let tick_inputs = Inputs {
             command: if cmd_fresh {
                 inputs.cmd.value
             } else {
                 Vector6::zeros()
             },
-            odometry: inputs.odometry.value,
+            odometry: fused.odometry,
             enabled,
             hold_command: inputs.hold_request.filter(|_| enabled),
         };
@@ -282,7 +338,10 @@ impl Supervisor {
             thrust_n: [0.0; MAX_MOTORS],
             throttle: [0.0; MAX_MOTORS],
             controller,
+            axes: fused.axes,
+            mode_changed: self.last_axes.is_some_and(|last| last != fused.axes),
         };
+        self.last_axes = Some(fused.axes);
         let decision = with_thrusts(decision);
         self.count(&decision);
         decision
@@ -298,6 +357,8 @@ impl Supervisor {
         c.cmd_stale_ticks += u64::from(!d.cmd_fresh);
         c.odom_stale_ticks += u64::from(d.state.drives() && !d.odom_fresh);
         c.board_disabled_ticks += u64::from(d.board_blocked);
+        c.degraded_ticks += u64::from(d.state.drives() && !d.odom_fresh && d.active());
+        c.mode_changes += u64::from(d.mode_changed);
         c.fault_ticks += u64::from(d.controller.fault.is_some());
         c.saturated_ticks += u64::from(d.controller.allocation.any_saturated());
         match d.hold_applied {

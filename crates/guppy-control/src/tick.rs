@@ -13,6 +13,7 @@ use nalgebra::Vector6;
 
 use crate::VehicleState;
 use crate::controller::{ChassisController, Odometry};
+use crate::sources::SensorInputs;
 use crate::station_keeping::HoldCommand;
 use crate::supervisor::{
     BoardStatus, Decision, Stamped, Supervisor, SupervisorInputs, SupervisorSettings,
@@ -100,6 +101,8 @@ pub struct TickInputs {
     pub hold_request: Option<HoldCommand>,
     /// This tick is the first to use a new `/cmd_vel` or odometry sample.
     pub new_input: bool,
+    /// The latest IMU, pressure and DVL samples (none by default: odometry alone).
+    pub sensors: SensorInputs,
 }
 
 /// What one tick decided and what the output reported.
@@ -132,7 +135,7 @@ impl<T: ThrusterOutput> VehicleTick<T> {
     /// the output gets the tick's throttles after. Allocates nothing.
     pub fn step(&mut self, now_ns: u64, inputs: &TickInputs) -> TickOutcome<T::Status> {
         let board = self.output.board_status(now_ns);
-        let decision = self.supervisor.step(
+        let decision = self.supervisor.step_with_sensors(
             now_ns,
             &SupervisorInputs {
                 cmd: inputs.cmd,
@@ -141,6 +144,7 @@ impl<T: ThrusterOutput> VehicleTick<T> {
                 board,
                 hold_request: inputs.hold_request,
             },
+            &inputs.sensors,
         );
         let status = self.output.update(
             now_ns,

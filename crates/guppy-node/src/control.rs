@@ -189,6 +189,7 @@ impl<T: NodeOutput> ControlLoop<T> {
             state: state_msg.value,
             hold_request: self.pending_hold.map(|(_, command)| command),
             new_input,
+            sensors: Default::default(),
         };
         let outcome = self.tick.step(now_ns, &inputs);
         let d = outcome.decision;

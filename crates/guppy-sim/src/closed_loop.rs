@@ -319,6 +319,7 @@ impl ClosedLoop {
             state: self.state,
             hold_request: self.pending_hold.take(),
             new_input: new_odometry || new_cmd,
+            sensors: Default::default(),
         };
         let board_frames = self.tick_log.as_ref().map(|_| self.arrived_frames());
         let decision = self.vehicle.step(now_ns, &inputs).decision;
