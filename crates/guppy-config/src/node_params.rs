@@ -10,8 +10,10 @@ use std::time::Duration;
 
 use guppy_can::T200Config;
 use guppy_control::VehicleState;
-use guppy_control::params::spec::{Limits, Spec, Value};
+use guppy_control::params::spec::{Length, Limits, Spec, Value};
+use guppy_control::sources::{OdometryLoss, SensorSettings};
 use guppy_control::supervisor::{SupervisorSettings, seconds_to_ns};
+use nalgebra::{UnitQuaternion, Vector3};
 
 use crate::{ParamMap, ParamValue, ReadWarning};
 
@@ -42,7 +44,19 @@ pub enum NodeParamError {
 pub const DEFAULT_CMD_TIMEOUT_S: f64 = 0.5;
 /// Default `odom_timeout` (s).
 pub const DEFAULT_ODOM_TIMEOUT_S: f64 = 0.25;
-pub use guppy_msgs::topics::DEFAULT_ODOM_TOPIC;
+pub use guppy_msgs::topics::{
+    DEFAULT_DVL_TOPIC, DEFAULT_IMU_TOPIC, DEFAULT_ODOM_TOPIC, DEFAULT_PRESSURE_TOPIC,
+};
+/// Default `imu_timeout` (s): a few samples of a 100 Hz IMU.
+pub const DEFAULT_IMU_TIMEOUT_S: f64 = 0.1;
+/// Default `pressure_timeout` (s).
+pub const DEFAULT_PRESSURE_TIMEOUT_S: f64 = 0.25;
+/// Default `dvl_timeout` (s): a few pings of a 5-10 Hz DVL.
+pub const DEFAULT_DVL_TIMEOUT_S: f64 = 0.5;
+/// Default `surface_pressure` (Pa): the standard atmosphere.
+pub const DEFAULT_SURFACE_PRESSURE_PA: f64 = 101_325.0;
+/// `odom_loss`'s choices, in [`OdometryLoss`] order.
+const ODOM_LOSS_NAMES: &[&str] = &["DEGRADE", "ZERO_THRUST"];
 /// Default `sim_publish_hz`.
 pub const DEFAULT_SIM_PUBLISH_HZ: f64 = 100.0;
 /// Default `can_interface`.
@@ -62,6 +76,23 @@ const TIMEOUT_WHY: &str = "a number of seconds";
 const STATE_NAMES: &[&str] = &[
     "STARTUP", "HOLDING", "NAV", "TASK", "TELEOP", "DISABLED", "FAULT",
 ];
+
+fn set_odom_loss(params: &mut NodeParams, name: &str) -> bool {
+    let loss = match name.to_ascii_uppercase().as_str() {
+        "DEGRADE" => OdometryLoss::Degrade,
+        "ZERO_THRUST" => OdometryLoss::ZeroThrust,
+        _ => return false,
+    };
+    params.odom_loss = loss;
+    true
+}
+
+fn odom_loss_name(params: &NodeParams) -> &'static str {
+    match params.odom_loss {
+        OdometryLoss::Degrade => ODOM_LOSS_NAMES[0],
+        OdometryLoss::ZeroThrust => ODOM_LOSS_NAMES[1],
+    }
+}
 
 fn set_state(params: &mut NodeParams, name: &str) -> bool {
     VehicleState::from_name(name)
@@ -121,6 +152,136 @@ guppy_control::parameter_table! {
             get: |p| p.odom_topic.clone(),
             set: |p, v| p.odom_topic = v,
             default: DEFAULT_ODOM_TOPIC,
+        },
+        rule: None,
+    },
+    IMU_TOPIC = "imu_topic" {
+        description: "Topic of the sensor_msgs/Imu subscription (REP-145: orientation world ENU <- base_link, rates in base_link)",
+        unit: "",
+        runtime: false,
+        why: "a topic name such as /imu/data",
+        value: Value::Text {
+            get: |p| p.imu_topic.clone(),
+            set: |p, v| p.imu_topic = v,
+            default: DEFAULT_IMU_TOPIC,
+        },
+        rule: None,
+    },
+    PRESSURE_TOPIC = "pressure_topic" {
+        description: "Topic of the sensor_msgs/FluidPressure subscription (absolute pressure, Pa)",
+        unit: "",
+        runtime: false,
+        why: "a topic name such as /pressure",
+        value: Value::Text {
+            get: |p| p.pressure_topic.clone(),
+            set: |p, v| p.pressure_topic = v,
+            default: DEFAULT_PRESSURE_TOPIC,
+        },
+        rule: None,
+    },
+    DVL_TOPIC = "dvl_topic" {
+        description: "Topic of the geometry_msgs/TwistWithCovarianceStamped DVL subscription (velocity in the DVL's frame)",
+        unit: "",
+        runtime: false,
+        why: "a topic name such as /dvl/twist",
+        value: Value::Text {
+            get: |p| p.dvl_topic.clone(),
+            set: |p, v| p.dvl_topic = v,
+            default: DEFAULT_DVL_TOPIC,
+        },
+        rule: None,
+    },
+    IMU_TIMEOUT = "imu_timeout" {
+        description: "An IMU sample older than this is stale (attitude from the IMU needs it fresh)",
+        unit: "s",
+        runtime: false,
+        why: TIMEOUT_WHY,
+        value: Value::Real {
+            get: |p| p.imu_timeout_s,
+            set: |p, v| p.imu_timeout_s = v,
+            default: DEFAULT_IMU_TIMEOUT_S,
+            limits: Limits::positive_up_to(MAX_TIMEOUT_S),
+        },
+        rule: None,
+    },
+    PRESSURE_TIMEOUT = "pressure_timeout" {
+        description: "A pressure sample older than this is stale (depth hold without odometry needs it fresh)",
+        unit: "s",
+        runtime: false,
+        why: TIMEOUT_WHY,
+        value: Value::Real {
+            get: |p| p.pressure_timeout_s,
+            set: |p, v| p.pressure_timeout_s = v,
+            default: DEFAULT_PRESSURE_TIMEOUT_S,
+            limits: Limits::positive_up_to(MAX_TIMEOUT_S),
+        },
+        rule: None,
+    },
+    DVL_TIMEOUT = "dvl_timeout" {
+        description: "A DVL sample older than this is stale (surge and sway fall back to feed-forward)",
+        unit: "s",
+        runtime: false,
+        why: TIMEOUT_WHY,
+        value: Value::Real {
+            get: |p| p.dvl_timeout_s,
+            set: |p, v| p.dvl_timeout_s = v,
+            default: DEFAULT_DVL_TIMEOUT_S,
+            limits: Limits::positive_up_to(MAX_TIMEOUT_S),
+        },
+        rule: None,
+    },
+    ODOM_LOSS = "odom_loss" {
+        description: "Stale odometry: DEGRADE keeps attitude, heading and depth from a fresh IMU and pressure sensor; ZERO_THRUST cuts thrust (the vehicle surfaces if buoyant)",
+        unit: "",
+        runtime: false,
+        why: "DEGRADE or ZERO_THRUST (any case) or its index 0..1",
+        value: Value::Choice {
+            get: odom_loss_name,
+            set: set_odom_loss,
+            default: "DEGRADE",
+            choices: ODOM_LOSS_NAMES,
+            by_index: true,
+        },
+        rule: None,
+    },
+    SURFACE_PRESSURE = "surface_pressure" {
+        description: "Absolute pressure at the water's surface, for depth from sensor_msgs/FluidPressure (depth = (p - surface_pressure) / (water_density gravity))",
+        unit: "Pa",
+        runtime: false,
+        why: "an absolute pressure in Pa (standard atmosphere 101325)",
+        value: Value::Real {
+            get: |p| p.surface_pressure_pa,
+            set: |p, v| p.surface_pressure_pa = v,
+            default: DEFAULT_SURFACE_PRESSURE_PA,
+            limits: Limits::between(30_000.0, 200_000.0),
+        },
+        rule: None,
+    },
+    DVL_MOUNTING_RPY = "dvl_mounting_rpy" {
+        description: "The DVL's mounting rotation base_link <- DVL frame as roll, pitch, yaw",
+        unit: "deg",
+        runtime: false,
+        why: "roll, pitch, yaw in degrees",
+        value: Value::Reals {
+            get: |p| Some(p.dvl_mounting_rpy_deg.to_vec()),
+            set: |p, v| p.dvl_mounting_rpy_deg.copy_from_slice(v),
+            length: Length::Fixed(3, "roll, pitch, yaw in degrees"),
+            default: Some(&[0.0; 3]),
+            limits: Limits::between(-360.0, 360.0),
+        },
+        rule: None,
+    },
+    DVL_LEVER_ARM = "dvl_lever_arm" {
+        description: "The DVL's position from the body origin, base_link FLU (its rotation's velocity is taken off)",
+        unit: "m",
+        runtime: false,
+        why: "x, y, z in metres, base_link FLU",
+        value: Value::Reals {
+            get: |p| Some(p.dvl_lever_arm_m.to_vec()),
+            set: |p, v| p.dvl_lever_arm_m.copy_from_slice(v),
+            length: Length::Fixed(3, "x, y, z in metres, base_link FLU"),
+            default: Some(&[0.0; 3]),
+            limits: Limits::magnitude(10.0),
         },
         rule: None,
     },
@@ -226,6 +387,26 @@ pub struct NodeParams {
     /// again `1 / sim_publish_hz` after the last publication while no new input comes; never
     /// more than 2000 publications a second (one per 0.5 ms).
     pub sim_publish_hz: f64,
+    /// `imu_topic`: the sensor_msgs/Imu subscription.
+    pub imu_topic: String,
+    /// `pressure_topic`: the sensor_msgs/FluidPressure subscription.
+    pub pressure_topic: String,
+    /// `dvl_topic`: the geometry_msgs/TwistWithCovarianceStamped DVL subscription.
+    pub dvl_topic: String,
+    /// `imu_timeout` (s): an IMU sample older than this is stale.
+    pub imu_timeout_s: f64,
+    /// `pressure_timeout` (s): a pressure sample older than this is stale.
+    pub pressure_timeout_s: f64,
+    /// `dvl_timeout` (s): a DVL sample older than this is stale.
+    pub dvl_timeout_s: f64,
+    /// `odom_loss`: what stale odometry does.
+    pub odom_loss: OdometryLoss,
+    /// `surface_pressure` (Pa): absolute pressure at the surface.
+    pub surface_pressure_pa: f64,
+    /// `dvl_mounting_rpy` (deg): the DVL's mounting base_link <- DVL as roll, pitch, yaw.
+    pub dvl_mounting_rpy_deg: [f64; 3],
+    /// `dvl_lever_arm` (m): the DVL's position from the body origin, base_link FLU.
+    pub dvl_lever_arm_m: [f64; 3],
     /// `initial_state`: the state until a `/state` message arrives.
     pub initial_state: VehicleState,
     /// `can_interface`: SocketCAN interface of the thruster board.
@@ -249,6 +430,16 @@ impl Default for NodeParams {
             odom_timeout_s: 0.0,
             odom_topic: String::new(),
             sim_publish_hz: 0.0,
+            imu_topic: String::new(),
+            pressure_topic: String::new(),
+            dvl_topic: String::new(),
+            imu_timeout_s: 0.0,
+            pressure_timeout_s: 0.0,
+            dvl_timeout_s: 0.0,
+            odom_loss: OdometryLoss::Degrade,
+            surface_pressure_pa: 0.0,
+            dvl_mounting_rpy_deg: [0.0; 3],
+            dvl_lever_arm_m: [0.0; 3],
             initial_state: VehicleState::Disabled,
             can_interface: String::new(),
             can_tx_hz: 0.0,
@@ -272,6 +463,22 @@ impl NodeParams {
             cmd_timeout_ns: ns(self.cmd_timeout_s),
             odom_timeout_ns: ns(self.odom_timeout_s),
             initial_state: self.initial_state,
+        }
+    }
+
+    /// The sensors' timeouts and conversions for the supervisor (timeouts are validated
+    /// finite and positive, so they convert; an absurd one saturates).
+    pub fn sensor_settings(&self) -> SensorSettings {
+        let ns = |s: f64| seconds_to_ns(s).unwrap_or(u64::MAX);
+        let [roll, pitch, yaw] = self.dvl_mounting_rpy_deg.map(f64::to_radians);
+        SensorSettings {
+            imu_timeout_ns: ns(self.imu_timeout_s),
+            pressure_timeout_ns: ns(self.pressure_timeout_s),
+            dvl_timeout_ns: ns(self.dvl_timeout_s),
+            odometry_loss: self.odom_loss,
+            surface_pressure_pa: self.surface_pressure_pa,
+            dvl_mounting: UnitQuaternion::from_euler_angles(roll, pitch, yaw),
+            dvl_lever_arm_m: Vector3::from(self.dvl_lever_arm_m),
         }
     }
 
@@ -369,6 +576,31 @@ mod tests {
         assert_eq!(params.can_bitrate, 500_000);
         assert_eq!(params.can_board_state_hz, 10.0);
         assert_eq!(params.to_param_map().len(), NODE.len());
+        let sensors = params.sensor_settings();
+        assert_eq!(sensors, SensorSettings::default(), "one set of defaults");
+    }
+
+    #[test]
+    fn odom_loss_and_the_dvl_mounting_are_read() {
+        let mut map = ParamMap::new();
+        map.insert(names::ODOM_LOSS, "zero_thrust");
+        map.insert(names::DVL_MOUNTING_RPY, vec![0.0, 0.0, 90.0]);
+        map.insert(names::DVL_LEVER_ARM, vec![0.2, 0.0, -0.1]);
+        let params = NodeParams::from_param_map(&map).expect("valid");
+        let sensors = params.sensor_settings();
+        assert_eq!(sensors.odometry_loss, OdometryLoss::ZeroThrust);
+        let forward = sensors.dvl_mounting * Vector3::x();
+        assert!((forward - Vector3::y()).norm() < 1e-12, "{forward}");
+        assert_eq!(sensors.dvl_lever_arm_m, Vector3::new(0.2, 0.0, -0.1));
+        let mut map = ParamMap::new();
+        map.insert(names::ODOM_LOSS, "SURFACE");
+        let error = NodeParams::from_param_map(&map)
+            .expect_err("not a choice")
+            .to_string();
+        assert!(
+            error.contains("odom_loss") && error.contains("DEGRADE"),
+            "{error}"
+        );
     }
 
     #[test]

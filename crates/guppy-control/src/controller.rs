@@ -258,6 +258,8 @@ pub struct ChassisController {
     was_enabled: bool,
     /// How each axis is controlled, from the sources that are fresh ([`crate::sources`]).
     feedback: [Feedback; 6],
+    /// Axes whose measurement changed source this tick.
+    recapture: [bool; 6],
 }
 
 impl ChassisController {
@@ -283,6 +285,7 @@ impl ChassisController {
             disabled: [false; MAX_MOTORS],
             was_enabled: false,
             feedback: [Feedback::Full; 6],
+            recapture: [false; 6],
         };
         controller.velocity_limits = velocity_limits(params);
         controller.set_disabled_motors(&params.disabled_motors)?;
@@ -313,6 +316,13 @@ impl ChassisController {
     /// zero thrust when every axis is off.
     pub fn set_feedback(&mut self, feedback: [Feedback; 6]) {
         self.feedback = feedback;
+    }
+
+    /// The marked axes' measurement changed source (odometry to pressure, IMU to odometry):
+    /// at the next tick their hold target is taken where the vehicle is, since the new
+    /// source's frame need not be the old one's; their integrals are kept.
+    pub fn recapture(&mut self, axes: [bool; 6]) {
+        self.recapture = axes;
     }
 
     /// How each axis is controlled.
@@ -381,6 +391,8 @@ impl ChassisController {
         let learned = self.keeper.integrals();
         self.keeper
             .set_pose_free(std::array::from_fn(|k| self.feedback[k] != Feedback::Full));
+        self.keeper.recapture(self.recapture);
+        self.recapture = [false; 6];
         let hold = self.keeper.update(
             &self.keeping,
             &inputs.command,

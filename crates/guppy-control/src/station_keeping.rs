@@ -153,6 +153,8 @@ pub struct StationKeeper {
     free: [bool; 6],
     /// The same, the tick before.
     was_free: [bool; 6],
+    /// Axes whose target is taken where the vehicle is at the next update only.
+    recapture: [bool; 6],
 }
 
 const ROLL: usize = 3;
@@ -193,6 +195,13 @@ impl StationKeeper {
     /// meanwhile was not seen, so holding the old target could mean a jump).
     pub fn set_pose_free(&mut self, free: [bool; 6]) {
         self.free = free;
+    }
+
+    /// Takes the target of the marked axes where the vehicle is at the next update (their
+    /// measurement changed source, whose frame may not be the old one's); their integrals are
+    /// kept, so a learned disturbance stays compensated.
+    pub fn recapture(&mut self, axes: [bool; 6]) {
+        self.recapture = axes;
     }
 
     /// Each axis's mode.
@@ -266,10 +275,11 @@ impl StationKeeper {
         saturation: &[Saturation; 6],
     ) -> HoldOutput {
         let mut follow = self.advance_modes(settings, command, twist, dt_s);
-        for ((follows, free), was_free) in follow.iter_mut().zip(self.free).zip(self.was_free) {
-            *follows |= free || was_free;
+        for (k, follows) in follow.iter_mut().enumerate() {
+            *follows |= self.free[k] || self.was_free[k] || self.recapture[k];
         }
         self.was_free = self.free;
+        self.recapture = [false; 6];
         let locked: [bool; 6] =
             std::array::from_fn(|k| self.modes[k] == AxisMode::Holding && !self.free[k]);
 

@@ -309,6 +309,11 @@ impl Supervisor {
             water,
         );
         self.controller.set_feedback(fused.feedback());
+        if let Some(last) = self.last_axes {
+            self.controller.recapture(std::array::from_fn(|k| {
+                last[k].source != fused.axes[k].source
+            }));
+        }
         let enabled = state.drives() && fused.drives() && !board_blocked;
         let tick_inputs = Inputs {
             command: if cmd_fresh {

@@ -260,3 +260,29 @@ fn odometry_returning_takes_x_and_y_where_the_vehicle_is() {
     assert!(d.controller.hold_error.fixed_rows::<3>(0).norm() < 1e-6);
     assert!((d.controller.hold_target.position.x - 2.0).abs() < 1e-6);
 }
+
+#[test]
+fn first_odometry_after_the_imu_takes_depth_and_heading_where_the_vehicle_is() {
+    // The IMU and pressure drive first (their frames: depth 3 m, heading 10 deg); then
+    // odometry arrives in its own frame (z = -1 m, heading 30 deg): no 2 m or 20 deg jump.
+    let mut s = supervisor();
+    let mut t = 0;
+    for k in 1..=50u64 {
+        t = k * 10 * MS;
+        let d = s.step_with_sensors(t, &SupervisorInputs::default(), &sensors(t, 3.0, 10.0));
+        assert!(d.active());
+    }
+    t += 10 * MS;
+    let with_odometry = SupervisorInputs {
+        odometry: Stamped::new(odometry(-1.0, 30.0), t),
+        ..SupervisorInputs::default()
+    };
+    let d = s.step_with_sensors(t, &with_odometry, &sensors(t, 3.0, 10.0));
+    assert!(d.odom_fresh && d.mode_changed);
+    assert!(
+        d.controller.hold_error.norm() < 1e-6,
+        "{}",
+        d.controller.hold_error
+    );
+    assert!((d.controller.hold_target.position.z + 1.0).abs() < 1e-6);
+}

@@ -7,6 +7,12 @@ pub const DEFAULT_NODE_NAME: &str = "control_chassis";
 pub const CMD_VEL_TOPIC: &str = "/cmd_vel";
 /// Default odometry topic (nav_msgs/Odometry: pose in `odom`, twist in `base_link`).
 pub const DEFAULT_ODOM_TOPIC: &str = "/odometry/filtered";
+/// Default IMU topic (sensor_msgs/Imu, REP-145: orientation world ENU <- body, rates body FLU).
+pub const DEFAULT_IMU_TOPIC: &str = "/imu/data";
+/// Default pressure topic (sensor_msgs/FluidPressure, absolute, Pa).
+pub const DEFAULT_PRESSURE_TOPIC: &str = "/pressure";
+/// Default DVL topic (geometry_msgs/TwistWithCovarianceStamped, the DVL's frame, m/s).
+pub const DEFAULT_DVL_TOPIC: &str = "/dvl/twist";
 /// The node's desired wrench topic, relative to its name (geometry_msgs/WrenchStamped, N, N m).
 pub const WRENCH_DESIRED_TOPIC: &str = "wrench_desired";
 /// The node's achieved wrench topic, relative to its name (geometry_msgs/WrenchStamped).
