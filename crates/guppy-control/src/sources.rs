@@ -33,7 +33,7 @@
 //! The vertical velocity without DVL comes from the depth alone: an alpha-beta observer (a
 //! second-order observer with bandwidth [`DEPTH_OBSERVER_BANDWIDTH_RAD_S`] and damping
 //! [`DEPTH_OBSERVER_DAMPING`], run at each new pressure sample). Its lag: a constant vertical
-//! acceleration `a` leaves a velocity error of `2 zeta a / omega` (`a` times 0.28 s) and a
+//! acceleration `a` leaves a velocity error of `2 zeta a / omega` (`a` times 0.117 s) and a
 //! depth error of `a / omega^2`; a constant speed leaves none.
 
 use nalgebra::{Quaternion, UnitQuaternion, Vector3, Vector6};
@@ -42,7 +42,7 @@ use crate::controller::{Odometry, QUATERNION_NORM_TOLERANCE};
 use crate::supervisor::Stamped;
 
 /// Bandwidth of the depth observer (rad/s).
-pub const DEPTH_OBSERVER_BANDWIDTH_RAD_S: f64 = 5.0;
+pub const DEPTH_OBSERVER_BANDWIDTH_RAD_S: f64 = 12.0;
 /// Damping ratio of the depth observer.
 pub const DEPTH_OBSERVER_DAMPING: f64 = 0.7;
 /// Time constant of the heading and depth alignment to odometry (s).
@@ -367,6 +367,11 @@ pub struct Fused {
     pub axes: [AxisSource; 6],
     /// What was fresh.
     pub fresh: Freshness,
+    /// Axes whose source changed to one whose frame is not aligned with the old one's (the
+    /// first odometry after the IMU drove alone): their hold target is to be taken where the
+    /// vehicle is. x and y are not marked: the controller takes them afresh whenever their
+    /// position returns.
+    pub recapture: [bool; 6],
 }
 
 impl Fused {
@@ -389,6 +394,7 @@ pub struct SourceFusion {
     last_odometry: Odometry,
     last_step_ns: u64,
     pressure_was_fresh: bool,
+    last_axes: Option<[AxisSource; 6]>,
 }
 
 impl SourceFusion {
@@ -425,6 +431,8 @@ impl SourceFusion {
             dvl: dvl.is_some(),
         };
         let axes = axis_modes(fresh, settings.odometry_loss);
+        let recapture = self.recapture(&axes);
+        self.last_axes = Some(axes);
         if odometry_fresh {
             self.last_odometry = odometry.value;
             self.align(&odometry.value, imu.as_ref(), pressure_fresh, now_ns, dt_s);
@@ -432,6 +440,7 @@ impl SourceFusion {
                 odometry: odometry.value,
                 axes,
                 fresh,
+                recapture,
             };
         }
         let estimate = match imu {
@@ -442,7 +451,30 @@ impl SourceFusion {
             odometry: estimate,
             axes,
             fresh,
+            recapture,
         }
+    }
+
+    /// The axes whose pose source changed without an alignment between the two frames.
+    fn recapture(&self, axes: &[AxisSource; 6]) -> [bool; 6] {
+        let Some(last) = self.last_axes else {
+            return [false; 6];
+        };
+        let heading = self.alignment.yaw_rad.is_some();
+        // Roll and pitch are the gravity's in every source; the heading and the depth need
+        // their offsets. x and y: see `Fused::recapture`.
+        let aligned = [
+            true,
+            true,
+            self.alignment.z_m.is_some(),
+            heading,
+            heading,
+            heading,
+        ];
+        let pose = |a: &AxisSource| a.feedback == Feedback::Full;
+        std::array::from_fn(|k| {
+            pose(&axes[k]) && pose(&last[k]) && last[k].source != axes[k].source && !aligned[k]
+        })
     }
 
     /// Runs the depth observer on a new valid sample; whether the pressure is fresh and valid.

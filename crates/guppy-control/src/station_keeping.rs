@@ -155,7 +155,15 @@ pub struct StationKeeper {
     was_free: [bool; 6],
     /// Axes whose target is taken where the vehicle is at the next update only.
     recapture: [bool; 6],
+    /// Free axes whose target a hold request set: kept when the measurement returns.
+    requested: [bool; 6],
 }
+
+/// A held axis faster than this many times its capture speed is moving toward its target
+/// (a new hold target, a hold request's step): its pose integral holds still. Twice the
+/// capture speed keeps the measurement noise of an axis at rest (about half of it) from
+/// stopping the integral that holds a steady current.
+pub const MOVING_FACTOR: f64 = 2.0;
 
 const ROLL: usize = 3;
 const PITCH: usize = 4;
@@ -190,9 +198,10 @@ impl StationKeeper {
     }
 
     /// Marks the axes that have no pose measurement from the next update on (odometry lost,
-    /// x and y from no sensor): they hold nothing, their target follows the vehicle, and when
-    /// the measurement returns the target is taken where the vehicle is then (what it did
-    /// meanwhile was not seen, so holding the old target could mean a jump).
+    /// x and y from no sensor): they hold nothing. When the measurement returns the target is
+    /// taken where the vehicle is then (what it did meanwhile was not seen, so holding the old
+    /// target could mean a jump), unless a hold request set it meanwhile (a waypoint given
+    /// during the gap is gone to once the position is known again).
     pub fn set_pose_free(&mut self, free: [bool; 6]) {
         self.free = free;
     }
@@ -213,6 +222,7 @@ impl StationKeeper {
     /// not commanded (commanded axes keep following the vehicle).
     pub fn apply(&mut self, command: &HoldCommand, current: &Pose) {
         self.target = command.target(current);
+        self.requested = self.free;
         for (mode, pid) in self.modes.iter_mut().zip(self.pids.iter_mut()) {
             if *mode != AxisMode::Holding {
                 *mode = AxisMode::Holding;
@@ -276,7 +286,11 @@ impl StationKeeper {
     ) -> HoldOutput {
         let mut follow = self.advance_modes(settings, command, twist, dt_s);
         for (k, follows) in follow.iter_mut().enumerate() {
-            *follows |= self.free[k] || self.was_free[k] || self.recapture[k];
+            let regained = self.was_free[k] && !self.free[k];
+            *follows |= (self.recapture[k] || regained) && !self.requested[k];
+            if !self.free[k] {
+                self.requested[k] = false;
+            }
         }
         self.was_free = self.free;
         self.recapture = [false; 6];
@@ -326,6 +340,14 @@ impl StationKeeper {
             } else {
                 output.error[k]
             };
+            // While the axis moves toward its target the error is the response's lag, not a
+            // disturbance: integrated, it would come out as overshoot (a hold step).
+            let moving = twist[k].abs() > MOVING_FACTOR * settings.capture_speed[k];
+            let saturation = if moving {
+                Saturation::Both
+            } else {
+                saturation[k]
+            };
             output.wrench[k] = self.pids[k]
                 .update_with_rate(
                     gains,
@@ -333,7 +355,7 @@ impl StationKeeper {
                     error,
                     twist[k],
                     dt_s,
-                    saturation[k],
+                    saturation,
                 )
                 .output();
         }

@@ -309,11 +309,7 @@ impl Supervisor {
             water,
         );
         self.controller.set_feedback(fused.feedback());
-        if let Some(last) = self.last_axes {
-            self.controller.recapture(std::array::from_fn(|k| {
-                last[k].source != fused.axes[k].source
-            }));
-        }
+        self.controller.recapture(fused.recapture);
         let enabled = state.drives() && fused.drives() && !board_blocked;
         let tick_inputs = Inputs {
             command: if cmd_fresh {

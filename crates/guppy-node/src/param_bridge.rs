@@ -153,8 +153,8 @@ pub fn descriptors() -> Vec<ParameterDescriptor> {
 pub enum Change {
     /// Nothing (the value is the one in force).
     None,
-    /// The node's parameters.
-    Node(NodeParams),
+    /// The node's parameters (boxed: they are the largest variant by far).
+    Node(Box<NodeParams>),
     /// The controller's parameters, with the warnings they raise.
     Controller(Box<ChassisControllerParams>, Vec<ReadWarning>),
 }
@@ -218,7 +218,7 @@ impl ParamGate {
                      restart the node"
                 ));
             }
-            return Ok(Change::Node(node));
+            return Ok(Change::Node(Box::new(node)));
         }
         if table::spec(name).is_some_and(|spec| !spec.runtime) {
             return Err(format!(
@@ -293,7 +293,7 @@ impl ParamGate {
                 }
                 self.sim_publish_hz
                     .store(node.sim_publish_hz.to_bits(), Ordering::Release);
-                self.node = node;
+                self.node = *node;
                 self.accepted += 1;
                 if let Some(left_out) = self.log_limit.check(Instant::now()) {
                     tracing::info!("node parameters updated{}", suppressed_note(left_out));

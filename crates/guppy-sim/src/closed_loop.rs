@@ -21,6 +21,7 @@ use guppy_config::node_params::NodeParams;
 use guppy_control::VehicleState;
 use guppy_control::controller::{ChassisController, Odometry};
 use guppy_control::params::ChassisControllerParams;
+use guppy_control::sources::{ImuSample, SensorInputs, SensorSettings};
 use guppy_control::station_keeping::HoldCommand;
 use guppy_control::supervisor::{Decision, Stamped, Supervisor, SupervisorSettings};
 use guppy_control::tick::{TickInputs, VehicleTick};
@@ -43,6 +44,8 @@ pub struct LoopSettings {
     pub supervisor: SupervisorSettings,
     /// The T200 interface's configuration; its throttle ids must be one per motor.
     pub can: T200Config,
+    /// The IMU, pressure and DVL timeouts and conversions, and what stale odometry does.
+    pub sensors: SensorSettings,
 }
 
 impl LoopSettings {
@@ -65,6 +68,7 @@ impl LoopSettings {
             .map_err(|e| invalid("motor count", motors.to_string(), &e.to_string()))?;
         Ok(Self {
             supervisor: node.supervisor_settings(),
+            sensors: node.sensor_settings(),
             can: T200Config {
                 zero_round_gap: std::time::Duration::ZERO,
                 ..can
@@ -117,6 +121,8 @@ pub struct ClosedLoop {
     /// The sensor's sample behind `odometry` (with its stamps), for the trace.
     odometry_sample: Option<crate::Odometry>,
     odometry_outage: bool,
+    /// The latest IMU, pressure and DVL samples, stamped with their arrival.
+    sensors: SensorInputs,
     state: Option<VehicleState>,
     pending_hold: Option<HoldCommand>,
     trace: Trace,
@@ -184,6 +190,7 @@ impl ClosedLoop {
             odometry: Stamped::default(),
             odometry_sample: None,
             odometry_outage: false,
+            sensors: SensorInputs::default(),
             state: Some(VehicleState::Holding),
             pending_hold: None,
             trace: Trace {
@@ -197,7 +204,11 @@ impl ClosedLoop {
             bus,
             inbox_left: 0,
             tick_log: None,
-            vehicle: VehicleTick::new(controller, settings.supervisor, can),
+            vehicle: {
+                let mut tick = VehicleTick::new(controller, settings.supervisor, can);
+                tick.supervisor_mut().set_sensor_settings(settings.sensors);
+                tick
+            },
             board,
             sim,
         };
@@ -311,6 +322,7 @@ impl ClosedLoop {
         let now_ns = self.sim.time_ns();
         self.last_tick_ns = now_ns;
         let new_odometry = self.receive_odometry();
+        self.receive_sensors();
         let new_cmd = self.publish_cmd_vel(now_ns);
         self.board.transmit(now_ns);
         let inputs = TickInputs {
@@ -318,8 +330,9 @@ impl ClosedLoop {
             odometry: self.odometry,
             state: self.state,
             hold_request: self.pending_hold.take(),
+            // As on the vehicle, only odometry and cmd_vel expedite a CAN round.
             new_input: new_odometry || new_cmd,
-            sensors: Default::default(),
+            sensors: self.sensors,
         };
         let board_frames = self.tick_log.as_ref().map(|_| self.arrived_frames());
         let decision = self.vehicle.step(now_ns, &inputs).decision;
@@ -377,6 +390,29 @@ impl ClosedLoop {
                 self.trace.odometry.push(sample);
                 received = true;
             }
+        }
+        received
+    }
+
+    /// Takes in the IMU, pressure and DVL samples that have arrived; true when one did.
+    fn receive_sensors(&mut self) -> bool {
+        let mut received = false;
+        while let Some(imu) = self.sim.pop_imu() {
+            let sample = ImuSample {
+                orientation: *imu.orientation.quaternion(),
+                angular_velocity: imu.angular_velocity,
+            };
+            self.sensors.imu = Stamped::new(sample, imu.available_ns.max(1));
+            received = true;
+        }
+        while let Some(pressure) = self.sim.pop_pressure() {
+            self.sensors.pressure_pa =
+                Stamped::new(pressure.pressure_pa, pressure.available_ns.max(1));
+            received = true;
+        }
+        while let Some(dvl) = self.sim.pop_dvl() {
+            self.sensors.dvl_velocity = Stamped::new(dvl.velocity, dvl.available_ns.max(1));
+            received = true;
         }
         received
     }

@@ -38,6 +38,24 @@
 //! | `odometry.attitude_noise_rad` | 3 doubles | 0.1, 0.1, 0.3 deg | roll, pitch, yaw (rad) |
 //! | `odometry.linear_velocity_noise_m_s` | 3 doubles | 0.01 | body (m/s) |
 //! | `odometry.angular_velocity_noise_rad_s` | 3 doubles | 0.002 | body (rad/s) |
+//! | `imu.enabled` | bool | false | publish the simulated IMU (crates/guppy-sim/src/sensors.rs) |
+//! | `imu.rate_hz`, `imu.latency_s` | double | 100, 0.005 | Hz, s |
+//! | `imu.attitude_noise_rad` | 3 doubles | 0.05, 0.05, 0.1 deg | white, about body x, y, z (rad) |
+//! | `imu.tilt_bias_sigma_rad` | double | 0.1 deg | spread of the constant roll and pitch bias (rad) |
+//! | `imu.heading_offset_rad` | double | 0.3 | the IMU's heading at the start minus the world's (rad) |
+//! | `imu.heading_drift_sigma_rad_s` | double | 5 deg/h | spread of the constant heading drift (rad/s) |
+//! | `imu.gyro_noise_rad_s`, `imu.gyro_bias_sigma_rad_s` | double | 0.002, 0.05 deg/s | white and constant bias spread per axis (rad/s) |
+//! | `pressure.enabled` | bool | false | publish the simulated pressure sensor |
+//! | `pressure.rate_hz`, `pressure.latency_s` | double | 25, 0.04 | Hz, s |
+//! | `pressure.noise_pa` | double | 20 | white, Pa (2 mm of water) |
+//! | `pressure.surface_pressure_pa` | double | 101325 | absolute, Pa |
+//! | `pressure.surface_z_m` | double | 2 | world z of the surface (m): the start depth |
+//! | `dvl.enabled` | bool | false | publish the simulated DVL |
+//! | `dvl.rate_hz`, `dvl.latency_s` | double | 10, 0.05 | Hz, s |
+//! | `dvl.noise_m_s` | double | 0.005 | white, per axis of the DVL's frame (m/s) |
+//! | `dvl.dropout_probability` | double | 0.02 | probability a ping gives no velocity |
+//! | `dvl.mounting_rpy_deg` | 3 doubles | 0 | body <- DVL as roll, pitch, yaw (deg) |
+//! | `dvl.lever_arm_m` | 3 doubles | 0 | the DVL's position from the body origin, body FLU (m) |
 //! | `physics_rate_hz` | integer | 1000 | RK4 steps per second, 1000 to 100000, dividing 10^9 |
 //! | `seed` | integer | 0 | >= 0 |
 //!
@@ -56,6 +74,7 @@ use crate::SimError;
 use crate::current::CurrentSettings;
 use crate::model::{STANDARD_GRAVITY_M_S2, VehicleModel};
 use crate::odometry::OdometrySettings;
+use crate::sensors::{DvlSettings, ImuSettings, PressureSettings, SensorSettings};
 use crate::simulator::{DEFAULT_PHYSICS_RATE_HZ, SimConfig};
 use crate::thrusters::{PwmOutput, ThrusterFault, ThrusterSettings};
 
@@ -159,6 +178,7 @@ fn read_config(r: &mut Reader<'_>) -> Result<SimConfig, SimError> {
     let thruster_faults = read_faults(r)?;
     let current = read_current(r)?;
     let odometry = read_odometry(r)?;
+    let sensors = read_sensors(r)?;
     let (physics_rate_hz, seed) = read_counts(r)?;
     Ok(SimConfig {
         vehicle,
@@ -166,9 +186,68 @@ fn read_config(r: &mut Reader<'_>) -> Result<SimConfig, SimError> {
         thruster_faults,
         current,
         odometry,
+        sensors,
         physics_rate_hz,
         seed,
     })
+}
+
+/// The IMU, pressure sensor and DVL, defaults where absent.
+fn read_sensors(r: &mut Reader<'_>) -> Result<SensorSettings, SimError> {
+    let (i, p, d) = (
+        ImuSettings::default(),
+        PressureSettings::default(),
+        DvlSettings::default(),
+    );
+    let imu = ImuSettings {
+        enabled: r.boolean("imu.enabled")?.unwrap_or(i.enabled),
+        rate_hz: r.double("imu.rate_hz")?.unwrap_or(i.rate_hz),
+        latency_s: r.double("imu.latency_s")?.unwrap_or(i.latency_s),
+        attitude_noise_rad: r
+            .vector3("imu.attitude_noise_rad")?
+            .unwrap_or(i.attitude_noise_rad),
+        tilt_bias_sigma_rad: r
+            .double("imu.tilt_bias_sigma_rad")?
+            .unwrap_or(i.tilt_bias_sigma_rad),
+        heading_offset_rad: r
+            .double("imu.heading_offset_rad")?
+            .unwrap_or(i.heading_offset_rad),
+        heading_drift_sigma_rad_s: r
+            .double("imu.heading_drift_sigma_rad_s")?
+            .unwrap_or(i.heading_drift_sigma_rad_s),
+        gyro_noise_rad_s: r
+            .double("imu.gyro_noise_rad_s")?
+            .unwrap_or(i.gyro_noise_rad_s),
+        gyro_bias_sigma_rad_s: r
+            .double("imu.gyro_bias_sigma_rad_s")?
+            .unwrap_or(i.gyro_bias_sigma_rad_s),
+    };
+    let pressure = PressureSettings {
+        enabled: r.boolean("pressure.enabled")?.unwrap_or(p.enabled),
+        rate_hz: r.double("pressure.rate_hz")?.unwrap_or(p.rate_hz),
+        latency_s: r.double("pressure.latency_s")?.unwrap_or(p.latency_s),
+        noise_pa: r.double("pressure.noise_pa")?.unwrap_or(p.noise_pa),
+        surface_pressure_pa: r
+            .double("pressure.surface_pressure_pa")?
+            .unwrap_or(p.surface_pressure_pa),
+        surface_z_m: r.double("pressure.surface_z_m")?.unwrap_or(p.surface_z_m),
+    };
+    let mounting = r.vector3("dvl.mounting_rpy_deg")?.map(|rpy| {
+        let rpy = rpy.map(f64::to_radians);
+        nalgebra::UnitQuaternion::from_euler_angles(rpy.x, rpy.y, rpy.z)
+    });
+    let dvl = DvlSettings {
+        enabled: r.boolean("dvl.enabled")?.unwrap_or(d.enabled),
+        rate_hz: r.double("dvl.rate_hz")?.unwrap_or(d.rate_hz),
+        latency_s: r.double("dvl.latency_s")?.unwrap_or(d.latency_s),
+        noise_m_s: r.double("dvl.noise_m_s")?.unwrap_or(d.noise_m_s),
+        dropout_probability: r
+            .double("dvl.dropout_probability")?
+            .unwrap_or(d.dropout_probability),
+        mounting: mounting.unwrap_or(d.mounting),
+        lever_arm_m: r.vector3("dvl.lever_arm_m")?.unwrap_or(d.lever_arm_m),
+    };
+    Ok(SensorSettings { imu, pressure, dvl })
 }
 
 /// The rigid body, hydrostatics, hydrodynamics and motor poses (SI units, body frame FLU).
@@ -402,6 +481,14 @@ impl<'a> Reader<'a> {
                 .as_f64()
                 .map(Some)
                 .ok_or_else(|| self.type_error(name, value.to_string(), "a double")),
+        }
+    }
+
+    fn boolean(&mut self, name: &'static str) -> Result<Option<bool>, SimError> {
+        match self.get(name) {
+            None => Ok(None),
+            Some(ParamValue::Bool(value)) => Ok(Some(*value)),
+            Some(value) => Err(self.type_error(name, value.to_string(), "true or false")),
         }
     }
 

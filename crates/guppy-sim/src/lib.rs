@@ -79,6 +79,8 @@ pub mod open_loop;
 /// The project's one generator, from guppy-control.
 pub use guppy_control::rng;
 pub mod scenario;
+pub mod sensor_scenarios;
+pub mod sensors;
 pub mod simulator;
 mod supervision;
 pub mod thrusters;

@@ -33,6 +33,11 @@ pub enum ScenarioKind {
     States,
     /// The thruster board's e-stop, then its heartbeat lost, during a hold.
     Estop,
+    /// No odometry: hold, heading and depth steps, feed-forward surge from the IMU and the
+    /// pressure sensor alone.
+    ImuDepth,
+    /// The square with odometry out for 10 s in its middle, IMU and pressure on.
+    OdometryDropout,
     /// The identification run: the vehicle's excitation sequence, then DISABLED (not in
     /// [`Self::ALL`]: about 5.5 simulated minutes).
     Excite,
@@ -40,7 +45,7 @@ pub enum ScenarioKind {
 
 impl ScenarioKind {
     /// Every scenario, in report order.
-    pub const ALL: [ScenarioKind; 10] = [
+    pub const ALL: [ScenarioKind; 12] = [
         Self::Hold,
         Self::Steps,
         Self::Release,
@@ -51,6 +56,8 @@ impl ScenarioKind {
         Self::Dropout,
         Self::States,
         Self::Estop,
+        Self::ImuDepth,
+        Self::OdometryDropout,
     ];
 
     /// The scenarios run only when named (`--scenario NAME`), not in the default set.
@@ -69,6 +76,8 @@ impl ScenarioKind {
             Self::Dropout => "dropout",
             Self::States => "states",
             Self::Estop => "estop",
+            Self::ImuDepth => "imu-depth",
+            Self::OdometryDropout => "odometry-dropout",
             Self::Excite => "excite",
         }
     }
@@ -102,6 +111,13 @@ impl ScenarioKind {
                 "DISABLED 5 s, HOLDING 10 s, TELEOP 0.3 m/s surge 5 s, cmd_vel stops, DISABLED"
             }
             Self::Estop => "hold; board e-stop engaged 2 s at 10 s, heartbeat lost 3 s at 20 s",
+            Self::ImuDepth => {
+                "no odometry, IMU and pressure only: hold 30 s, 90 deg heading step, 0.5 m depth \
+                 step, 0.3 m/s surge from feed-forward"
+            }
+            Self::OdometryDropout => {
+                "the square with odometry out for 10 s in its middle, IMU and pressure on"
+            }
             Self::Excite => {
                 "identification run: steps +-a/2, +-a and a 0.2-1.5 Hz chirp per axis, then DISABLED"
             }
@@ -331,6 +347,8 @@ pub fn run(
         ScenarioKind::Dropout => supervision::dropout(&setup)?,
         ScenarioKind::States => supervision::states(&setup)?,
         ScenarioKind::Estop => supervision::estop(&setup)?,
+        ScenarioKind::ImuDepth => crate::sensor_scenarios::imu_depth(&setup)?,
+        ScenarioKind::OdometryDropout => crate::sensor_scenarios::odometry_dropout(&setup)?,
         ScenarioKind::Excite => crate::excite::excite(&setup)?,
     };
     Ok(ScenarioResult {
@@ -638,7 +656,7 @@ fn square(setup: &Setup) -> Result<Outcome, SimError> {
     Ok((metrics, vec![trace]))
 }
 
-fn distance_to_segment(p: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
+pub(crate) fn distance_to_segment(p: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
     let ab = b - a;
     let t = ((p - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
     (p - (a + ab * t)).norm()

@@ -19,6 +19,9 @@ use crate::dynamics::{Dynamics, RigidBodyState};
 use crate::model::VehicleModel;
 use crate::odometry::{Odometry, OdometrySensor, OdometrySettings, OdometryState};
 use crate::rng::SplitMix64;
+use crate::sensors::{
+    DvlReading, ImuReading, PressureReading, SensorSettings, Sensors, SensorsState,
+};
 use crate::thrusters::{
     ThrusterBank, ThrusterFault, ThrusterMode, ThrusterSettings, ThrusterState,
 };
@@ -39,6 +42,9 @@ pub const MAX_PHYSICS_RATE_HZ: u32 = 100_000;
 
 const CURRENT_STREAM: u64 = 1;
 const ODOMETRY_STREAM: u64 = 2;
+const IMU_STREAM: u64 = 3;
+const PRESSURE_STREAM: u64 = 4;
+const DVL_STREAM: u64 = 5;
 
 /// Everything a simulation is built from: the vehicle, its thrusters, the water, the sensor,
 /// the step rate and the seed. Usually read from a simulated-vehicle file
@@ -56,6 +62,8 @@ pub struct SimConfig {
     pub current: CurrentSettings,
     /// Odometry sensor.
     pub odometry: OdometrySettings,
+    /// The IMU, pressure sensor and DVL (each off unless its file enables it).
+    pub sensors: SensorSettings,
     /// Physics steps per second (Hz): 1000 to 100000, dividing 10^9 (the step is a whole
     /// number of nanoseconds). Default 1000.
     pub physics_rate_hz: u32,
@@ -83,7 +91,8 @@ impl SimConfig {
                 ),
             });
         }
-        self.odometry.validate(f64::from(rate))
+        self.odometry.validate(f64::from(rate))?;
+        self.sensors.validate(f64::from(rate))
     }
 
     /// The physics step (ns).
@@ -106,6 +115,8 @@ pub struct SimState {
     pub current: CurrentState,
     /// Odometry sensor.
     pub odometry: OdometryState,
+    /// The IMU, pressure sensor and DVL.
+    pub sensors: SensorsState,
 }
 
 /// A copy of a simulation's state ([`Simulator::snapshot`]).
@@ -128,6 +139,7 @@ pub struct Simulator {
     dynamics: Dynamics,
     thrusters: ThrusterBank,
     odometry: OdometrySensor,
+    sensors: Sensors,
     dt_ns: u64,
     dt_s: f64,
     state: SimState,
@@ -146,6 +158,12 @@ impl Simulator {
         let thrusters =
             ThrusterBank::new(&config.vehicle, &config.thrusters, &config.thruster_faults)?;
         let odometry = OdometrySensor::new(&config.odometry);
+        let sensors = Sensors::new(
+            &config.sensors,
+            config.vehicle.water_density_kg_m3,
+            config.vehicle.gravity_m_s2,
+        );
+        let stream = |id| SplitMix64::for_stream(config.seed, id);
         let dt_ns = config.dt_ns();
         let state = SimState {
             time_ns: 0,
@@ -153,12 +171,18 @@ impl Simulator {
             thrusters: thrusters.initial_state(),
             current: CurrentState::new(SplitMix64::for_stream(config.seed, CURRENT_STREAM)),
             odometry: odometry.initial_state(SplitMix64::for_stream(config.seed, ODOMETRY_STREAM)),
+            sensors: sensors.initial_state(
+                stream(IMU_STREAM),
+                stream(PRESSURE_STREAM),
+                stream(DVL_STREAM),
+            ),
         };
         let mut sim = Self {
             config: config.clone(),
             dynamics,
             thrusters,
             odometry,
+            sensors,
             dt_ns,
             dt_s: dt_ns as f64 * 1e-9,
             thrusters_before: state.thrusters.clone(),
@@ -346,6 +370,26 @@ impl Simulator {
             self.state.time_ns,
             &self.state.body,
         );
+        self.sensors.observe(
+            &mut self.state.sensors,
+            self.state.time_ns,
+            &self.state.body,
+        );
+    }
+
+    /// The oldest IMU sample readable now and not yet popped.
+    pub fn pop_imu(&mut self) -> Option<ImuReading> {
+        self.state.sensors.imu.ready.pop_front()
+    }
+
+    /// The oldest pressure sample readable now and not yet popped.
+    pub fn pop_pressure(&mut self) -> Option<PressureReading> {
+        self.state.sensors.pressure.ready.pop_front()
+    }
+
+    /// The oldest DVL sample readable now and not yet popped.
+    pub fn pop_dvl(&mut self) -> Option<DvlReading> {
+        self.state.sensors.dvl.ready.pop_front()
     }
 
     /// The oldest odometry sample readable now and not yet popped (at most

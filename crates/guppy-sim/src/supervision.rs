@@ -70,7 +70,11 @@ fn one_tick_after(expected_s: f64, tick_s: f64) -> Threshold {
 /// Two odometry outages during a 40 s hold in the cross current.
 pub(crate) fn dropout(setup: &Setup) -> Result<Outcome, SimError> {
     let timeout_s = seconds(setup.settings.supervisor.odom_timeout_ns);
-    let mut cl = setup.start_in(setup.params, &cross_current(setup.config))?;
+    // The odometry-only vehicle: with an IMU the supervisor degrades instead (the
+    // odometry-dropout scenario).
+    let mut config = cross_current(setup.config);
+    config.sensors.imu.enabled = false;
+    let mut cl = setup.start_in(setup.params, &config)?;
     hold_when_driving(&mut cl, global(pose(Vector3::zeros(), 0.0, 0.0, 0.0)))?;
     let (mut delays, mut jumps, mut windows) = (Vec::new(), Vec::new(), Vec::new());
     for (start_s, length_s, next_s) in [(15.0, 1.0, 30.0), (30.0, 2.0, 40.0)] {

@@ -79,6 +79,29 @@ const CONTRACT: &[(&str, &str, f64, f64)] = &[
     ("estop", "heartbeat_thrust_off_delay_s", 2.0, 2.001),
     ("estop", "resume_delay_s", 0.0, 0.05),
     ("estop", "resumed_rms_position_error_m", 0.0, 0.05),
+    // Issue 21: control from the IMU and the pressure sensor (docs/sensors.md).
+    ("imu-depth", "depth_rms_m", 0.0, 0.03),
+    ("imu-depth", "heading_rms_deg", 0.0, 1.0),
+    ("imu-depth", "roll_pitch_rms_deg", 0.0, 1.0),
+    ("imu-depth", "heading_step_overshoot_pct", 0.0, 10.0),
+    ("imu-depth", "depth_step_overshoot_pct", 0.0, 10.0),
+    ("imu-depth", "surge_feed_forward_error_pct", 0.0, 15.0),
+    ("odometry-dropout", "gap_driven_fraction", 1.0, 1.0),
+    ("odometry-dropout", "gap_max_depth_error_m", 0.0, 0.05),
+    ("odometry-dropout", "gap_max_heading_error_deg", 0.0, 2.0),
+    (
+        "odometry-dropout",
+        "after_max_cross_track_error_m",
+        0.0,
+        0.25,
+    ),
+    (
+        "odometry-dropout",
+        "after_rms_cross_track_error_m",
+        0.0,
+        0.10,
+    ),
+    ("odometry-dropout", "completion_time_s", 0.0, 80.0),
 ];
 
 /// Slack for times that are differences of ns stamps.
@@ -145,7 +168,9 @@ fn meets_the_contract(vehicle: &str, json: &serde_json::Value) {
             "thruster-out",
             "dropout",
             "states",
-            "estop"
+            "estop",
+            "imu-depth",
+            "odometry-dropout"
         ]
     );
     for &(scenario, name, min, max) in CONTRACT {

@@ -51,6 +51,7 @@ pub fn prior_from_params(params: &ChassisControllerParams) -> Result<SimConfig, 
         thruster_faults: Vec::new(),
         current: CurrentSettings::default(),
         odometry: OdometrySettings::default(),
+        sensors: Default::default(),
         physics_rate_hz: DEFAULT_PHYSICS_RATE_HZ,
         seed: 0,
     };
