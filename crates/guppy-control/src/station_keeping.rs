@@ -441,6 +441,76 @@ mod tests {
         assert_eq!(keeper.target().position, target.position);
     }
 
+    /// Target 1 m ahead, Ki 50 N/(m s): at rest the integral grows by 50 x 1 m x 0.01 s per
+    /// update; moving toward it faster than twice the capture speed (0.05 > 0.04 m/s) it holds
+    /// still; at 0.03 m/s (noise at rest) it grows again.
+    #[test]
+    fn the_pose_integral_holds_still_while_the_axis_moves() {
+        let mut s = settings();
+        s.linear_gains = PidGains::new(100.0, 50.0, 0.0);
+        let mut keeper = StationKeeper::default();
+        keeper.reset(&Pose {
+            position: Vector3::new(1.0, 0.0, 0.0),
+            orientation: UnitQuaternion::identity(),
+        });
+        let here = Pose::default();
+        let mut twist = Vector6::zeros();
+        let mut step = |keeper: &mut StationKeeper, twist: &Vector6<f64>| {
+            keeper.update(&s, &Vector6::zeros(), &here, twist, 0.01, &NO_SATURATION);
+            keeper.integrals()[0]
+        };
+        let at_rest = step(&mut keeper, &twist);
+        assert!((at_rest - 0.5).abs() < 1e-12, "{at_rest}");
+        twist[0] = 0.05;
+        assert_eq!(step(&mut keeper, &twist), at_rest, "moving: held");
+        twist[0] = 0.03;
+        assert!((step(&mut keeper, &twist) - 1.0).abs() < 1e-12);
+    }
+
+    /// An axis without a pose measurement holds nothing; when the measurement returns its
+    /// target is where the vehicle is then, unless a hold request set it meanwhile.
+    #[test]
+    fn free_axes_are_taken_afresh_unless_a_request_set_them() {
+        let s = settings();
+        let mut keeper = StationKeeper::default();
+        keeper.reset(&Pose::default());
+        let free = [true, true, false, false, false, false];
+        keeper.set_pose_free(free);
+        let moved = Pose {
+            position: Vector3::new(0.7, 0.0, 0.0),
+            orientation: UnitQuaternion::identity(),
+        };
+        let zero = Vector6::zeros();
+        let out = keeper.update(&s, &zero, &moved, &zero, 0.01, &NO_SATURATION);
+        assert_eq!((out.wrench[0], out.locked[0]), (0.0, false));
+        keeper.set_pose_free([false; 6]);
+        let out = keeper.update(&s, &zero, &moved, &zero, 0.01, &NO_SATURATION);
+        assert!(out.error[0].abs() < 1e-12 && (keeper.target().position.x - 0.7).abs() < 1e-12);
+
+        keeper.set_pose_free(free);
+        keeper.update(&s, &zero, &moved, &zero, 0.01, &NO_SATURATION);
+        let waypoint = Pose {
+            position: Vector3::new(2.0, 0.0, 0.0),
+            orientation: UnitQuaternion::identity(),
+        };
+        keeper.apply(
+            &HoldCommand {
+                kind: HoldType::Global,
+                pose: waypoint,
+            },
+            &moved,
+        );
+        keeper.update(&s, &zero, &moved, &zero, 0.01, &NO_SATURATION);
+        keeper.set_pose_free([false; 6]);
+        let out = keeper.update(&s, &zero, &moved, &zero, 0.01, &NO_SATURATION);
+        assert!(
+            (out.error[0] - 1.3).abs() < 1e-12,
+            "goes to the waypoint: {}",
+            out.error
+        );
+        assert!((out.wrench[0] - 130.0).abs() < 1e-9);
+    }
+
     #[test]
     fn orientation_error_takes_the_shortest_path_and_is_exact_for_large_angles() {
         let mut keeper = StationKeeper::default();
