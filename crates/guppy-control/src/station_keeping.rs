@@ -455,7 +455,7 @@ mod tests {
         });
         let here = Pose::default();
         let mut twist = Vector6::zeros();
-        let mut step = |keeper: &mut StationKeeper, twist: &Vector6<f64>| {
+        let step = |keeper: &mut StationKeeper, twist: &Vector6<f64>| {
             keeper.update(&s, &Vector6::zeros(), &here, twist, 0.01, &NO_SATURATION);
             keeper.integrals()[0]
         };

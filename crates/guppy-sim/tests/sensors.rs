@@ -7,7 +7,7 @@ use common::config;
 use guppy_sim::{SimVehicle, Simulator};
 
 fn drain<T>(mut pop: impl FnMut() -> Option<T>) -> Vec<T> {
-    std::iter::from_fn(|| pop()).collect()
+    std::iter::from_fn(pop).collect()
 }
 
 #[test]
