@@ -233,6 +233,7 @@ impl RobustRun<'_> {
             .map(|&kind| {
                 let name = format!("model {index}");
                 scenario::run(kind, &name, self.params, &config, self.settings)
+                    .map(unjudged_on_perturbed_models)
             })
             .collect::<Result<Vec<_>, _>>()?;
         Ok(ModelOutcome {
@@ -253,6 +254,18 @@ impl RobustRun<'_> {
         let metrics = summarise(&runs);
         Ok(RobustReport { models, metrics })
     }
+}
+
+/// The metrics judged on the nominal model only, reported on the perturbed ones: the
+/// feed-forward surge speed of `imu-depth` (it measures the drag model against the plant,
+/// which the perturbations change on purpose).
+fn unjudged_on_perturbed_models(mut result: ScenarioResult) -> ScenarioResult {
+    for metric in &mut result.metrics {
+        if metric.name == guppy_sim::sensor_scenarios::FEED_FORWARD_METRIC {
+            metric.threshold = None;
+        }
+    }
+    result
 }
 
 /// `job(0)` .. `job(count - 1)` on `threads` worker threads (at least 1), each taking the next

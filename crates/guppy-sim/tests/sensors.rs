@@ -6,7 +6,7 @@ mod common;
 use common::config;
 use guppy_sim::{SimVehicle, Simulator};
 
-fn drain<T>(mut pop: impl FnMut() -> Option<T>) -> Vec<T> {
+fn drain<T>(pop: impl FnMut() -> Option<T>) -> Vec<T> {
     std::iter::from_fn(pop).collect()
 }
 
