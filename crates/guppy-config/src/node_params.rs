@@ -118,7 +118,7 @@ guppy_control::parameter_table! {
         rule: None,
     },
     ODOM_TIMEOUT = "odom_timeout" {
-        description: "Odometry older than this gives zero thrust and ERROR diagnostics until fresh odometry returns",
+        description: "Odometry older than this is stale: zero thrust and ERROR diagnostics until fresh odometry returns, unless a fresh IMU keeps attitude, heading and depth (odom_loss)",
         unit: "s",
         runtime: true,
         why: TIMEOUT_WHY,
@@ -377,8 +377,9 @@ pub struct NodeParams {
     /// `cmd_timeout` (s): a `/cmd_vel` older than this is a zero command, so the vehicle
     /// holds.
     pub cmd_timeout_s: f64,
-    /// `odom_timeout` (s): odometry older than this gives zero thrust and ERROR diagnostics
-    /// until fresh odometry returns.
+    /// `odom_timeout` (s): odometry older than this is stale: zero thrust and ERROR
+    /// diagnostics until fresh odometry returns, unless a fresh IMU keeps attitude, heading
+    /// and depth (`odom_loss`).
     pub odom_timeout_s: f64,
     /// `odom_topic`: the nav_msgs/Odometry subscription.
     pub odom_topic: String,
