@@ -68,5 +68,16 @@ guppy_sim:
       linear_velocity_noise_m_s: [0.01, 0.01, 0.01]
       angular_velocity_noise_rad_s: [0.002, 0.002, 0.002]
 
+    # The IMU, pressure sensor and DVL besides odometry (crates/guppy-sim/src/sensors.rs,
+    # docs/sensors.md), each off unless enabled here; the imu-depth and odometry-dropout
+    # scenarios switch the IMU and the pressure sensor on whatever this says.
+    imu:
+      enabled: false
+    pressure:
+      enabled: false
+      surface_z_m: 2.0          # world z of the surface: the vehicle starts 2 m deep
+    dvl:
+      enabled: false
+
     physics_rate_hz: 1000
     seed: 0
