@@ -149,7 +149,21 @@ pub struct StationKeeper {
     target: Pose,
     modes: [AxisMode; 6],
     pids: [Pid; 6],
+    /// Axes without a pose measurement this tick ([`Self::set_pose_free`]).
+    free: [bool; 6],
+    /// The same, the tick before.
+    was_free: [bool; 6],
+    /// Axes whose target is taken where the vehicle is at the next update only.
+    recapture: [bool; 6],
+    /// Free axes whose target a hold request set: kept when the measurement returns.
+    requested: [bool; 6],
 }
+
+/// A held axis faster than this many times its capture speed is moving toward its target
+/// (a new hold target, a hold request's step): its pose integral holds still. Twice the
+/// capture speed keeps the measurement noise of an axis at rest (about half of it) from
+/// stopping the integral that holds a steady current.
+pub const MOVING_FACTOR: f64 = 2.0;
 
 const ROLL: usize = 3;
 const PITCH: usize = 4;
@@ -183,6 +197,22 @@ impl StationKeeper {
         }
     }
 
+    /// Marks the axes that have no pose measurement from the next update on (odometry lost,
+    /// x and y from no sensor): they hold nothing. When the measurement returns the target is
+    /// taken where the vehicle is then (what it did meanwhile was not seen, so holding the old
+    /// target could mean a jump), unless a hold request set it meanwhile (a waypoint given
+    /// during the gap is gone to once the position is known again).
+    pub fn set_pose_free(&mut self, free: [bool; 6]) {
+        self.free = free;
+    }
+
+    /// Takes the target of the marked axes where the vehicle is at the next update (their
+    /// measurement changed source, whose frame may not be the old one's); their integrals are
+    /// kept, so a learned disturbance stays compensated.
+    pub fn recapture(&mut self, axes: [bool; 6]) {
+        self.recapture = axes;
+    }
+
     /// Each axis's mode.
     pub fn modes(&self) -> &[AxisMode; 6] {
         &self.modes
@@ -192,6 +222,7 @@ impl StationKeeper {
     /// not commanded (commanded axes keep following the vehicle).
     pub fn apply(&mut self, command: &HoldCommand, current: &Pose) {
         self.target = command.target(current);
+        self.requested = self.free;
         for (mode, pid) in self.modes.iter_mut().zip(self.pids.iter_mut()) {
             if *mode != AxisMode::Holding {
                 *mode = AxisMode::Holding;
@@ -253,8 +284,18 @@ impl StationKeeper {
         dt_s: f64,
         saturation: &[Saturation; 6],
     ) -> HoldOutput {
-        let follow = self.advance_modes(settings, command, twist, dt_s);
-        let locked: [bool; 6] = std::array::from_fn(|k| self.modes[k] == AxisMode::Holding);
+        let mut follow = self.advance_modes(settings, command, twist, dt_s);
+        for (k, follows) in follow.iter_mut().enumerate() {
+            let regained = self.was_free[k] && !self.free[k];
+            *follows |= (self.recapture[k] || regained) && !self.requested[k];
+            if !self.free[k] {
+                self.requested[k] = false;
+            }
+        }
+        self.was_free = self.free;
+        self.recapture = [false; 6];
+        let locked: [bool; 6] =
+            std::array::from_fn(|k| self.modes[k] == AxisMode::Holding && !self.free[k]);
 
         // Error in body axes; the axes that follow take the vehicle's own value, which moves
         // their part of the target with the vehicle.
@@ -299,6 +340,14 @@ impl StationKeeper {
             } else {
                 output.error[k]
             };
+            // While the axis moves toward its target the error is the response's lag, not a
+            // disturbance: integrated, it would come out as overshoot (a hold step).
+            let moving = twist[k].abs() > MOVING_FACTOR * settings.capture_speed[k];
+            let saturation = if moving {
+                Saturation::Both
+            } else {
+                saturation[k]
+            };
             output.wrench[k] = self.pids[k]
                 .update_with_rate(
                     gains,
@@ -306,7 +355,7 @@ impl StationKeeper {
                     error,
                     twist[k],
                     dt_s,
-                    saturation[k],
+                    saturation,
                 )
                 .output();
         }
@@ -390,6 +439,76 @@ mod tests {
         assert!((out.wrench[1] - 200.0).abs() < 1e-9, "{}", out.wrench);
         assert!((out.error[0] - 3.0).abs() < 1e-12, "{}", out.error);
         assert_eq!(keeper.target().position, target.position);
+    }
+
+    /// Target 1 m ahead, Ki 50 N/(m s): at rest the integral grows by 50 x 1 m x 0.01 s per
+    /// update; moving toward it faster than twice the capture speed (0.05 > 0.04 m/s) it holds
+    /// still; at 0.03 m/s (noise at rest) it grows again.
+    #[test]
+    fn the_pose_integral_holds_still_while_the_axis_moves() {
+        let mut s = settings();
+        s.linear_gains = PidGains::new(100.0, 50.0, 0.0);
+        let mut keeper = StationKeeper::default();
+        keeper.reset(&Pose {
+            position: Vector3::new(1.0, 0.0, 0.0),
+            orientation: UnitQuaternion::identity(),
+        });
+        let here = Pose::default();
+        let mut twist = Vector6::zeros();
+        let step = |keeper: &mut StationKeeper, twist: &Vector6<f64>| {
+            keeper.update(&s, &Vector6::zeros(), &here, twist, 0.01, &NO_SATURATION);
+            keeper.integrals()[0]
+        };
+        let at_rest = step(&mut keeper, &twist);
+        assert!((at_rest - 0.5).abs() < 1e-12, "{at_rest}");
+        twist[0] = 0.05;
+        assert_eq!(step(&mut keeper, &twist), at_rest, "moving: held");
+        twist[0] = 0.03;
+        assert!((step(&mut keeper, &twist) - 1.0).abs() < 1e-12);
+    }
+
+    /// An axis without a pose measurement holds nothing; when the measurement returns its
+    /// target is where the vehicle is then, unless a hold request set it meanwhile.
+    #[test]
+    fn free_axes_are_taken_afresh_unless_a_request_set_them() {
+        let s = settings();
+        let mut keeper = StationKeeper::default();
+        keeper.reset(&Pose::default());
+        let free = [true, true, false, false, false, false];
+        keeper.set_pose_free(free);
+        let moved = Pose {
+            position: Vector3::new(0.7, 0.0, 0.0),
+            orientation: UnitQuaternion::identity(),
+        };
+        let zero = Vector6::zeros();
+        let out = keeper.update(&s, &zero, &moved, &zero, 0.01, &NO_SATURATION);
+        assert_eq!((out.wrench[0], out.locked[0]), (0.0, false));
+        keeper.set_pose_free([false; 6]);
+        let out = keeper.update(&s, &zero, &moved, &zero, 0.01, &NO_SATURATION);
+        assert!(out.error[0].abs() < 1e-12 && (keeper.target().position.x - 0.7).abs() < 1e-12);
+
+        keeper.set_pose_free(free);
+        keeper.update(&s, &zero, &moved, &zero, 0.01, &NO_SATURATION);
+        let waypoint = Pose {
+            position: Vector3::new(2.0, 0.0, 0.0),
+            orientation: UnitQuaternion::identity(),
+        };
+        keeper.apply(
+            &HoldCommand {
+                kind: HoldType::Global,
+                pose: waypoint,
+            },
+            &moved,
+        );
+        keeper.update(&s, &zero, &moved, &zero, 0.01, &NO_SATURATION);
+        keeper.set_pose_free([false; 6]);
+        let out = keeper.update(&s, &zero, &moved, &zero, 0.01, &NO_SATURATION);
+        assert!(
+            (out.error[0] - 1.3).abs() < 1e-12,
+            "goes to the waypoint: {}",
+            out.error
+        );
+        assert!((out.wrench[0] - 130.0).abs() < 1e-9);
     }
 
     #[test]
