@@ -333,6 +333,39 @@ impl ChassisController {
         Ok(())
     }
 
+    /// Which motors are held at 0 N now, in motor order: the configured `disabled_motors` and
+    /// any set at run time ([`Self::set_motor_disabled`]).
+    pub fn disabled(&self) -> &[bool] {
+        &self.disabled[..self.motor_count()]
+    }
+
+    /// Holds `motor` at 0 N (or gives it its bounds back) from the next tick on, the others
+    /// taking over its share. Unlike [`Self::set_disabled_motors`] this allocates nothing, so
+    /// the control thread may call it (a detected thruster fault); `params().disabled_motors`
+    /// stays the configured set. An index beyond the motors is ignored.
+    pub fn set_motor_disabled(&mut self, motor: usize, disabled: bool) {
+        let n = self.motor_count();
+        if motor >= n {
+            return;
+        }
+        let mut lower = [0.0; MAX_MOTORS];
+        let mut upper = [0.0; MAX_MOTORS];
+        lower[..n].copy_from_slice(self.allocator.lower_bounds());
+        upper[..n].copy_from_slice(self.allocator.upper_bounds());
+        (lower[motor], upper[motor]) = if disabled {
+            (0.0, 0.0)
+        } else {
+            (
+                self.params.motor_lower_bounds[motor],
+                self.params.motor_upper_bounds[motor],
+            )
+        };
+        // The bounds come from validated params or zero: set_bounds cannot refuse them.
+        if self.allocator.set_bounds(&lower[..n], &upper[..n]).is_ok() {
+            self.disabled[motor] = disabled;
+        }
+    }
+
     /// The station keeper's hold target.
     pub fn hold_target(&self) -> &Pose {
         self.keeper.target()

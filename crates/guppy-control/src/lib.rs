@@ -19,6 +19,9 @@
 //! - [`supervisor`]: [`supervisor::Supervisor`], the gate around the controller that the node
 //!   and the simulator share: vehicle state ([`VehicleState`]), cmd_vel and odometry watchdogs,
 //!   the thruster board's disable reasons, hold requests. Time comes in as an argument.
+//! - [`fault`]: thruster faults found from the residual wrench (the motion the odometry shows
+//!   against the thrust given, through a vehicle model), a CUSUM per motor; the tick disables
+//!   a detected motor at once.
 //! - [`tick`]: [`tick::VehicleTick`], the one tick the node's control thread and the
 //!   simulator's closed loop both run: the thruster output's board status, the supervisor's
 //!   step, the output's update ([`tick::ThrusterOutput`]).
@@ -30,6 +33,7 @@
 pub mod allocation;
 pub mod capability;
 pub mod controller;
+pub mod fault;
 pub mod feedforward;
 pub mod geometry;
 pub mod params;

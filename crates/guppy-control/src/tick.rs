@@ -13,6 +13,7 @@ use nalgebra::Vector6;
 
 use crate::VehicleState;
 use crate::controller::{ChassisController, Odometry};
+use crate::fault::{Detection, FaultDetector, FaultMonitor};
 use crate::station_keeping::HoldCommand;
 use crate::supervisor::{
     BoardStatus, Decision, Stamped, Supervisor, SupervisorInputs, SupervisorSettings,
@@ -109,22 +110,46 @@ pub struct TickOutcome<S> {
     pub decision: Decision,
     /// The output's status after its update.
     pub status: S,
+    /// A thruster fault found this tick (the motor is disabled from the next tick on).
+    pub fault: Option<Detection>,
 }
 
 /// The supervisor (and the controller it gates) and the thruster output, ticked together.
 pub struct VehicleTick<T> {
     supervisor: Supervisor,
     output: T,
+    faults: FaultMonitor,
 }
 
 impl<T: ThrusterOutput> VehicleTick<T> {
     /// A tick around `controller` (built and validated by the caller) with the watchdogs and
-    /// initial state of `settings`, driving `output`.
+    /// initial state of `settings`, driving `output`, with thruster fault detection on the
+    /// controller's own model ([`FaultDetector::from_params`]; off if that cannot be built).
     pub fn new(controller: ChassisController, settings: SupervisorSettings, output: T) -> Self {
+        let detector = FaultDetector::from_params(controller.params()).ok();
+        let faults = FaultMonitor::new(detector, &controller);
         Self {
             supervisor: Supervisor::new(controller, settings),
             output,
+            faults,
         }
+    }
+
+    /// Replaces the fault detector (`None`: detection off); the motors it found stay disabled.
+    pub fn set_fault_detector(&mut self, detector: Option<FaultDetector>) {
+        let mut faults = FaultMonitor::new(detector, self.supervisor.controller());
+        std::mem::swap(&mut faults, &mut self.faults);
+        self.faults.keep_detected(&faults);
+    }
+
+    /// The fault monitor: the detector and the motors it found.
+    pub fn faults(&self) -> &FaultMonitor {
+        &self.faults
+    }
+
+    /// Gives a motor the fault detector disabled back to the controller.
+    pub fn restore_motor(&mut self, motor: usize) {
+        self.faults.restore(motor, self.supervisor.controller_mut());
     }
 
     /// One tick at `now_ns` (the caller's monotonic clock, ns): the board's status is read
@@ -142,6 +167,12 @@ impl<T: ThrusterOutput> VehicleTick<T> {
                 hold_request: inputs.hold_request,
             },
         );
+        let fault = self.faults.after_step(
+            now_ns,
+            &inputs.odometry,
+            &decision,
+            self.supervisor.controller_mut(),
+        );
         let status = self.output.update(
             now_ns,
             &OutputCommand {
@@ -151,7 +182,11 @@ impl<T: ThrusterOutput> VehicleTick<T> {
                 new_input: inputs.new_input,
             },
         );
-        TickOutcome { decision, status }
+        TickOutcome {
+            decision,
+            status,
+            fault,
+        }
     }
 
     /// Zeros every output and stops it (at shutdown).

@@ -905,6 +905,7 @@ mod tests {
             odometry: Vec::new(),
             lower: vec![-10.0; 2],
             upper: vec![10.0; 2],
+            detections: Vec::new(),
         }
     }
 

@@ -20,6 +20,7 @@ use guppy_can::{CanFrame, LoopbackBus, MonoTime, T200Config, T200Interface};
 use guppy_config::node_params::NodeParams;
 use guppy_control::VehicleState;
 use guppy_control::controller::{ChassisController, Odometry};
+use guppy_control::fault::Detection;
 use guppy_control::params::ChassisControllerParams;
 use guppy_control::station_keeping::HoldCommand;
 use guppy_control::supervisor::{Decision, Stamped, Supervisor, SupervisorSettings};
@@ -126,6 +127,8 @@ pub struct ClosedLoop {
     /// Frames left in the bus's inbox after the last tick.
     inbox_left: usize,
     tick_log: Option<Vec<TickRecord>>,
+    /// Thruster faults the vehicle's tick found, with the simulated time (s) of each.
+    detections: Vec<(f64, Detection)>,
 }
 
 impl ClosedLoop {
@@ -192,11 +195,13 @@ impl ClosedLoop {
                 odometry: Vec::new(),
                 lower: params.motor_lower_bounds.iter().copied().collect(),
                 upper: params.motor_upper_bounds.iter().copied().collect(),
+                detections: Vec::new(),
             },
             last: None,
             bus,
             inbox_left: 0,
             tick_log: None,
+            detections: Vec::new(),
             vehicle: VehicleTick::new(controller, settings.supervisor, can),
             board,
             sim,
@@ -321,7 +326,11 @@ impl ClosedLoop {
             new_input: new_odometry || new_cmd,
         };
         let board_frames = self.tick_log.as_ref().map(|_| self.arrived_frames());
-        let decision = self.vehicle.step(now_ns, &inputs).decision;
+        let outcome = self.vehicle.step(now_ns, &inputs);
+        let decision = outcome.decision;
+        if let Some(found) = outcome.fault {
+            self.detections.push((now_ns as f64 * 1e-9, found));
+        }
         if let (Some(log), Some(board_frames)) = (self.tick_log.as_mut(), board_frames) {
             let bus = self.bus.state();
             log.push(TickRecord {
@@ -343,6 +352,16 @@ impl ClosedLoop {
         self.tick += 1;
         self.last = Some(decision);
         Ok(decision)
+    }
+
+    /// The thruster faults the vehicle's tick found so far, with the simulated time (s).
+    pub fn detections(&self) -> &[(f64, Detection)] {
+        &self.detections
+    }
+
+    /// The vehicle's tick (its fault monitor, a detector to replace, a motor to restore).
+    pub fn vehicle(&mut self) -> &mut VehicleTick<T200Interface<LoopbackBus>> {
+        &mut self.vehicle
     }
 
     /// Starts logging every tick ([`TickRecord`]; allocates per tick: for tests).
@@ -420,6 +439,7 @@ impl ClosedLoop {
     pub fn into_trace(self, label: &str) -> Trace {
         Trace {
             label: label.to_owned(),
+            detections: self.detections,
             ..self.trace
         }
     }

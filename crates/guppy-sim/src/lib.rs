@@ -73,6 +73,7 @@ pub mod current;
 pub mod dynamics;
 mod error;
 pub mod excite;
+pub mod fault_scenario;
 pub mod model;
 pub mod odometry;
 pub mod open_loop;

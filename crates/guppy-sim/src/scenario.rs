@@ -36,6 +36,10 @@ pub enum ScenarioKind {
     /// The identification run: the vehicle's excitation sequence, then DISABLED (not in
     /// [`Self::ALL`]: about 5.5 simulated minutes).
     Excite,
+    /// Each thruster in turn dead during a hold, dead during a surge step, at 50 % during a
+    /// hold, unknown to the controller: found, named, dropped (not in [`Self::ALL`]: three
+    /// 30 s runs per motor; see [`crate::fault_scenario`]).
+    ThrusterFail,
 }
 
 impl ScenarioKind {
@@ -54,7 +58,7 @@ impl ScenarioKind {
     ];
 
     /// The scenarios run only when named (`--scenario NAME`), not in the default set.
-    pub const OPTIONAL: [ScenarioKind; 1] = [Self::Excite];
+    pub const OPTIONAL: [ScenarioKind; 2] = [Self::Excite, Self::ThrusterFail];
 
     /// Its name on the command line and in reports.
     pub fn name(self) -> &'static str {
@@ -70,6 +74,7 @@ impl ScenarioKind {
             Self::States => "states",
             Self::Estop => "estop",
             Self::Excite => "excite",
+            Self::ThrusterFail => "thruster-fail",
         }
     }
 
@@ -104,6 +109,9 @@ impl ScenarioKind {
             Self::Estop => "hold; board e-stop engaged 2 s at 10 s, heartbeat lost 3 s at 20 s",
             Self::Excite => {
                 "identification run: steps +-a/2, +-a and a 0.2-1.5 Hz chirp per axis, then DISABLED"
+            }
+            Self::ThrusterFail => {
+                "each thruster dead at 10 s in a hold, dead in a surge step, at 50 % in a hold: found and dropped"
             }
         }
     }
@@ -248,6 +256,8 @@ pub struct Trace {
     pub lower: Vec<f64>,
     /// Upper thrust bound per motor (N).
     pub upper: Vec<f64>,
+    /// The thruster faults the vehicle's tick found, with the simulated time (s) of each.
+    pub detections: Vec<(f64, guppy_control::fault::Detection)>,
 }
 
 /// A scenario's outcome.
@@ -332,6 +342,7 @@ pub fn run(
         ScenarioKind::States => supervision::states(&setup)?,
         ScenarioKind::Estop => supervision::estop(&setup)?,
         ScenarioKind::Excite => crate::excite::excite(&setup)?,
+        ScenarioKind::ThrusterFail => crate::fault_scenario::thruster_fail(&setup)?,
     };
     Ok(ScenarioResult {
         kind,

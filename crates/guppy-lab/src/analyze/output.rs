@@ -47,6 +47,7 @@ fn window(trace: &Trace, from_s: f64, to_s: f64, label: &str) -> Trace {
         odometry: Vec::new(),
         lower: trace.lower.clone(),
         upper: trace.upper.clone(),
+        detections: Vec::new(),
     }
 }
 

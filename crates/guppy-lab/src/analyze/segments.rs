@@ -243,5 +243,6 @@ pub(crate) fn trace(series: &Series, settings: &AnalyzeSettings, period: f64) ->
         odometry: Vec::new(),
         lower: settings.lower[..motors].to_vec(),
         upper: settings.upper[..motors].to_vec(),
+        detections: Vec::new(),
     }
 }
