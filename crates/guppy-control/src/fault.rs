@@ -73,6 +73,11 @@ pub struct FaultSettings {
     pub holdoff_s: f64,
     /// Fraction of the statistic kept per sample when a sample is no evidence either way.
     pub fade: f64,
+    /// Time constant of the low-pass on the residual before the test (s): the odometry's
+    /// velocity noise passes the observer unfiltered. The evidence of a sample is scaled by
+    /// the sample period over twice this (about one independent sample per two time
+    /// constants), so the threshold stays in nats.
+    pub smoothing_s: f64,
 }
 
 impl Default for FaultSettings {
@@ -80,9 +85,9 @@ impl Default for FaultSettings {
         Self {
             observer_gain: 2.0,
             design_loss: 0.5,
-            threshold: 12.0,
+            threshold: 6.0,
             min_fit: 0.6,
-            max_loss: 1.6,
+            max_loss: 1.3,
             min_thrust_fraction: 0.02,
             min_signal: 0.02,
             noise_floor_fraction: 0.01,
@@ -91,6 +96,7 @@ impl Default for FaultSettings {
             warm_up_s: 3.0,
             holdoff_s: 3.0,
             fade: 0.98,
+            smoothing_s: 0.1,
         }
     }
 }
@@ -120,7 +126,7 @@ pub enum FaultError {
 impl FaultSettings {
     /// Checks every field's range; the error names the field.
     pub fn validate(&self) -> Result<(), FaultError> {
-        let checks: [(&'static str, f64, bool, &'static str); 13] = [
+        let checks: [(&'static str, f64, bool, &'static str); 14] = [
             (
                 "observer_gain",
                 self.observer_gain,
@@ -179,6 +185,12 @@ impl FaultSettings {
                 (0.0..=1.0).contains(&self.fade),
                 "in [0, 1]",
             ),
+            (
+                "smoothing_s",
+                self.smoothing_s,
+                (0.0..=1.0).contains(&self.smoothing_s),
+                "in [0, 1] s",
+            ),
         ];
         for (name, value, ok, rule) in checks {
             // A NaN fails every comparison above, so it lands here too.
@@ -200,7 +212,7 @@ pub struct Detection {
     /// When the statistic last left zero: about when the fault began (ns).
     pub onset_ns: u64,
     /// The estimated loss: the fraction of its commanded thrust the motor did not give (1:
-    /// dead), the mean over the samples since the onset.
+    /// dead), averaged over about the last 10 samples.
     pub loss_fraction: f64,
     /// The CUSUM statistic at detection (nats).
     pub statistic: f64,
@@ -215,26 +227,22 @@ pub struct Detection {
 struct MotorTest {
     statistic: f64,
     onset_ns: u64,
-    loss_sum: f64,
-    samples: u32,
+    /// The loss estimate, averaged over the last [`LOSS_AVERAGE_SAMPLES`] or so samples.
+    loss: f64,
 }
+
+/// About how many samples the reported loss estimate averages: the observer's residual rises
+/// over its first time constant, so an average since the onset would read low.
+const LOSS_AVERAGE_SAMPLES: f64 = 10.0;
 
 impl MotorTest {
     fn add(&mut self, llr: f64, loss: f64, now_ns: u64) {
         if self.statistic <= 0.0 {
             self.onset_ns = now_ns;
-            self.loss_sum = 0.0;
-            self.samples = 0;
+            self.loss = loss;
         }
         self.statistic = (self.statistic + llr).max(0.0);
-        if self.statistic > 0.0 {
-            self.loss_sum += loss;
-            self.samples += 1;
-        }
-    }
-
-    fn mean_loss(&self) -> f64 {
-        self.loss_sum / f64::from(self.samples.max(1))
+        self.loss += (loss - self.loss) / LOSS_AVERAGE_SAMPLES;
     }
 }
 
@@ -263,6 +271,11 @@ pub struct FaultDetector {
     min_thrust: [f64; MAX_MOTORS],
     noise_floor: Vector6<f64>,
     observer: Observer,
+    /// The residual through the low-pass (N, N m).
+    smoothed: Vector6<f64>,
+    /// The weight of one sample's evidence: its period over twice the smoothing's time
+    /// constant, at most 1.
+    independence: f64,
     baseline: Vector6<f64>,
     variance: Vector6<f64>,
     tests: [MotorTest; MAX_MOTORS],
@@ -310,6 +323,8 @@ impl FaultDetector {
             min_thrust,
             noise_floor,
             observer: Observer::new(settings.observer_gain),
+            smoothed: Vector6::zeros(),
+            independence: 1.0,
             baseline: Vector6::zeros(),
             variance: noise_floor.component_mul(&noise_floor),
             tests: [MotorTest::default(); MAX_MOTORS],
@@ -346,6 +361,7 @@ impl FaultDetector {
         self.phase = Phase::WarmUp { samples: 0 };
         self.variance = self.noise_floor.component_mul(&self.noise_floor);
         self.baseline = Vector6::zeros();
+        self.smoothed = Vector6::zeros();
     }
 
     /// Each motor's CUSUM statistic now (nats), in motor order.
@@ -394,7 +410,20 @@ impl FaultDetector {
         self.observer.measure(&self.model, &odometry.twist);
         let dt_s = now_ns.saturating_sub(self.last_sample_ns) as f64 * 1e-9;
         self.last_sample_ns = now_ns;
-        let residual = *self.observer.residual();
+        let raw = *self.observer.residual();
+        let smoothing = self.settings.smoothing_s;
+        let keep = if smoothing > 0.0 {
+            (-dt_s / smoothing).exp()
+        } else {
+            0.0
+        };
+        self.smoothed = raw + (self.smoothed - raw) * keep;
+        self.independence = if smoothing > 0.0 {
+            (dt_s / (2.0 * smoothing)).min(1.0)
+        } else {
+            1.0
+        };
+        let residual = self.smoothed;
         match self.phase {
             Phase::WarmUp { samples } => {
                 self.learn_mean(&residual, samples);
@@ -482,20 +511,39 @@ impl FaultDetector {
         // A lost thrust moves the residual against the signature.
         let along = -change.component_mul(&signature).dot(weights);
         let loss = along / signal;
-        let fit = if energy > 0.0 {
-            along * along / (signal * energy)
-        } else {
-            0.0
-        };
         let d0 = self.settings.design_loss;
-        let explained =
-            along > 0.0 && fit >= self.settings.min_fit && loss <= self.settings.max_loss;
+        let explained = along > 0.0
+            && fit(along, signal, energy) >= self.settings.min_fit
+            && loss <= self.settings.max_loss
+            && self.parts_fit(&signature, change, weights);
         let llr = if explained {
             d0 * along - 0.5 * d0 * d0 * signal
         } else {
             -0.5 * d0 * d0 * signal
         };
-        Some((llr, loss))
+        Some((llr * self.independence, loss))
+    }
+
+    /// The force and the torque parts of the change each lie along the signature's, where the
+    /// signature has a part above the noise: a lost thrust shows as both a force and its
+    /// torque about the centre of mass, a drag or inertia error mostly as one of them.
+    fn parts_fit(
+        &self,
+        signature: &Vector6<f64>,
+        change: &Vector6<f64>,
+        weights: &Vector6<f64>,
+    ) -> bool {
+        (0..2).all(|part| {
+            let rows = 3 * part..3 * part + 3;
+            let (mut signal, mut along, mut energy) = (0.0, 0.0, 0.0);
+            for k in rows {
+                signal += signature[k] * signature[k] * weights[k];
+                along -= change[k] * signature[k] * weights[k];
+                energy += change[k] * change[k] * weights[k];
+            }
+            signal < self.settings.min_signal
+                || (along > 0.0 && fit(along, signal, energy) >= self.settings.min_fit)
+        })
     }
 
     /// Quiet tests: the baseline and the noise follow the residual slowly.
@@ -525,7 +573,7 @@ impl FaultDetector {
             motor,
             at_ns: now_ns,
             onset_ns: test.onset_ns,
-            loss_fraction: test.mean_loss(),
+            loss_fraction: test.loss,
             statistic: test.statistic,
             thrust_n: thrust[motor],
             residual_change: *change,
@@ -686,6 +734,15 @@ impl FaultMonitor {
         self.last_odometry_ns = odometry.received_ns;
         let saturated = std::mem::replace(&mut self.saturated, false);
         detector.sample(now_ns, &odometry.value, saturated, controller.disabled())
+    }
+}
+
+/// The squared cosine between a change and a signature from their products (W metric).
+fn fit(along: f64, signal: f64, energy: f64) -> f64 {
+    if energy > 0.0 && signal > 0.0 {
+        along * along / (signal * energy)
+    } else {
+        0.0
     }
 }
 

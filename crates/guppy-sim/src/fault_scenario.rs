@@ -3,7 +3,7 @@
 //! name the right motor, drop it and hold again within the thruster-out scenario's
 //! thresholds. Each case runs on its own closed loop; [`run_case`] runs one.
 
-use guppy_control::fault::Detection;
+use guppy_control::fault::{Detection, FaultSettings};
 use nalgebra::{Vector3, Vector6};
 
 use crate::SimError;
@@ -87,16 +87,39 @@ pub struct CaseOutcome {
     pub detection_time_s: Option<f64>,
     /// Detections before the fault (false alarms).
     pub early_detections: usize,
-    /// Hold errors from [`RECOVERY_S`] after the detection to [`END_S`] (RMS and max position
-    /// m, RMS attitude deg); `None` for a surge case or without a detection.
+    /// The magnitude of the failed motor's mean thrust over the second before the fault (N).
+    pub thrust_before_n: f64,
+    /// Whether that thrust was enough to tell: at least the detector's
+    /// `min_thrust_fraction` of the motor's range.
+    pub detectable: bool,
+    /// Hold errors from [`RECOVERY_S`] after the detection (or after the fault, when none) to
+    /// [`END_S`] (RMS and max position m, RMS attitude deg); `None` for a surge case.
     pub recovered: Option<(f64, f64, f64)>,
 }
 
 impl CaseOutcome {
-    /// Found, the right motor, within the goal.
+    /// Found, and the right motor.
     pub fn named_right(&self) -> bool {
         self.detection.is_some_and(|d| d.motor == self.motor)
     }
+
+    /// A motor was named, but not the failed one.
+    pub fn named_wrong(&self) -> bool {
+        self.detection.is_some_and(|d| d.motor != self.motor)
+    }
+}
+
+/// The magnitude of the failed motor's mean thrust over the second before `fault_s` (N):
+/// what the loss takes away for longer than the control's chatter.
+fn thrust_before(trace: &Trace, motor: usize, fault_s: f64) -> f64 {
+    let window = trace
+        .samples
+        .iter()
+        .filter(|s| s.t >= fault_s - 1.0 && s.t < fault_s);
+    let (sum, count) = window.fold((0.0, 0usize), |(sum, n), s| {
+        (sum + s.thrust.get(motor).copied().unwrap_or(0.0), n + 1)
+    });
+    (sum / count.max(1) as f64).abs()
 }
 
 /// Runs one case: `motor` fails as `case` says.
@@ -127,16 +150,23 @@ pub(crate) fn run_case(
         .iter()
         .find(|(t, _)| *t >= fault_s)
         .copied();
-    let recovered = match (case, first) {
-        (FaultCase::DeadSurge, _) | (_, None) => None,
-        (_, Some((t, _))) => Some(hold_errors(&trace, &target, t + RECOVERY_S)),
-    };
+    let recovered = (case != FaultCase::DeadSurge).then(|| {
+        let from = first.map_or(fault_s, |(t, _)| t);
+        hold_errors(&trace, &target, from + RECOVERY_S)
+    });
+    let thrust_before_n = thrust_before(&trace, motor, fault_s);
+    let range = setup.params.motor_lower_bounds[motor]
+        .abs()
+        .max(setup.params.motor_upper_bounds[motor].abs());
+    let least = FaultSettings::default().min_thrust_fraction * range;
     let outcome = CaseOutcome {
         motor,
         case,
         detection: first.map(|(_, d)| d),
         detection_time_s: first.map(|(t, _)| t - fault_s),
         early_detections: early,
+        thrust_before_n,
+        detectable: thrust_before_n >= least,
         recovered,
     };
     Ok((outcome, trace))
@@ -189,13 +219,25 @@ pub fn metrics(outcomes: &[CaseOutcome]) -> Vec<Metric> {
     for case in FaultCase::ALL {
         let of_case: Vec<&CaseOutcome> = outcomes.iter().filter(|o| o.case == case).collect();
         let name = case.name();
-        let right = of_case.iter().filter(|o| o.named_right()).count();
-        metrics.push(Metric::judged(
-            format!("{name}_motors_named_right"),
-            right as f64,
-            Threshold::AtLeast(of_case.len() as f64),
+        let detectable: Vec<&CaseOutcome> =
+            of_case.iter().copied().filter(|o| o.detectable).collect();
+        let right = detectable.iter().filter(|o| o.named_right()).count();
+        metrics.push(Metric::reported(
+            format!("{name}_detectable_motors"),
+            detectable.len() as f64,
         ));
-        let worst = of_case
+        metrics.push(Metric::judged(
+            format!("{name}_detectable_named_right"),
+            right as f64,
+            Threshold::AtLeast(detectable.len() as f64),
+        ));
+        let wrong = of_case.iter().filter(|o| o.named_wrong()).count();
+        metrics.push(Metric::judged(
+            format!("{name}_wrong_motor_named"),
+            wrong as f64,
+            Threshold::AtMost(0.0),
+        ));
+        let worst = detectable
             .iter()
             .map(|o| o.detection_time_s.unwrap_or(f64::INFINITY))
             .fold(0.0, f64::max);

@@ -344,6 +344,16 @@ pub fn run(
         ScenarioKind::Excite => crate::excite::excite(&setup)?,
         ScenarioKind::ThrusterFail => crate::fault_scenario::thruster_fail(&setup)?,
     };
+    let mut metrics = metrics;
+    if kind != ScenarioKind::ThrusterFail {
+        // No thruster fails in these: any detection is a false alarm.
+        let detections = traces.iter().map(|t| t.detections.len()).sum::<usize>();
+        metrics.push(Metric::judged(
+            "fault_detections",
+            detections as f64,
+            Threshold::AtMost(0.0),
+        ));
+    }
     Ok(ScenarioResult {
         kind,
         vehicle: vehicle.to_owned(),
@@ -742,6 +752,10 @@ fn thruster_out(setup: &Setup) -> Result<Outcome, SimError> {
             p.disabled_motors = vec![DEAD];
         }
         let mut cl = setup.start_in(&p, &cross_current(setup.config))?;
+        if !aware {
+            // Unaware means unaware: the fault detector would find the motor (thruster-fail).
+            cl.vehicle().set_fault_detector(None);
+        }
         cl.sim().set_thrust_fraction(DEAD, 0.0)?;
         hold_when_driving(&mut cl, global(target))?;
         cl.run_until(SETTLE_S + 30.0, |_, _| {})?;
