@@ -471,10 +471,10 @@ impl FaultDetector {
         let weights = self.variance.map(|v| 1.0 / v);
         let energy = change.component_mul(&change).dot(&weights);
         let thrust = *self.observer.lagged_thrust();
-        for i in 0..self.motor_count {
+        for (i, &motor_thrust) in thrust.iter().enumerate().take(self.motor_count) {
             let off = disabled.get(i).copied().unwrap_or(false);
             let evidence = (!saturated && !off)
-                .then(|| self.evidence(i, thrust[i], &change, &weights, energy))
+                .then(|| self.evidence(i, motor_thrust, &change, &weights, energy))
                 .flatten();
             match evidence {
                 Some((llr, loss)) => self.tests[i].add(llr, loss, now_ns),
