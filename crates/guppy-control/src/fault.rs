@@ -22,7 +22,15 @@
 //!   a signature below `min_signal` in noise units): no evidence either way, the statistic
 //!   fades;
 //! - a saturated allocation (the thrusters' real limits then differ from the model's): no
-//!   evidence either way.
+//!   evidence either way for every motor but the saturated one, when only one is (a dead
+//!   motor's command climbs to its bound as the loops ask it for more);
+//! - a manoeuvre: while the controller's reference or hold target moves, for
+//!   `settle_s` after, and while the vehicle turns faster than `max_turn_rate`, errors in the mass,
+//!   inertia, lag and latency figures dominate the residual: no evidence either way, and the
+//!   baseline follows the residual quickly (0.5 s). A fault is found once the vehicle holds or
+//!   cruises steadily.
+//! - a change whose force part and torque part ask for different losses of the motor: a lost
+//!   thrust takes both in proportion, a model error rarely does.
 //!
 //! Fixed-size state and no heap: [`FaultDetector::observe`] runs on the control thread, in
 //! the tick ([`crate::tick::VehicleTick`] through [`FaultMonitor`]). See
@@ -30,7 +38,7 @@
 
 pub mod observer;
 
-use nalgebra::Vector6;
+use nalgebra::{Vector3, Vector6};
 
 pub use observer::{DEFAULT_THRUST_LAG_S, VehicleModel};
 
@@ -78,6 +86,13 @@ pub struct FaultSettings {
     /// the sample period over twice this (about one independent sample per two time
     /// constants), so the threshold stays in nats.
     pub smoothing_s: f64,
+    /// Time after the reference last accelerated before samples count (s).
+    pub settle_s: f64,
+    /// Time after the hold target last jumped before samples count (s): a new attitude or
+    /// position target takes the vehicle longer to reach than a velocity step.
+    pub target_settle_s: f64,
+    /// Largest body turn rate at which samples count (rad/s).
+    pub max_turn_rate: f64,
 }
 
 impl Default for FaultSettings {
@@ -97,6 +112,9 @@ impl Default for FaultSettings {
             holdoff_s: 3.0,
             fade: 0.98,
             smoothing_s: 0.1,
+            settle_s: 1.0,
+            target_settle_s: 4.0,
+            max_turn_rate: 0.15,
         }
     }
 }
@@ -126,7 +144,7 @@ pub enum FaultError {
 impl FaultSettings {
     /// Checks every field's range; the error names the field.
     pub fn validate(&self) -> Result<(), FaultError> {
-        let checks: [(&'static str, f64, bool, &'static str); 14] = [
+        let checks: [(&'static str, f64, bool, &'static str); 17] = [
             (
                 "observer_gain",
                 self.observer_gain,
@@ -191,6 +209,19 @@ impl FaultSettings {
                 (0.0..=1.0).contains(&self.smoothing_s),
                 "in [0, 1] s",
             ),
+            ("settle_s", self.settle_s, self.settle_s >= 0.0, ">= 0 s"),
+            (
+                "target_settle_s",
+                self.target_settle_s,
+                self.target_settle_s >= 0.0,
+                ">= 0 s",
+            ),
+            (
+                "max_turn_rate",
+                self.max_turn_rate,
+                self.max_turn_rate > 0.0,
+                "> 0 rad/s",
+            ),
         ];
         for (name, value, ok, rule) in checks {
             // A NaN fails every comparison above, so it lands here too.
@@ -220,6 +251,16 @@ pub struct Detection {
     pub thrust_n: f64,
     /// The change of the residual wrench from its baseline at detection (N, N m, body FLU).
     pub residual_change: Vector6<f64>,
+}
+
+/// Time constant of the baseline while a manoeuvre or a hold-off keeps the tests off (s).
+const FAST_BASELINE_S: f64 = 0.5;
+
+/// What keeps a sample from being evidence.
+struct Gates<'a> {
+    manoeuvre: bool,
+    saturated: &'a [bool],
+    disabled: &'a [bool],
 }
 
 /// One motor's test.
@@ -273,6 +314,8 @@ pub struct FaultDetector {
     observer: Observer,
     /// The residual through the low-pass (N, N m).
     smoothed: Vector6<f64>,
+    /// The latest odometry twist (body, m/s and rad/s).
+    last_twist: Vector6<f64>,
     /// The weight of one sample's evidence: its period over twice the smoothing's time
     /// constant, at most 1.
     independence: f64,
@@ -324,6 +367,7 @@ impl FaultDetector {
             noise_floor,
             observer: Observer::new(settings.observer_gain),
             smoothed: Vector6::zeros(),
+            last_twist: Vector6::zeros(),
             independence: 1.0,
             baseline: Vector6::zeros(),
             variance: noise_floor.component_mul(&noise_floor),
@@ -393,21 +437,25 @@ impl FaultDetector {
         );
     }
 
-    /// Takes in a new odometry sample at `now_ns` and runs the tests. `saturated`: the
-    /// allocation saturated since the previous sample; `disabled`: motors held at 0 N (not
+    /// Takes in a new odometry sample at `now_ns` and runs the tests. `manoeuvre`: the
+    /// controller manoeuvred since the previous sample (no evidence either way);
+    /// `saturated`: per motor, whether it was on a bound since the previous sample (no
+    /// evidence for the others); `disabled`: motors held at 0 N (not
     /// tested). Returns a detection when one motor's test crossed the threshold. Allocates
     /// nothing.
     pub fn sample(
         &mut self,
         now_ns: u64,
         odometry: &Odometry,
-        saturated: bool,
+        manoeuvre: bool,
+        saturated: &[bool],
         disabled: &[bool],
     ) -> Option<Detection> {
         if !self.observer.started() {
             self.started_ns = now_ns;
         }
         self.observer.measure(&self.model, &odometry.twist);
+        self.last_twist = odometry.twist;
         let dt_s = now_ns.saturating_sub(self.last_sample_ns) as f64 * 1e-9;
         self.last_sample_ns = now_ns;
         let raw = *self.observer.residual();
@@ -438,14 +486,21 @@ impl FaultDetector {
                 None
             }
             Phase::Holdoff { until_ns } => {
-                let fast = (dt_s / 0.5).min(1.0);
+                let fast = (dt_s / FAST_BASELINE_S).min(1.0);
                 self.baseline += (residual - self.baseline) * fast;
                 if now_ns >= until_ns {
                     self.phase = Phase::Testing;
                 }
                 None
             }
-            Phase::Testing => self.test(now_ns, &residual, dt_s, saturated, disabled),
+            Phase::Testing => {
+                let gates = Gates {
+                    manoeuvre,
+                    saturated,
+                    disabled,
+                };
+                self.test(now_ns, &residual, dt_s, &gates)
+            }
         }
     }
 
@@ -464,16 +519,21 @@ impl FaultDetector {
         now_ns: u64,
         residual: &Vector6<f64>,
         dt_s: f64,
-        saturated: bool,
-        disabled: &[bool],
+        gates: &Gates<'_>,
     ) -> Option<Detection> {
         let change = residual - self.baseline;
         let weights = self.variance.map(|v| 1.0 / v);
         let energy = change.component_mul(&change).dot(&weights);
         let thrust = *self.observer.lagged_thrust();
+        let turning = odometry_turn_rate(&self.last_twist) > self.settings.max_turn_rate;
         for (i, &motor_thrust) in thrust.iter().enumerate().take(self.motor_count) {
-            let off = disabled.get(i).copied().unwrap_or(false);
-            let evidence = (!saturated && !off)
+            let off = gates.disabled.get(i).copied().unwrap_or(false);
+            let others_saturated = gates
+                .saturated
+                .iter()
+                .enumerate()
+                .any(|(j, &on_bound)| on_bound && j != i);
+            let evidence = (!gates.manoeuvre && !others_saturated && !off && !turning)
                 .then(|| self.evidence(i, motor_thrust, &change, &weights, energy))
                 .flatten();
             match evidence {
@@ -484,7 +544,12 @@ impl FaultDetector {
         let quiet = self.tests[..self.motor_count]
             .iter()
             .all(|t| t.statistic < 0.25 * self.settings.threshold);
-        if quiet {
+        // A manoeuvre's residual is the model's error in motion and at the new attitude: the
+        // baseline follows it quickly, so that the test starts afresh when the motion ends.
+        let saturated = gates.saturated.iter().any(|&s| s);
+        if gates.manoeuvre || turning {
+            self.baseline += change * (dt_s / FAST_BASELINE_S).min(1.0);
+        } else if quiet && !saturated {
             self.track(&change, dt_s);
         }
         self.decide(now_ns, &thrust, &change)
@@ -533,17 +598,27 @@ impl FaultDetector {
         change: &Vector6<f64>,
         weights: &Vector6<f64>,
     ) -> bool {
-        (0..2).all(|part| {
-            let rows = 3 * part..3 * part + 3;
+        let mut losses = [None; 2];
+        for (part, loss) in losses.iter_mut().enumerate() {
             let (mut signal, mut along, mut energy) = (0.0, 0.0, 0.0);
-            for k in rows {
+            for k in 3 * part..3 * part + 3 {
                 signal += signature[k] * signature[k] * weights[k];
                 along -= change[k] * signature[k] * weights[k];
                 energy += change[k] * change[k] * weights[k];
             }
-            signal < self.settings.min_signal
-                || (along > 0.0 && fit(along, signal, energy) >= self.settings.min_fit)
-        })
+            if signal < self.settings.min_signal {
+                continue;
+            }
+            if along <= 0.0 || fit(along, signal, energy) < self.settings.min_fit {
+                return false;
+            }
+            *loss = Some(along / signal);
+        }
+        match losses {
+            // The two estimates within a factor of two of each other.
+            [Some(force), Some(torque)] => force.min(torque) >= 0.5 * force.max(torque),
+            _ => true,
+        }
     }
 
     /// Quiet tests: the baseline and the noise follow the residual slowly.
@@ -600,9 +675,21 @@ pub struct FaultMonitor {
     last_tick_ns: u64,
     last_odometry_ns: u64,
     thrust: [f64; MAX_MOTORS],
-    saturated: bool,
+    /// Per motor, on a bound since the last sample.
+    saturated: [bool; MAX_MOTORS],
+    manoeuvre: bool,
     was_active: bool,
     detections: u32,
+    motion: Motion,
+}
+
+/// The reference and hold target of the previous tick, and when either last moved (ns).
+#[derive(Clone, Copy, Debug, Default)]
+struct Motion {
+    reference: Vector6<f64>,
+    hold_target: crate::station_keeping::Pose,
+    moved_ns: u64,
+    jumped_ns: u64,
 }
 
 /// The odometry older than this stops the detector (ns): the controller's own odometry
@@ -619,9 +706,11 @@ impl FaultMonitor {
             last_tick_ns: 0,
             last_odometry_ns: 0,
             thrust: [0.0; MAX_MOTORS],
-            saturated: false,
+            saturated: [false; MAX_MOTORS],
+            manoeuvre: false,
             was_active: false,
             detections: 0,
+            motion: Motion::default(),
         }
     }
 
@@ -727,14 +816,36 @@ impl FaultMonitor {
         self.was_active = true;
         let n = decision.thrust().len().min(MAX_MOTORS);
         self.thrust[..n].copy_from_slice(&decision.thrust()[..n]);
-        self.saturated |= decision.controller.allocation.any_saturated();
+        for motor in decision.controller.allocation.saturated() {
+            if let Some(flag) = self.saturated.get_mut(motor) {
+                *flag = true;
+            }
+        }
+        let settings = detector.settings();
+        let settle = (settings.settle_s, settings.target_settle_s);
+        let moving = self.motion.manoeuvring(now_ns, decision, settle);
+        self.manoeuvre |= moving;
         if odometry.received_ns == self.last_odometry_ns {
             return None;
         }
         self.last_odometry_ns = odometry.received_ns;
-        let saturated = std::mem::replace(&mut self.saturated, false);
-        detector.sample(now_ns, &odometry.value, saturated, controller.disabled())
+        let saturated = std::mem::replace(&mut self.saturated, [false; MAX_MOTORS]);
+        let manoeuvre = std::mem::replace(&mut self.manoeuvre, false);
+        let disabled = controller.disabled();
+        let n = disabled.len();
+        detector.sample(
+            now_ns,
+            &odometry.value,
+            manoeuvre,
+            &saturated[..n],
+            disabled,
+        )
     }
+}
+
+/// The turn rate of a body twist (rad/s).
+fn odometry_turn_rate(twist: &Vector6<f64>) -> f64 {
+    Vector3::new(twist[3], twist[4], twist[5]).norm()
 }
 
 /// The squared cosine between a change and a signature from their products (W metric).
@@ -743,6 +854,35 @@ fn fit(along: f64, signal: f64, energy: f64) -> f64 {
         along * along / (signal * energy)
     } else {
         0.0
+    }
+}
+
+impl Motion {
+    /// Whether the controller's reference accelerated within `settle.0` (s) of `now_ns` or
+    /// its hold target jumped within `settle.1`.
+    fn manoeuvring(&mut self, now_ns: u64, decision: &Decision, settle: (f64, f64)) -> bool {
+        let out = &decision.controller;
+        let target = &out.hold_target;
+        // A tracking axis's part of the target follows the vehicle: only held axes count, and
+        // only a jump of a new target (5 cm, 3 deg), not the following's small moves per tick
+        // or the station keeper's re-capture when the error passes its limit.
+        let shift = target.position - self.hold_target.position;
+        let position_moved = (0..3).any(|k| out.locked[k] && shift[k].abs() > 0.05);
+        let turned = out.locked[3..].iter().any(|&held| held)
+            && target.orientation.angle_to(&self.hold_target.orientation) > 0.05;
+        // The reference moves while its shaping accelerates it (more than 0.01 m/s^2 or
+        // rad/s^2), not in the last creep onto the command.
+        let accelerating = (out.reference - self.reference).amax() > 0.01 * decision.dt_s;
+        self.reference = out.reference;
+        self.hold_target = *target;
+        if accelerating {
+            self.moved_ns = now_ns;
+        }
+        if position_moved || turned {
+            self.jumped_ns = now_ns;
+        }
+        let since = |ns: u64| (now_ns.saturating_sub(ns) as f64) * 1e-9;
+        since(self.moved_ns) < settle.0 || since(self.jumped_ns) < settle.1
     }
 }
 

@@ -37,7 +37,8 @@ pub struct Args {
     #[arg(long, value_name = "FILE")]
     pub(crate) params: Option<PathBuf>,
     /// Run only this scenario (hold, steps, release, square, tilt, saturation, thruster-out,
-    /// dropout, states, estop; or excite, the identification run, which only runs when named).
+    /// dropout, states, estop; or, only when named, excite, the identification run, and
+    /// thruster-fail, each thruster failing in turn unknown to the controller).
     #[arg(long, value_name = "NAME", value_parser = parse_scenario)]
     pub(crate) scenario: Option<ScenarioKind>,
     /// Seed of the simulation's randomness (sensor noise, current variation).
