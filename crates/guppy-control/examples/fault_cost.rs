@@ -81,7 +81,13 @@ fn main() {
             advance.push(start.elapsed().as_nanos() as u64);
             if k % 20 == 0 {
                 let start = Instant::now();
-                let found = detector.sample(k as u64 * 1_000_000, &odometry, false, &saturated, &disabled);
+                let found = detector.sample(
+                    k as u64 * 1_000_000,
+                    &odometry,
+                    false,
+                    &saturated,
+                    &disabled,
+                );
                 sample.push(start.elapsed().as_nanos() as u64);
                 std::hint::black_box(found);
             }
@@ -89,7 +95,10 @@ fn main() {
         if pass == 0 {
             continue;
         }
-        for (name, costs) in [("advance (every tick)", &mut advance), ("sample (every 20th)", &mut sample)] {
+        for (name, costs) in [
+            ("advance (every tick)", &mut advance),
+            ("sample (every 20th)", &mut sample),
+        ] {
             costs.iter_mut().for_each(|c| *c = c.saturating_sub(clock));
             costs.sort_unstable();
             println!(

@@ -79,6 +79,17 @@ const CONTRACT: &[(&str, &str, f64, f64)] = &[
     ("estop", "heartbeat_thrust_off_delay_s", 2.0, 2.001),
     ("estop", "resume_delay_s", 0.0, 0.05),
     ("estop", "resumed_rms_position_error_m", 0.0, 0.05),
+    // No thruster fails in these: the fault detector must name none (docs/thruster-faults.md).
+    ("hold", "fault_detections", 0.0, 0.0),
+    ("steps", "fault_detections", 0.0, 0.0),
+    ("release", "fault_detections", 0.0, 0.0),
+    ("square", "fault_detections", 0.0, 0.0),
+    ("tilt", "fault_detections", 0.0, 0.0),
+    ("saturation", "fault_detections", 0.0, 0.0),
+    ("thruster-out", "fault_detections", 0.0, 0.0),
+    ("dropout", "fault_detections", 0.0, 0.0),
+    ("states", "fault_detections", 0.0, 0.0),
+    ("estop", "fault_detections", 0.0, 0.0),
 ];
 
 /// Slack for times that are differences of ns stamps.
@@ -278,8 +289,15 @@ fn robust_summarises_a_seeded_set_of_models() {
     );
     assert_eq!(first["models"], 4);
     let metrics = first["metrics"].as_array().expect("metrics");
-    assert_eq!(metrics.len(), 1, "release has one judged metric");
-    assert_eq!(metrics[0]["metric"], "pulled_back_m");
+    let names: Vec<&str> = metrics
+        .iter()
+        .filter_map(|m| m["metric"].as_str())
+        .collect();
+    assert_eq!(
+        names,
+        ["pulled_back_m", "fault_detections"],
+        "release's judged metrics, and the fault detector's false alarms"
+    );
     let fraction = metrics[0]["pass_fraction"].as_f64().expect("fraction");
     assert!((0.0..=1.0).contains(&fraction) && (fraction * 4.0).fract() == 0.0);
     let failing = first["failing_models"].as_array().expect("failing models");
