@@ -17,6 +17,8 @@
 //! - **odometry gaps**: consecutive odometry stamps further apart than 1.5 median periods.
 //! - **state changes**: the node's `/state` (`guppy_msgs/msg/State`), if recorded: its first
 //!   value and every change.
+//! - **thruster faults**: guppy-control's fault detector over the recorded motor forces and
+//!   odometry (`faults`), with the time, motor and estimated loss of each detection.
 //!
 //! The metrics are those of the recorded odometry (what the vehicle believed), not the truth:
 //! its noise adds to the hold errors and to the overshoot, and a drift of the odometry the
@@ -32,6 +34,7 @@ use guppy_msgs::topics;
 use guppy_sim::scenario::{Metric, SETTLE_S, Sample, Trace, pose_errors, step_metrics};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3, Vector6};
 
+mod faults;
 mod output;
 mod segments;
 
@@ -81,6 +84,9 @@ pub struct AnalyzeSettings {
     pub upper: Vec<f64>,
     /// Where they came from (a params file, a built-in vehicle), for the report.
     pub source: String,
+    /// The vehicle the thruster fault detector runs for (its geometry and model figures);
+    /// `None`: no fault detection.
+    pub fault_params: Option<ChassisControllerParams>,
 }
 
 impl AnalyzeSettings {
@@ -91,6 +97,7 @@ impl AnalyzeSettings {
             lower: params.motor_lower_bounds.iter().copied().collect(),
             upper: params.motor_upper_bounds.iter().copied().collect(),
             source: source.to_owned(),
+            fault_params: Some(params.clone()),
         }
     }
 }
@@ -408,7 +415,12 @@ pub fn analyze(
     let (holds, short_holds) = segments::holds(&series, settings, period);
     let steps = segments::steps(&series);
     let saturation = saturation(&series, settings);
-    let trace = segments::trace(&series, settings, period);
+    let mut trace = segments::trace(&series, settings, period);
+    trace.detections = settings
+        .fault_params
+        .as_ref()
+        .map(|params| faults::detect(&series, settings, params))
+        .unwrap_or_default();
     let mut lines = recording.skipped_lines();
     lines.extend(unused.lines());
     Ok(Analysis {
@@ -514,6 +526,24 @@ impl Analysis {
             Metric::reported("steps", self.steps.len() as f64),
             Metric::reported("state_changes", self.states.len().saturating_sub(1) as f64),
         ];
+        metrics.push(Metric::reported(
+            "fault_detections",
+            self.trace.detections.len() as f64,
+        ));
+        for (k, (t, d)) in self
+            .trace
+            .detections
+            .iter()
+            .enumerate()
+            .take(MAX_LISTED_LINES)
+        {
+            metrics.push(Metric::reported(format!("fault_{k}_at_s"), *t));
+            metrics.push(Metric::reported(format!("fault_{k}_motor"), d.motor as f64));
+            metrics.push(Metric::reported(
+                format!("fault_{k}_loss_fraction"),
+                d.loss_fraction,
+            ));
+        }
         if let Some(s) = self.saturation {
             metrics.push(Metric::reported("motor_force_rows", s.rows as f64));
             metrics.push(Metric::reported(

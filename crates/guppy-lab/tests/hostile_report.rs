@@ -21,6 +21,7 @@ fn settings() -> AnalyzeSettings {
         lower: vec![-10.0; 2],
         upper: vec![10.0; 2],
         source: "test".to_owned(),
+        fault_params: None,
     }
 }
 
