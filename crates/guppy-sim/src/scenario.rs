@@ -41,6 +41,10 @@ pub enum ScenarioKind {
     /// The identification run: the vehicle's excitation sequence, then DISABLED (not in
     /// [`Self::ALL`]: about 5.5 simulated minutes).
     Excite,
+    /// Each thruster in turn dead during a hold, dead during a surge step, at 50 % during a
+    /// hold, unknown to the controller: found, named, dropped (not in [`Self::ALL`]: three
+    /// 30 s runs per motor; see [`crate::fault_scenario`]).
+    ThrusterFail,
 }
 
 impl ScenarioKind {
@@ -61,7 +65,7 @@ impl ScenarioKind {
     ];
 
     /// The scenarios run only when named (`--scenario NAME`), not in the default set.
-    pub const OPTIONAL: [ScenarioKind; 1] = [Self::Excite];
+    pub const OPTIONAL: [ScenarioKind; 2] = [Self::Excite, Self::ThrusterFail];
 
     /// Its name on the command line and in reports.
     pub fn name(self) -> &'static str {
@@ -79,6 +83,7 @@ impl ScenarioKind {
             Self::ImuDepth => "imu-depth",
             Self::OdometryDropout => "odometry-dropout",
             Self::Excite => "excite",
+            Self::ThrusterFail => "thruster-fail",
         }
     }
 
@@ -120,6 +125,9 @@ impl ScenarioKind {
             }
             Self::Excite => {
                 "identification run: steps +-a/2, +-a and a 0.2-1.5 Hz chirp per axis, then DISABLED"
+            }
+            Self::ThrusterFail => {
+                "each thruster dead at 10 s in a hold, dead in a surge step, at 50 % in a hold: found and dropped"
             }
         }
     }
@@ -264,6 +272,8 @@ pub struct Trace {
     pub lower: Vec<f64>,
     /// Upper thrust bound per motor (N).
     pub upper: Vec<f64>,
+    /// The thruster faults the vehicle's tick found, with the simulated time (s) of each.
+    pub detections: Vec<(f64, guppy_control::fault::Detection)>,
 }
 
 /// A scenario's outcome.
@@ -350,7 +360,18 @@ pub fn run(
         ScenarioKind::ImuDepth => crate::sensor_scenarios::imu_depth(&setup)?,
         ScenarioKind::OdometryDropout => crate::sensor_scenarios::odometry_dropout(&setup)?,
         ScenarioKind::Excite => crate::excite::excite(&setup)?,
+        ScenarioKind::ThrusterFail => crate::fault_scenario::thruster_fail(&setup)?,
     };
+    let mut metrics = metrics;
+    if kind != ScenarioKind::ThrusterFail {
+        // No thruster fails in these: any detection is a false alarm.
+        let detections = traces.iter().map(|t| t.detections.len()).sum::<usize>();
+        metrics.push(Metric::judged(
+            "fault_detections",
+            detections as f64,
+            Threshold::AtMost(0.0),
+        ));
+    }
     Ok(ScenarioResult {
         kind,
         vehicle: vehicle.to_owned(),
@@ -749,6 +770,10 @@ fn thruster_out(setup: &Setup) -> Result<Outcome, SimError> {
             p.disabled_motors = vec![DEAD];
         }
         let mut cl = setup.start_in(&p, &cross_current(setup.config))?;
+        if !aware {
+            // Unaware means unaware: the fault detector would find the motor (thruster-fail).
+            cl.vehicle().set_fault_detector(None);
+        }
         cl.sim().set_thrust_fraction(DEAD, 0.0)?;
         hold_when_driving(&mut cl, global(target))?;
         cl.run_until(SETTLE_S + 30.0, |_, _| {})?;
