@@ -10,6 +10,7 @@
 //! [0-0.2 m/s]. Scale factors are drawn log-uniformly (x0.5 as likely as x2), the rest uniformly.
 
 mod summary;
+pub mod uncertainty;
 
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -22,6 +23,7 @@ use guppy_sim::scenario::{self, LoopSettings, Metric, ScenarioKind, ScenarioResu
 use guppy_sim::{SimConfig, SimError};
 
 pub use summary::{REPORTED_MODELS, print_summary, rerun_worst, summary_json, write_worst};
+pub use uncertainty::{Uncertainty, UncertaintyError, uncertainty_path};
 
 /// A closed range `[low, high]`.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -26,6 +26,7 @@ fn input_at_fault(cause: &(dyn std::error::Error + 'static)) -> bool {
         || cause.is::<guppy_bag::BagError>()
         || cause.is::<guppy_lab::identify::IdentifyError>()
         || cause.is::<guppy_lab::analyze::AnalyzeError>()
+        || cause.is::<guppy_lab::robust::UncertaintyError>()
         || cause.is::<guppy_config::rewrite::RewriteError>()
     {
         return true;

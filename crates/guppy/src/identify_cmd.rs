@@ -85,10 +85,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let comment = vec![
         format!("Identified by guppy identify from {source}"),
         format!("with the params {}.", args.params.display()),
-        "See the fit report for each figure's uncertainty and source.".to_owned(),
+        "See the fit report for each figure's uncertainty and source; each figure's 1-sigma"
+            .to_owned(),
+        "is in the .uncertainty.json beside this file (guppy tune draws its models from it)."
+            .to_owned(),
     ];
     let model = identify::model_yaml(&identified.config, &comment);
     output.write(model.as_bytes())?;
+    let sigma_path = guppy_lab::robust::uncertainty_path(&args.out);
+    let sigma = serde_json::to_string_pretty(&identify::uncertainty(&identified))?;
+    std::fs::write(&sigma_path, sigma)
+        .with_context(|| format!("cannot write {}", sigma_path.display()))?;
     let markdown = identify::report_markdown(&identified, &title);
     if let Some(dir) = &args.report {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
@@ -101,7 +108,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let mut stdout = std::io::stdout().lock();
     write!(stdout, "{markdown}").map_err(crate::output::write_error)?;
-    writeln!(stdout, "\nmodel written to {}", args.out.display())
-        .map_err(crate::output::write_error)?;
+    writeln!(
+        stdout,
+        "\nmodel written to {}, each figure's 1-sigma to {}",
+        args.out.display(),
+        sigma_path.display()
+    )
+    .map_err(crate::output::write_error)?;
     Ok(())
 }

@@ -1,21 +1,24 @@
-//! `guppy tune (--model MODEL.yaml | --vehicle V) --params FILE --out TUNED.yaml [--seeds K]
-//! [--budget EVALS]`: the gain search of [`guppy_lab::tune`] on one model over K seeds, every
-//! scenario judged with a margin ([`guppy_lab::tune::seeds`]); each evaluation on stderr, the
-//! before/after table on stdout, FILE with only the tuned lines rewritten as TUNED.yaml
-//! ([`guppy_config::rewrite`]). With `--robust N` the search's objective is instead the
-//! model and N models perturbed around it ([`guppy_lab::robust`], as `guppy sim --robust`);
-//! the table is still the seeds' and the pass fraction on the set is printed before and after.
-//! Exit status 1 if the tuned gains still fail a scenario on the model.
+//! `guppy tune (--model MODEL.yaml | --vehicle V) --params FILE --out TUNED.yaml [--robust N |
+//! --single-model] [--seeds K] [--budget EVALS]`: the gain search of [`guppy_lab::tune`].
+//! By default its objective is the model and N models drawn around it ([`guppy_lab::robust`],
+//! as `guppy sim --robust`), from what `guppy identify` left uncertain when
+//! `MODEL.uncertainty.json` is beside the model ([`guppy_lab::robust::uncertainty`]), else
+//! from the robustness set's spreads; with `--single-model`, the model alone over K seeds,
+//! every scenario judged with a margin ([`guppy_lab::tune::seeds`]). Each evaluation on stderr;
+//! on stdout the before/after table over the seeds, the set's pass fraction and worst case per
+//! metric before and after, and FILE with only the tuned lines rewritten as TUNED.yaml
+//! ([`guppy_config::rewrite`]). Exit status 1 if the tuned gains still fail a scenario on the
+//! model.
 
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::Context;
 use guppy_config::DEFAULT_NODE_NAME;
 use guppy_config::output_file::OutputFile;
 use guppy_control::params::ChassisControllerParams;
-use guppy_lab::robust::{RobustRun, Spread};
+use guppy_lab::robust::{RobustRun, Spread, Uncertainty, uncertainty_path};
 use guppy_lab::tune::seeds::{self, DEFAULT_MARGIN, SeedsRun};
 use guppy_lab::tune::{KNOBS, SearchSettings, TuneJob, Tuned, seeds_score, tune};
 use guppy_sim::SimVehicle;
@@ -27,6 +30,13 @@ use crate::InputError;
 const MAX_SEEDS: u64 = 100;
 /// The most perturbed models accepted with --robust.
 const MAX_MODELS: u64 = 1000;
+/// Models of the set the default search ranks gains by: enough that a gain passing all of
+/// them passes about 95 % of a fresh set (the chance that a model failing 1 in 20 of sets is
+/// missed by all 20 is 36 %; failing 1 in 10, 12 %), few enough for 15 minutes on two cores.
+const DEFAULT_MODELS: u64 = 20;
+/// Evaluations the set search spends by default (`--single-model`:
+/// [`SearchSettings::DEFAULT_BUDGET`]).
+const DEFAULT_SET_BUDGET: usize = 60;
 
 /// Options of `guppy tune`.
 #[derive(clap::Args, Debug)]
@@ -53,17 +63,23 @@ pub struct Args {
     /// First seed (the others follow it); default the model's own seed.
     #[arg(long, value_name = "S")]
     seed: Option<u64>,
-    /// Evaluations at most (one is every scenario on every seed), the start included.
-    #[arg(long, value_name = "EVALS", default_value_t = SearchSettings::DEFAULT_BUDGET)]
-    budget: usize,
+    /// Evaluations at most, the start included (one is every scenario on every model of the
+    /// set, or with --single-model on every seed); default 60, with --single-model 200.
+    #[arg(long, value_name = "EVALS")]
+    budget: Option<usize>,
     /// Each judged metric must be within this fraction of its threshold (0 to 1).
     #[arg(long, value_name = "M", default_value_t = DEFAULT_MARGIN)]
     margin: f64,
-    /// Search on the model and N models perturbed around it instead (the set of `guppy sim
-    /// --robust N`, seeded by --seed): ranked by the model passing, then the models passing
-    /// every scenario. One evaluation costs N + 1 runs of every scenario.
-    #[arg(long, value_name = "N")]
-    robust: Option<u64>,
+    /// Models of the set the search ranks gains by (drawn around the model, seeded by --seed;
+    /// from MODEL.uncertainty.json when it is beside --model): ranked by the model passing,
+    /// then the models passing every scenario, then the shortfall. One evaluation costs up to
+    /// N + 1 runs of every scenario (it stops once it cannot beat the best).
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_MODELS)]
+    robust: u64,
+    /// Search on the model alone over the seeds, every metric with the margin (the search
+    /// before sets were the default; gains fitted to one model).
+    #[arg(long)]
+    single_model: bool,
 }
 
 fn check_args(args: &Args) -> Result<(), InputError> {
@@ -73,14 +89,13 @@ fn check_args(args: &Args) -> Result<(), InputError> {
             args.seeds
         )));
     }
-    if let Some(models) = args.robust
-        && !(1..=MAX_MODELS).contains(&models)
-    {
+    if !(1..=MAX_MODELS).contains(&args.robust) {
         return Err(InputError(format!(
-            "--robust {models}: must be 1 to {MAX_MODELS}"
+            "--robust {}: must be 1 to {MAX_MODELS}",
+            args.robust
         )));
     }
-    if args.budget == 0 {
+    if args.budget == Some(0) {
         return Err(InputError("--budget 0: must be at least 1".to_owned()));
     }
     if !(args.margin > 0.0 && args.margin <= 1.0) {
@@ -119,6 +134,19 @@ fn check_before_the_search(args: &Args, output: &OutputFile, text: &str) -> anyh
     Ok(())
 }
 
+/// The spread the set is drawn with, and where it came from: `MODEL.uncertainty.json` beside
+/// `model` if there is one, else the robustness set's.
+fn spread(model: Option<&Path>) -> anyhow::Result<(Spread, String)> {
+    let Some(path) = model.map(uncertainty_path).filter(|p| p.exists()) else {
+        return Ok((Spread::default(), "the robustness set's spreads".to_owned()));
+    };
+    let uncertainty = Uncertainty::read(&path)?;
+    Ok((
+        uncertainty.spread(),
+        format!("spreads from {}", path.display()),
+    ))
+}
+
 /// Runs `guppy tune`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     check_args(&args)?;
@@ -142,32 +170,44 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         margin: args.margin,
         threads,
     };
-    let set = args.robust.map(|models| {
+    let (spread, spread_source) = spread(args.model.as_deref())?;
+    let set = (!args.single_model).then(|| {
         let run = RobustRun {
             params: &start,
             nominal: &model,
             settings: &settings,
             kinds: &ScenarioKind::ALL,
-            spread: Spread::default(),
+            spread,
             seed: first,
             threads,
         };
-        (run, models)
+        (run, args.robust)
     });
-    eprintln!(
-        "tuning {} on {vehicle_name}: {} scenarios x {} seeds ({first}..) per evaluation, \
-         margin {}, at most {} evaluations, {threads} threads",
-        args.params.display(),
-        seeds.kinds.len(),
-        args.seeds,
-        args.margin,
-        args.budget,
-    );
-    let job = TuneJob {
-        seeds,
-        set,
-        budget: args.budget,
+    let budget = args.budget.unwrap_or(if args.single_model {
+        SearchSettings::DEFAULT_BUDGET
+    } else {
+        DEFAULT_SET_BUDGET
+    });
+    let objective = if args.single_model {
+        format!(
+            "{} scenarios x {} seeds ({first}..), margin {}",
+            seeds.kinds.len(),
+            args.seeds,
+            args.margin
+        )
+    } else {
+        format!(
+            "{} scenarios on the model and {} models (set seed {first}, {spread_source})",
+            seeds.kinds.len(),
+            args.robust
+        )
     };
+    eprintln!(
+        "tuning {} on {vehicle_name}: {objective} per evaluation, at most {budget} evaluations, \
+         {threads} threads",
+        args.params.display(),
+    );
+    let job = TuneJob { seeds, set, budget };
     let tuned = tune(&job, &start, |step| eprintln!("{step}"))?;
     report(&args, &output, &text, &tuned, started)
 }
@@ -183,23 +223,29 @@ fn report(
 ) -> anyhow::Result<()> {
     let mut out = std::io::stdout().lock();
     seeds::write_comparison(&mut out, &tuned.before, &tuned.after, args.margin)?;
-    if let Some(set) = tuned.set {
+    if let Some(set) = &tuned.set {
+        writeln!(out)?;
+        seeds::write_set_comparison(&mut out, &set.before, &set.after)?;
+        let (before, after) = set.fractions();
         writeln!(
             out,
             "robustness: {:.0} % of {} models pass every scenario before, {:.0} % after",
-            set.before * 100.0,
+            before * 100.0,
             set.models,
-            set.after * 100.0
+            after * 100.0
         )?;
     }
     write_tuned(args, output, text, &tuned.params, &mut out)?;
     let score = seeds_score(&tuned.after, args.margin);
     writeln!(
         out,
-        "tuned: every scenario passes on {} of {} seeds, with the margin on {}; {:.0} s",
+        "tuned: every scenario passes on {} of {} seeds, with the margin on {}; {} evaluations, \
+         {} model runs, {:.0} s",
         if score.nominal_passes { args.seeds } else { 0 },
         args.seeds,
         score.passed,
+        tuned.evaluations,
+        tuned.runs,
         started.elapsed().as_secs_f64()
     )?;
     if !score.nominal_passes {

@@ -38,6 +38,16 @@ fn identify_writes_a_model_sim_runs_and_a_report() {
     let value = mass_u["value"].as_f64().expect("number");
     assert!((value - 53.81).abs() < 0.1 * 53.81, "{value}");
     assert!(Path::new(&report).join("identify.md").exists());
+    // Each figure's 1-sigma beside the model, as guppy tune reads it.
+    let sigma = guppy_lab::robust::uncertainty_path(Path::new(&model));
+    let uncertainty = guppy_lab::robust::Uncertainty::read(&sigma).expect("beside the model");
+    assert_eq!(uncertainty.figures.len(), 21);
+    let fitted_mass = uncertainty
+        .figures
+        .iter()
+        .find(|f| f.name == "mass_u" && f.fitted)
+        .expect("mass_u fitted");
+    assert!(fitted_mass.sigma > 0.0 && fitted_mass.sigma < 0.1 * fitted_mass.value);
     let out = guppy(
         &[
             "sim",

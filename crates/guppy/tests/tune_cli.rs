@@ -72,7 +72,11 @@ fn tune_from_the_team_gains_makes_every_scenario_pass() {
         &tuned,
     ];
     let out = guppy(
-        &[&args[..], &["--seeds", "1", "--budget", "150"]].concat(),
+        &[
+            &args[..],
+            &["--single-model", "--seeds", "1", "--budget", "150"],
+        ]
+        .concat(),
         "",
     );
     let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
@@ -194,13 +198,53 @@ fn the_robust_objective_reports_the_set() {
         "0", "--budget", "3",
     ];
     let out = guppy(&args, "");
-    let stdout = text(&out.stdout);
-    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
     assert!(
         stdout.contains("robustness: 100 % of 2 models pass every scenario before, 100 % after"),
         "{stdout}"
     );
+    // The set's table: per metric the worst case and the pass share before and after.
+    assert!(stdout.contains("set: scenario"), "{stdout}");
+    assert!(
+        stdout
+            .lines()
+            .any(|l| l.starts_with("hold ") && l.contains("100.0")),
+        "{stdout}"
+    );
+    assert!(stderr.contains("the robustness set's spreads"), "{stderr}");
     assert!(Path::new(&out_file).is_file(), "the tuned file");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A model with `guppy identify`'s uncertainty file beside it: the set is drawn from it (the
+/// search says so), and a broken one is an input error naming the figure.
+#[test]
+fn the_set_is_drawn_from_the_uncertainty_beside_the_model() {
+    let dir = scratch_dir("tune-cli", "sigma");
+    let params = repo_file("config/guppy.yaml");
+    let model = path(&dir, "pool.yaml");
+    std::fs::copy(repo_file("config/sim/guppy.yaml"), &model).expect("copy");
+    let sigma = path(&dir, "pool.uncertainty.json");
+    let figure = |sigma: f64| {
+        format!(
+            r#"{{"figures": [{{"name": "inertia_p", "unit": "kg m^2", "value": 2.0,
+                "sigma": {sigma}, "fitted": true}}]}}"#
+        )
+    };
+    std::fs::write(&sigma, figure(0.05)).expect("write");
+    let out_file = path(&dir, "tuned.yaml");
+    let args = [
+        "tune", "--model", &model, "--params", &params, "--out", &out_file, "--robust", "1",
+        "--seeds", "1", "--budget", "1",
+    ];
+    let out = guppy(&args, "");
+    let stderr = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert!(stderr.contains("spreads from"), "{stderr}");
+    assert!(stderr.contains("pool.uncertainty.json"), "{stderr}");
+    std::fs::write(&sigma, figure(-1.0)).expect("write");
+    assert_input_error(&guppy(&args, ""), "a negative sigma", "inertia_p");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -248,6 +292,7 @@ fn tune_rewrites_block_lists_in_a_crlf_file() {
         &input,
         "--out",
         &tuned,
+        "--single-model",
         "--seeds",
         "1",
         "--budget",

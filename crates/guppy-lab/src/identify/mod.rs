@@ -20,7 +20,7 @@ mod prior;
 pub mod signal;
 
 pub use data::{IdentData, OdometrySample, from_recording, segments};
-pub use output::{model_yaml, report_json, report_markdown};
+pub use output::{model_yaml, report_json, report_markdown, uncertainty};
 pub use predict::{AxisError, Holdout, predict};
 pub use prior::prior_from_params;
 

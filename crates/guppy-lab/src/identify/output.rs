@@ -123,6 +123,23 @@ fn settings_parameters(config: &SimConfig) -> Vec<(&'static str, String)> {
     ]
 }
 
+/// Every figure's value and 1-sigma, as written beside the model
+/// ([`crate::robust::uncertainty_path`]) for `guppy tune` to draw its models from.
+pub fn uncertainty(identified: &Identified) -> crate::robust::Uncertainty {
+    let figures = identified
+        .figures
+        .iter()
+        .map(|f| crate::robust::uncertainty::FigureUncertainty {
+            name: f.name.clone(),
+            unit: f.unit.to_owned(),
+            value: f.value,
+            sigma: f.sigma,
+            fitted: f.source == Source::Fitted,
+        })
+        .collect();
+    crate::robust::Uncertainty { figures }
+}
+
 /// `value` with 4 significant digits.
 fn significant(value: f64) -> String {
     if value == 0.0 || !value.is_finite() {

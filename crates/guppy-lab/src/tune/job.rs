@@ -1,13 +1,19 @@
 //! `guppy tune`'s whole job ([`tune`]): the search under the policy
-//! [`SearchSettings::guppy_tune`], then the start and the tuned gains run over the seeds (the
-//! before/after table), and with a model set its pass fraction before and after.
+//! [`SearchSettings::guppy_tune`] (with a model set: first a screening search on the model
+//! alone, then the search on the set from its result), then the start and the tuned gains run
+//! over the seeds (the before/after table) and, with a set, on the whole set.
 
 use guppy_control::params::ChassisControllerParams;
 use guppy_sim::SimError;
 use guppy_sim::scenario::ScenarioResult;
 
 use super::{KNOBS, Objective, SearchSettings, SeedsRun, Step, coordinate_search, rounded};
-use crate::robust::RobustRun;
+use crate::robust::{RobustReport, RobustRun};
+
+/// Evaluations at most of the screening search that comes before a set's (on the model
+/// alone and the first seed, with the margin): from the team's gains on Guppy it ends, every
+/// metric within the margin, after about 90.
+pub const SCREEN_BUDGET: usize = 100;
 
 /// What to tune and on what.
 #[derive(Clone, Copy, Debug)]
@@ -17,7 +23,8 @@ pub struct TuneJob<'a> {
     pub seeds: SeedsRun<'a>,
     /// The model set and how many models of it the objective runs (`guppy tune --robust N`).
     pub set: Option<(RobustRun<'a>, u64)>,
-    /// Evaluations at most, the start included.
+    /// Evaluations at most, the start included, of the search on the set (or, without a set,
+    /// on the seeds); the screening search before a set's has its own [`SCREEN_BUDGET`].
     pub budget: usize,
 }
 
@@ -30,19 +37,31 @@ pub struct Tuned {
     pub before: Vec<Vec<ScenarioResult>>,
     /// Per seed, the scenarios with the tuned gains.
     pub after: Vec<Vec<ScenarioResult>>,
-    /// With a model set: the fraction passing every scenario before and after.
-    pub set: Option<SetFractions>,
+    /// With a model set: the whole set run with the start and with the tuned gains.
+    pub set: Option<SetOutcome>,
+    /// Evaluations the searches made, each start included.
+    pub evaluations: usize,
+    /// Cases the search ran (each every scenario on one model or seed; a cut evaluation
+    /// counts the cases it ran).
+    pub runs: usize,
 }
 
-/// The share of a model set passing every scenario, with the start and the tuned gains.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SetFractions {
-    /// Models in the set.
+/// A model set run with the start and with the tuned gains (as rounded for the file).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SetOutcome {
+    /// Models in the set (the nominal model not counted).
     pub models: u64,
-    /// With the start gains (0 to 1).
-    pub before: f64,
-    /// With the tuned gains, as rounded for the file (0 to 1).
-    pub after: f64,
+    /// With the start gains.
+    pub before: RobustReport,
+    /// With the tuned gains.
+    pub after: RobustReport,
+}
+
+impl SetOutcome {
+    /// The fraction of the set passing every scenario, before and after (0 to 1).
+    pub fn fractions(&self) -> (f64, f64) {
+        (self.before.pass_fraction(), self.after.pass_fraction())
+    }
 }
 
 /// Where the job failed: the stage, and the simulation error as its source (boxed: a
@@ -63,7 +82,7 @@ pub enum TuneStage {
     StartTable,
     /// The table's runs with the tuned gains.
     TunedTable,
-    /// The model set with the tuned gains.
+    /// The model set with the start and the tuned gains.
     Set,
 }
 
@@ -82,7 +101,7 @@ impl std::fmt::Display for TuneError {
             TuneStage::Search => "gain search",
             TuneStage::StartTable => "the scenarios with the start gains",
             TuneStage::TunedTable => "the scenarios with the tuned gains",
-            TuneStage::Set => "the model set with the tuned gains",
+            TuneStage::Set => "the model set with the start and the tuned gains",
         })
     }
 }
@@ -94,24 +113,38 @@ impl std::error::Error for TuneError {
 }
 
 /// Searches from `start` (`on_step` sees every evaluation), then runs the table's scenarios
-/// with the start and the tuned gains and, with a model set, scores the tuned gains on it.
+/// with the start and the tuned gains and, with a model set, the whole set with each.
 pub fn tune(
     job: &TuneJob,
     start: &ChassisControllerParams,
     mut on_step: impl FnMut(&Step),
 ) -> Result<Tuned, TuneError> {
-    let objective = match job.set {
-        Some((run, models)) => Objective::Robust { run, models },
-        None => Objective::Seeds(job.seeds),
+    let (mut evaluations, mut runs) = (0, 0);
+    let mut search = |objective: &Objective, from: &ChassisControllerParams, budget| {
+        let settings = SearchSettings::guppy_tune(budget);
+        coordinate_search(objective, from, KNOBS, settings, |step| {
+            evaluations += 1;
+            runs += step.runs;
+            on_step(step);
+        })
+        .map(|(best, _)| best)
+        .map_err(TuneError::at(TuneStage::Search))
     };
-    let settings = SearchSettings::guppy_tune(job.budget);
-    // The first evaluation is the start's: its score is the set's "before".
-    let mut start_score = None;
-    let (best, _) = coordinate_search(&objective, start, KNOBS, settings, |step| {
-        start_score.get_or_insert(step.score);
-        on_step(step);
-    })
-    .map_err(TuneError::at(TuneStage::Search))?;
+    let best = match job.set {
+        None => search(&Objective::Seeds(job.seeds), start, job.budget)?,
+        Some((run, models)) => {
+            // Screening: gains far off fail the nominal model, and then every model of the set
+            // fails and no evaluation can be cut; on the model alone and one seed, an
+            // evaluation costs one model run instead of N + 1.
+            let first = job.seeds.seeds.get(..1).unwrap_or(job.seeds.seeds);
+            let screen = Objective::Seeds(SeedsRun {
+                seeds: first,
+                ..job.seeds
+            });
+            let screened = search(&screen, start, SCREEN_BUDGET)?;
+            search(&Objective::Robust { run, models }, &screened, job.budget)?
+        }
+    };
     let params = rounded(start, &best);
     let before = job
         .seeds
@@ -121,23 +154,24 @@ pub fn tune(
         .seeds
         .run(&params)
         .map_err(TuneError::at(TuneStage::TunedTable))?;
-    let set = match (job.set, start_score) {
-        (Some((_, models)), Some(start_score)) => Some(SetFractions {
-            models,
-            before: start_score.pass_fraction(),
-            // The tuned values are rounded, so they are scored again as written.
-            after: objective
-                .score(&params)
-                .map_err(TuneError::at(TuneStage::Set))?
-                .pass_fraction(),
-        }),
-        _ => None,
+    let set = match job.set {
+        Some((run, models)) => {
+            let on = |params| RobustRun { params, ..run }.run(models);
+            Some(SetOutcome {
+                models,
+                before: on(start).map_err(TuneError::at(TuneStage::Set))?,
+                after: on(&params).map_err(TuneError::at(TuneStage::Set))?,
+            })
+        }
+        None => None,
     };
     Ok(Tuned {
         params,
         before,
         after,
         set,
+        evaluations,
+        runs,
     })
 }
 

@@ -9,7 +9,7 @@
 
 use guppy_control::params::ChassisControllerParams;
 
-use crate::robust::{MetricSummary, parallel_map, summarise};
+use crate::robust::{MetricSummary, RobustReport, parallel_map, summarise};
 use guppy_sim::scenario::{self, LoopSettings, Metric, ScenarioKind, ScenarioResult, Threshold};
 use guppy_sim::{SimConfig, SimError};
 
@@ -84,6 +84,34 @@ pub struct SeedsRun<'a> {
 }
 
 impl SeedsRun<'_> {
+    /// Every scenario with `params` on seed number `k` of [`Self::seeds`], in scenario order,
+    /// traces dropped.
+    pub fn run_seed(
+        &self,
+        params: &ChassisControllerParams,
+        k: usize,
+    ) -> Result<Vec<ScenarioResult>, SimError> {
+        let seed = self.seeds[k];
+        let config = SimConfig {
+            seed,
+            ..self.model.clone()
+        };
+        self.kinds
+            .iter()
+            .map(|&kind| {
+                let mut result = scenario::run(
+                    kind,
+                    &format!("seed {seed}"),
+                    params,
+                    &config,
+                    self.settings,
+                )?;
+                result.traces.clear();
+                Ok(result)
+            })
+            .collect()
+    }
+
     /// Every scenario with `params` for every seed, in parallel (one job per seed and
     /// scenario); per seed, the results in scenario order, traces dropped.
     pub fn run(
@@ -169,6 +197,35 @@ pub fn write_comparison(
             verdict(b.threshold, b.worst, margin),
             a.worst,
             verdict(a.threshold, a.worst, margin),
+        )?;
+    }
+    Ok(())
+}
+
+/// The set's before/after table: per judged metric its scenario, name, threshold, and with the
+/// start and the tuned gains the worst value over the set's models and the share of them it
+/// passes on.
+pub fn write_set_comparison(
+    out: &mut impl std::io::Write,
+    before: &RobustReport,
+    after: &RobustReport,
+) -> std::io::Result<()> {
+    writeln!(
+        out,
+        "{:<13} {:<34} {:>13} {:>11} {:>7} {:>11} {:>7}",
+        "set: scenario", "metric", "threshold", "worst before", "pass %", "worst after", "pass %"
+    )?;
+    for (b, a) in before.metrics.iter().zip(&after.metrics) {
+        writeln!(
+            out,
+            "{:<13} {:<34} {:>13} {:>11.4} {:>7.1} {:>11.4} {:>7.1}",
+            b.scenario.name(),
+            b.metric,
+            b.threshold.to_string(),
+            b.worst,
+            b.pass_fraction * 100.0,
+            a.worst,
+            a.pass_fraction * 100.0,
         )?;
     }
     Ok(())
