@@ -95,12 +95,47 @@ pub fn poor_loops(axes: &[AxisMargins; 6]) -> Vec<String> {
     poor
 }
 
+/// Models of the robustness set `guppy check` computes the margins on (a linear analysis per
+/// model: no simulation, so a hundred cost nothing).
+pub const SET_MODELS: u64 = 100;
+
+/// The smallest phase margin of any loop on any axis (deg).
+pub fn least_phase_margin(axes: &[AxisMargins; 6]) -> f64 {
+    axes.iter()
+        .flat_map(|a| [a.velocity.phase_margin_deg, a.hold.phase_margin_deg])
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Of `models` models of the set `spread` draws around `nominal` with `seed` (as `guppy sim
+/// --robust` draws them), the one whose least phase margin is smallest: its index and margins.
+/// `None` for no models.
+pub fn worst_set_model(
+    params: &ChassisControllerParams,
+    nominal: &SimConfig,
+    spread: &crate::robust::Spread,
+    seed: u64,
+    models: u64,
+    can_rate_hz: f64,
+) -> Option<(u64, [AxisMargins; 6])> {
+    (0..models)
+        .map(|index| {
+            let config = spread.draw(seed, index).apply(nominal);
+            (index, axis_margins(params, &config, can_rate_hz))
+        })
+        .min_by(|(_, a), (_, b)| least_phase_margin(a).total_cmp(&least_phase_margin(b)))
+}
+
 /// One line per axis: the plant, then each loop's phase margin (deg) at its gain crossover
 /// (rad/s) and its gain margin (dB), marked when under the design limits.
 pub fn margins_table(model: &str, axes: &[AxisMargins; 6]) -> String {
+    margins_table_on(&format!("the nominal model ({model})"), axes)
+}
+
+/// [`margins_table`] headed "Loop margins on `what`".
+pub fn margins_table_on(what: &str, axes: &[AxisMargins; 6]) -> String {
     let first = &axes[0].plant;
     let mut text = format!(
-        "Loop margins on the nominal model ({model}), linearised at rest: thruster lag {:.3} s, \
+        "Loop margins on {what}, linearised at rest: thruster lag {:.3} s, \
          dead time {:.1} ms (odometry latency plus half of each hold: odometry, control, CAN, \
          PWM); hold = the pose PID around the velocity PID's P and D:",
         first.thruster_lag_s,
@@ -156,5 +191,30 @@ mod tests {
             + 0.5 / config.thrusters.pwm_rate_hz;
         assert!((axes[0].plant.dead_time_s - dead).abs() < 1e-12);
         assert!(axes.iter().all(|a| a.velocity.phase_margin_deg.is_finite()));
+    }
+
+    /// The worst model of the set has the least phase margin of all of them, no more than the
+    /// nominal model's here (the set's thruster lags reach twice the file's).
+    #[test]
+    fn the_worst_set_model_has_the_least_margin() {
+        let config = load_builtin(SimVehicle::Guppy).expect("built-in").config;
+        let params = guppy_config::Vehicle::Guppy
+            .params()
+            .expect("params")
+            .params;
+        let spread = crate::robust::Spread::default();
+        let (index, worst) =
+            worst_set_model(&params, &config, &spread, 0, 20, 100.0).expect("a model");
+        for other in 0..20 {
+            let axes = axis_margins(&params, &spread.draw(0, other).apply(&config), 100.0);
+            assert!(
+                least_phase_margin(&worst) <= least_phase_margin(&axes),
+                "{other}"
+            );
+        }
+        assert!(index < 20);
+        let nominal = axis_margins(&params, &config, 100.0);
+        assert!(least_phase_margin(&worst) <= least_phase_margin(&nominal));
+        assert!(worst_set_model(&params, &config, &spread, 0, 0, 100.0).is_none());
     }
 }

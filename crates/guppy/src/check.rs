@@ -1,7 +1,8 @@
 //! `guppy check`: validate a params file and describe what the vehicle can do with it
 //! ([`guppy_design::analysis`] computes the figures; the CAN bus budget is the node's own,
 //! [`guppy_can::T200Config::bus_load`], board state frames included), and the loops' gain
-//! and phase margins per axis on a simulated vehicle's nominal model ([`guppy_lab::margins`]);
+//! and phase margins per axis on a simulated vehicle's nominal model and on the worst of 100
+//! models of its robustness set, the set `guppy tune` ranks gains by ([`guppy_lab::margins`]);
 //! with `thruster_output: pca9685` the PWM table per motor ([`guppy_pwm::report`]).
 
 use std::io::Write;
@@ -12,7 +13,9 @@ use guppy_can::{BusLoad, BusVerdict};
 use guppy_control::params::ChassisControllerParams;
 use guppy_design::analysis::{Report, thruster_curve_excess};
 use guppy_design::margins::{MIN_GAIN_MARGIN_DB, MIN_PHASE_MARGIN_DEG};
-use guppy_lab::margins::{axis_margins, margins_table, poor_loops};
+use guppy_lab::margins::{
+    SET_MODELS, axis_margins, margins_table, margins_table_on, poor_loops, worst_set_model,
+};
 use guppy_sim::{SimConfig, SimVehicle};
 
 use guppy_node::config::NodeParams;
@@ -31,6 +34,14 @@ pub enum Plant {
 }
 
 impl Plant {
+    /// The simulated-vehicle file, if the plant is one.
+    fn file(&self) -> Option<&Path> {
+        match self {
+            Self::File(path) => Some(path),
+            _ => None,
+        }
+    }
+
     /// From `--vehicle` and `--model` (at most one given).
     pub fn new(vehicle: Option<SimVehicle>, model: Option<PathBuf>) -> Self {
         match (vehicle, model) {
@@ -169,5 +180,21 @@ fn margins_section(
             "{source}: {what} under {MIN_PHASE_MARGIN_DEG} deg / {MIN_GAIN_MARGIN_DB} dB"
         );
     }
-    Ok((margins_table(&name, &axes), poor.len()))
+    let mut text = margins_table(&name, &axes);
+    // The worst of the set guppy tune ranks gains by (drawn as guppy sim --robust draws it,
+    // seed 0): what the nominal margins leave out.
+    let (spread, spread_source) = crate::tune_cmd::spread(plant.file())?;
+    if let Some((index, worst)) =
+        worst_set_model(params, &config, &spread, 0, SET_MODELS, node.can_tx_hz)
+    {
+        text.push('\n');
+        text.push_str(&margins_table_on(
+            &format!(
+                "the worst of {SET_MODELS} models of the set around it (model {index}, seed 0, \
+                 {spread_source}; least phase margin)"
+            ),
+            &worst,
+        ));
+    }
+    Ok((text, poor.len()))
 }

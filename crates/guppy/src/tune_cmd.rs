@@ -57,10 +57,11 @@ pub struct Args {
     /// Where to write FILE with the tuned values (must not be FILE itself).
     #[arg(long, value_name = "TUNED.yaml")]
     out: PathBuf,
-    /// Seeds (sensor noise, current variation) every evaluation runs the scenarios on.
+    /// Seeds (sensor noise, current variation) of the before/after table, and every
+    /// evaluation's with --single-model (the screening before the set search runs the first).
     #[arg(long, value_name = "K", default_value_t = 3)]
     seeds: u64,
-    /// First seed (the others follow it); default the model's own seed.
+    /// First seed (the others follow it), also the set's seed; default the model's own seed.
     #[arg(long, value_name = "S")]
     seed: Option<u64>,
     /// Evaluations at most, the start included (one is every scenario on every model of the
@@ -136,7 +137,7 @@ fn check_before_the_search(args: &Args, output: &OutputFile, text: &str) -> anyh
 
 /// The spread the set is drawn with, and where it came from: `MODEL.uncertainty.json` beside
 /// `model` if there is one, else the robustness set's.
-fn spread(model: Option<&Path>) -> anyhow::Result<(Spread, String)> {
+pub fn spread(model: Option<&Path>) -> anyhow::Result<(Spread, String)> {
     let Some(path) = model.map(uncertainty_path).filter(|p| p.exists()) else {
         return Ok((Spread::default(), "the robustness set's spreads".to_owned()));
     };
