@@ -143,8 +143,10 @@ while [ "$($BB i2cget -y "$BUS" 0x40 0x00 b 2>/dev/null)" != "0xa0" ] && [ $n -l
     n=$((n + 1))
 done
 ev node-started
+# Dumps through the arming time and past it (by the clock: dumps are faster on an idle host).
+until_s=$(($(date +%s) + ${NODE_ARMING%.*} + 8))
 i=0
-while [ $i -lt "$NODE_DUMPS" ]; do
+while [ $i -lt "$NODE_DUMPS" ] && { [ $i -lt 2 ] || [ "$(date +%s)" -lt $until_s ]; }; do
     dump node.$i $CH
     i=$((i + 1))
     sleep 0.5

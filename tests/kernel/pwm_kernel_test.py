@@ -81,7 +81,7 @@ PARAMS_EXTRA = (
 # from the start (--param), odometry from `guppy sim-node` in the guest; a 100 Hz loop keeps
 # the emulated machine's load down. Dumps about every second through the arming time and after.
 NODE_ARMING_S = 20.0
-NODE_DUMPS = 14
+NODE_DUMPS = 40
 NODE_EXTRA = (
     "    thruster_output: pca9685\n"
     f"    pwm_arming_s: {NODE_ARMING_S}\n"
@@ -435,7 +435,7 @@ def main() -> int:
         f"GUPPY='{guppy}'\nARMING='{ARMING_S:g}'\nARMING_DUMPS='{ARMING_DUMPS}'\n"
         f"ARMED_WAIT='{ARMED_WAIT_S:g}'\nTERM_WAIT='{TERM_WAIT_S:g}'\nSETTLE='{SETTLE_S:g}'\nARMING_LINE='{ARMING_LINE}'\n"
         f"LINES='{';'.join(LINES)}'\nTERM_LINE='{TERM_LINE}'\nBAD_LINE='{BAD_LINE}'\n"
-        f"PARAMS_ARGS='--motors {MOTORS}'\nPARAMS_LINE='{PARAMS_LINE}'\nNODE_DUMPS='{NODE_DUMPS}'\n"
+        f"PARAMS_ARGS='--motors {MOTORS}'\nPARAMS_LINE='{PARAMS_LINE}'\nNODE_DUMPS='{NODE_DUMPS}'\nNODE_ARMING='{NODE_ARMING_S:g}'\n"
     )
     initrd = work / "initramfs.cpio"
     build_initramfs(kdir, results, initrd)
