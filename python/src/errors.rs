@@ -43,6 +43,12 @@ pyo3::create_exception!(
 );
 pyo3::create_exception!(
     guppy_control,
+    SimulationError,
+    Error,
+    "A simulated vehicle that cannot be built or run (its file, a motor count, a non-finite state)."
+);
+pyo3::create_exception!(
+    guppy_control,
     InputError,
     Error,
     "An argument from Python of the wrong shape or value (e.g. a wrench that is not 6 numbers)."
@@ -246,6 +252,50 @@ pub fn from_thruster(error: &RustThrusterError) -> PyErr {
     raise::<ThrusterError>(message, fields)
 }
 
+/// A simulator that cannot be built or run: its file's errors as from_config gives them,
+/// the others a `SimulationError`.
+pub fn from_sim(error: &guppy_sim::SimError) -> PyErr {
+    use guppy_sim::SimError;
+    let message = error.to_string();
+    let fields = match error {
+        SimError::Config(e) => return from_config(e),
+        SimError::Thruster(e) => return from_thruster(e),
+        SimError::MissingParameter { name, what, .. } => Fields {
+            parameter: Some((*name).to_owned()),
+            value: None,
+            rule: Some(format!("it is required ({what})")),
+        },
+        SimError::ParameterType {
+            name,
+            value,
+            expected,
+            ..
+        } => Fields::new(name.as_str(), value, format!("expected {expected}")),
+        SimError::InvalidParameter { name, value, rule } => {
+            Fields::new(name.as_str(), value, rule.as_str())
+        }
+        SimError::MotorCount {
+            what,
+            expected,
+            found,
+        } => Fields::new(*what, found, format!("{expected} values, one per motor")),
+        SimError::NoSuchMotor { motor, count } => {
+            Fields::new("motor", motor, format!("a motor index below {count}"))
+        }
+        SimError::NonFiniteInput { what, value } => {
+            Fields::new(what.as_str(), format!("{value:?}"), "must be finite")
+        }
+        SimError::OpenLoopInput { line, reason } => {
+            Fields::new(format!("line {line}"), line, reason.as_str())
+        }
+        _ => Fields {
+            rule: Some(message.clone()),
+            ..Fields::default()
+        },
+    };
+    raise::<SimulationError>(message, fields)
+}
+
 /// A Python argument of the wrong shape or value.
 pub fn input(parameter: &str, value: impl ToString, rule: &str) -> PyErr {
     let value = value.to_string();
@@ -258,12 +308,13 @@ pub fn input(parameter: &str, value: impl ToString, rule: &str) -> PyErr {
 /// Adds the exception classes to the module.
 pub fn register(module: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = module.py();
-    let classes: [(&str, Bound<'_, PyType>); 6] = [
+    let classes: [(&str, Bound<'_, PyType>); 7] = [
         ("Error", py.get_type::<Error>()),
         ("ParamsError", py.get_type::<ParamsError>()),
         ("ParamsFileError", py.get_type::<ParamsFileError>()),
         ("AllocationError", py.get_type::<AllocationError>()),
         ("ThrusterError", py.get_type::<ThrusterError>()),
+        ("SimulationError", py.get_type::<SimulationError>()),
         ("InputError", py.get_type::<InputError>()),
     ];
     for (name, class) in classes {

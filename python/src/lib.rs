@@ -6,7 +6,10 @@
 mod alloc;
 mod controller;
 mod errors;
+mod json;
+mod lab;
 mod params;
+mod sim;
 mod thruster;
 
 use pyo3::prelude::*;
@@ -24,5 +27,10 @@ fn guppy_control_module(module: &Bound<'_, PyModule>) -> PyResult<()> {
     module.add_class::<controller::Controller>()?;
     module.add_class::<controller::Tick>()?;
     module.add_function(wrap_pyfunction!(thruster::pwm_from_throttle_py, module)?)?;
+    module.add_class::<sim::Simulator>()?;
+    module.add_function(wrap_pyfunction!(sim::open_loop, module)?)?;
+    module.add_function(wrap_pyfunction!(sim::run_scenarios, module)?)?;
+    module.add_function(wrap_pyfunction!(lab::analyze, module)?)?;
+    module.add_function(wrap_pyfunction!(lab::identify, module)?)?;
     Ok(())
 }

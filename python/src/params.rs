@@ -6,6 +6,7 @@ use guppy_config::{
     node_params, pwm_params,
 };
 use guppy_control::params::ChassisControllerParams;
+use numpy::PyArray2;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyString};
 
@@ -15,11 +16,13 @@ use crate::errors;
 #[pyclass(module = "guppy_control", frozen)]
 pub struct Params {
     pub(crate) inner: ChassisControllerParams,
+    /// Every parameter given (the node's own too: the scenarios' watchdogs come from them).
+    pub(crate) map: ParamMap,
     warnings: Vec<String>,
 }
 
 impl Params {
-    fn new(inner: ChassisControllerParams, warnings: Vec<ReadWarning>) -> Self {
+    fn new(inner: ChassisControllerParams, map: ParamMap, warnings: Vec<ReadWarning>) -> Self {
         // The node's own and the PWM output's parameters share the file; they are not
         // unknown to the node, so not warned about (as `guppy check` does).
         let warnings = pwm_params::without_pwm_parameters(warnings)
@@ -30,7 +33,11 @@ impl Params {
             })
             .map(|w| w.to_string())
             .collect();
-        Self { inner, warnings }
+        Self {
+            inner,
+            map,
+            warnings,
+        }
     }
 }
 
@@ -44,7 +51,7 @@ impl Params {
     #[pyo3(signature = (path, node_name = DEFAULT_NODE_NAME))]
     fn from_file(path: std::path::PathBuf, node_name: &str) -> PyResult<Self> {
         let loaded = load_params_file(&path, node_name).map_err(|e| errors::from_config(&e))?;
-        Ok(Self::new(loaded.params, loaded.warnings))
+        Ok(Self::new(loaded.params, loaded.map, loaded.warnings))
     }
 
     /// Validates a dict of parameters as under `ros__parameters` (nested dicts flatten to
@@ -55,7 +62,7 @@ impl Params {
         add_dict(&mut map, "", parameters)?;
         let (params, warnings) =
             ChassisControllerParams::from_param_map(&map).map_err(|e| errors::from_read(&e))?;
-        Ok(Self::new(params, warnings))
+        Ok(Self::new(params, map, warnings))
     }
 
     /// The parameters of a built-in vehicle (`guppy`, `bluerov2_heavy`, ...).
@@ -69,7 +76,7 @@ impl Params {
             )
         })?;
         let loaded = vehicle.params().map_err(|e| errors::from_config(&e))?;
-        Ok(Self::new(loaded.params, loaded.warnings))
+        Ok(Self::new(loaded.params, loaded.map, loaded.warnings))
     }
 
     /// What is accepted but suspicious (unknown names, unreachable wrench directions).
@@ -100,6 +107,30 @@ impl Params {
     #[getter]
     fn disabled_motors(&self) -> Vec<usize> {
         self.inner.disabled_motors.clone()
+    }
+
+    /// The motor coefficient matrix A, (6, N): column j is the body wrench (N, N m, FLU) of
+    /// 1 N on motor j.
+    #[getter]
+    fn motor_coefficients<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let a = &self.inner.motor_coefficients;
+        let rows: Vec<Vec<f64>> = (0..6).map(|r| a.row(r).iter().copied().collect()).collect();
+        Ok(PyArray2::from_vec2(py, &rows)?)
+    }
+
+    /// The allocation's axis weight matrix W, (6, 6).
+    #[getter]
+    fn axis_weight_matrix<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let w = &self.inner.axis_weight_matrix;
+        let rows: Vec<Vec<f64>> = (0..6).map(|r| w.row(r).iter().copied().collect()).collect();
+        Ok(PyArray2::from_vec2(py, &rows)?)
+    }
+
+    /// The allocation's thrust regularisation lambda (the objective is
+    /// (A x - s)' W (A x - s) + lambda |x|^2).
+    #[getter]
+    fn thrust_regularization(&self) -> f64 {
+        self.inner.thrust_regularization
     }
 
     fn __repr__(&self) -> String {
