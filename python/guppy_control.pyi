@@ -227,6 +227,18 @@ def run_scenarios(
 ) -> dict[str, Any]:
     """The closed-loop scenarios; the metrics dict of `guppy sim --json`. GIL released."""
 
+def robust(
+    models: int,
+    vehicle: str = "guppy",
+    model: Optional[Path] = None,
+    params: Optional[Params] = None,
+    scenarios: Optional[Sequence[str]] = None,
+    seed: Optional[int] = None,
+    threads: Optional[int] = None,
+) -> dict[str, Any]:
+    """The scenarios on `models` perturbed models; the summary of `guppy sim --robust N --json`.
+    GIL released."""
+
 def analyze(path: Path, params: Optional[Params] = None, odom_topic: str = "/odometry/filtered") -> dict[str, Any]:
     """A recording's metrics (MCAP); the dict of `guppy analyze --json`. GIL released."""
 

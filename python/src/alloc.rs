@@ -111,7 +111,7 @@ impl Allocator {
         if view.ncols() != 6 {
             return Err(errors::input(
                 "wrenches",
-                format!("an array of shape {:?}", view.shape()),
+                format!("an array of shape ({}, {})", view.nrows(), view.ncols()),
                 "shape (n, 6): one wrench Fx, Fy, Fz, Tx, Ty, Tz per row",
             ));
         }

@@ -38,13 +38,18 @@ pub fn analyze<'py>(
     params: Option<PyRef<'py, Params>>,
     odom_topic: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
+    // The deadband and bounds: `params`, else the built-in guppy's (as `guppy analyze`).
     let settings = match &params {
-        Some(p) => AnalyzeSettings::from_params(&p.inner, "the params given"),
+        Some(p) => AnalyzeSettings::from_params(&p.inner, &p.source),
         None => {
-            let loaded = guppy_config::Vehicle::Guppy
-                .params()
-                .map_err(|e| errors::from_config(&e))?;
-            AnalyzeSettings::from_params(&loaded.params, "the built-in guppy params")
+            let v = guppy_config::Vehicle::Guppy;
+            let loaded = v.params().map_err(|e| errors::from_config(&e))?;
+            let source = format!(
+                "the built-in {} params ({})",
+                v.name(),
+                v.params_file_name()
+            );
+            AnalyzeSettings::from_params(&loaded.params, &source)
         }
     };
     let json = py.detach(|| -> PyResult<serde_json::Value> {

@@ -30,6 +30,7 @@ fn guppy_control_module(module: &Bound<'_, PyModule>) -> PyResult<()> {
     module.add_class::<sim::Simulator>()?;
     module.add_function(wrap_pyfunction!(sim::open_loop, module)?)?;
     module.add_function(wrap_pyfunction!(sim::run_scenarios, module)?)?;
+    module.add_function(wrap_pyfunction!(sim::robust, module)?)?;
     module.add_function(wrap_pyfunction!(lab::analyze, module)?)?;
     module.add_function(wrap_pyfunction!(lab::identify, module)?)?;
     Ok(())

@@ -18,11 +18,18 @@ pub struct Params {
     pub(crate) inner: ChassisControllerParams,
     /// Every parameter given (the node's own too: the scenarios' watchdogs come from them).
     pub(crate) map: ParamMap,
+    /// Where they came from, in the command line's words (`guppy analyze` names it).
+    pub(crate) source: String,
     warnings: Vec<String>,
 }
 
 impl Params {
-    fn new(inner: ChassisControllerParams, map: ParamMap, warnings: Vec<ReadWarning>) -> Self {
+    fn new(
+        inner: ChassisControllerParams,
+        map: ParamMap,
+        source: String,
+        warnings: Vec<ReadWarning>,
+    ) -> Self {
         // The node's own and the PWM output's parameters share the file; they are not
         // unknown to the node, so not warned about (as `guppy check` does).
         let warnings = pwm_params::without_pwm_parameters(warnings)
@@ -36,6 +43,7 @@ impl Params {
         Self {
             inner,
             map,
+            source,
             warnings,
         }
     }
@@ -51,7 +59,13 @@ impl Params {
     #[pyo3(signature = (path, node_name = DEFAULT_NODE_NAME))]
     fn from_file(path: std::path::PathBuf, node_name: &str) -> PyResult<Self> {
         let loaded = load_params_file(&path, node_name).map_err(|e| errors::from_config(&e))?;
-        Ok(Self::new(loaded.params, loaded.map, loaded.warnings))
+        let source = format!("params file {}", path.display());
+        Ok(Self::new(
+            loaded.params,
+            loaded.map,
+            source,
+            loaded.warnings,
+        ))
     }
 
     /// Validates a dict of parameters as under `ros__parameters` (nested dicts flatten to
@@ -62,7 +76,12 @@ impl Params {
         add_dict(&mut map, "", parameters)?;
         let (params, warnings) =
             ChassisControllerParams::from_param_map(&map).map_err(|e| errors::from_read(&e))?;
-        Ok(Self::new(params, map, warnings))
+        Ok(Self::new(
+            params,
+            map,
+            "the params given".to_owned(),
+            warnings,
+        ))
     }
 
     /// The parameters of a built-in vehicle (`guppy`, `bluerov2_heavy`, ...).
@@ -76,7 +95,17 @@ impl Params {
             )
         })?;
         let loaded = vehicle.params().map_err(|e| errors::from_config(&e))?;
-        Ok(Self::new(loaded.params, loaded.map, loaded.warnings))
+        let source = format!(
+            "the built-in {} params ({})",
+            vehicle.name(),
+            vehicle.params_file_name()
+        );
+        Ok(Self::new(
+            loaded.params,
+            loaded.map,
+            source,
+            loaded.warnings,
+        ))
     }
 
     /// What is accepted but suspicious (unknown names, unreachable wrench directions).

@@ -246,3 +246,44 @@ pub fn run_scenarios<'py>(
         .map_err(|e| errors::from_sim(&e))?;
     crate::json::to_py(py, &guppy_lab::report::metrics_json(&results))
 }
+
+/// The robustness set (`guppy sim --robust N --json`): the scenarios on `models` models
+/// perturbed around the vehicle (mass, added mass, inertia, damping, thruster lag, odometry
+/// latency, CoB height, current), `threads` workers (default: every core). Returns the
+/// summary dict `guppy sim --robust --json` prints: per metric the worst case and the pass
+/// fraction. The GIL is released while the models run.
+#[pyfunction]
+#[pyo3(signature = (models, vehicle = "guppy", model = None, params = None, scenarios = None, seed = None, threads = None))]
+#[allow(clippy::too_many_arguments)]
+pub fn robust<'py>(
+    py: Python<'py>,
+    models: u64,
+    vehicle: &str,
+    model: Option<PathBuf>,
+    params: Option<PyRef<'py, Params>>,
+    scenarios: Option<Vec<String>>,
+    seed: Option<u64>,
+    threads: Option<usize>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let kinds = kinds(scenarios)?;
+    let (name, mut config) = sim_config(vehicle, model)?;
+    if let Some(seed) = seed {
+        config.seed = seed;
+    }
+    let (controller, settings) = loop_setup(params.as_deref(), vehicle)?;
+    let run = guppy_lab::robust::RobustRun {
+        params: &controller,
+        nominal: &config,
+        settings: &settings,
+        kinds: &kinds,
+        spread: guppy_lab::robust::Spread::default(),
+        seed: config.seed,
+        threads: threads
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+            .max(1),
+    };
+    let result = py
+        .detach(|| run.run(models))
+        .map_err(|e| errors::from_sim(&e))?;
+    crate::json::to_py(py, &guppy_lab::robust::summary_json(&result, &name))
+}

@@ -38,8 +38,21 @@ def replay_inputs(seed, n=300):
             line["enabled"] = False
         if i == 250:
             line["twist"][0] = 1e9  # out of range: a fault, zero thrust
-        lines.append(line)
+        lines.append(short(line))
     return lines
+
+
+def short(value):
+    """Numbers rounded to 6 decimals: `guppy replay` reads JSON with serde_json's default
+    float parser, which is exact for such short decimals but may be 1 ulp off for a 17-digit
+    one, and the comparison is bit for bit."""
+    if isinstance(value, dict):
+        return {k: short(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [short(v) for v in value]
+    if isinstance(value, float):
+        return round(value, 6)
+    return value
 
 
 def tick_args(line):
@@ -109,7 +122,7 @@ def measured(volts):
     with open(CONFIG / "t200_performance.csv") as f:
         rows = [r for r in csv.DictReader(f) if float(r["voltage_v"]) == volts]
     assert rows
-    return [(float(r["pwm_us"]), float(r["force_kgf"]) * 9.80665) for r in rows]
+    return sorted((float(r["pwm_us"]), float(r["force_kgf"]) * 9.80665) for r in rows)
 
 
 @pytest.mark.parametrize("volts", [12.0, 16.0, 20.0])
@@ -121,10 +134,15 @@ def test_t200_curve_against_the_data(volts):
     assert curve.max_reverse == pytest.approx(min(f for _, f in points), rel=1e-12)
     low, high = curve.dead_band_us
     assert low < 1500 < high
-    # Away from the dead band the data are monotone, so the curve passes through them.
-    outside = [(p, f) for p, f in points if abs(p - 1500) > 150]
-    for p, f in outside:
-        assert curve.thrust_from_pwm(p) == pytest.approx(f, rel=1e-12, abs=1e-12)
+    # The curve passes through the data made monotone outward from 1500 us (each side its
+    # running maximum in magnitude; 0 N at 1500 us), as docs/control-law.md describes.
+    pulses = np.array([p for p, _ in points])
+    thrust = np.array([f for _, f in points])
+    neutral = int(np.searchsorted(pulses, 1500.0))
+    thrust[neutral] = 0.0
+    thrust[neutral:] = np.maximum.accumulate(thrust[neutral:])
+    thrust[: neutral + 1] = np.minimum.accumulate(thrust[: neutral + 1][::-1])[::-1]
+    assert np.allclose(curve.thrust_from_pwm(pulses), thrust, rtol=1e-12, atol=1e-12)
     # The inverse: thrust -> pulse -> thrust, throttle consistent with the pulse.
     thrust = np.linspace(0.9 * curve.max_reverse, 0.9 * curve.max_forward, 41)
     pulse = curve.pwm_from_thrust(thrust)

@@ -103,10 +103,11 @@ def test_dict_errors():
     assert caught.value.parameter == "motor_upper_bounds[1]"
     assert caught.value.value == "NaN"
     d = guppy_dict()
-    del d["robot_mass"]
+    del d["motor_upper_bounds"]
     with pytest.raises(gc.ParamsError) as caught:
         gc.Params.from_dict(d)
-    assert caught.value.parameter == "robot_mass" and caught.value.value is None
+    assert caught.value.parameter == "motor_upper_bounds" and caught.value.value is None
+    assert "required" in caught.value.rule
     with pytest.raises(gc.InputError) as caught:
         gc.Params.from_dict({"robot_mass": [1.0, "a"]})
     assert caught.value.parameter == "robot_mass"

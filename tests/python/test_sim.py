@@ -137,3 +137,10 @@ def test_the_gil_is_released_while_solve_many_and_step_run():
     assert len(progress_during(lambda: allocator.solve_many(wrenches))) > 5
     sim = gc.Simulator()
     assert len(progress_during(lambda: sim.step(200_000))) > 5
+
+
+def test_robust_is_guppy_sim_robust_json(tmp_path):
+    got = gc.robust(3, scenarios=["hold"], seed=4, threads=2)
+    expected = cli_scenarios(["--robust", "3", "--scenario", "hold", "--seed", "4"], tmp_path)
+    assert got == expected
+    assert gc.robust(3, scenarios=["hold"], seed=4, threads=1) == got
