@@ -7,21 +7,22 @@ venv, after tests/python/run.sh has built and installed the wheel:
     target/python-venv/bin/python bench/python_alloc.py [--guppy target/ci/guppy] [--passes 5]
 
 For each shipped params file and each built-in workload (`guppy bench workload`), it times
-1. `Allocator.solve(w)` per call from Python (the wrench a numpy row; per-call overhead is the
-   difference to the Rust figure);
-2. `Allocator.solve_many(W)` per wrench;
+1. `Allocator.solve(w)` per call from Python (a loop over the workload's numpy rows in order;
+   the per-call overhead is the difference to the Rust mean);
+2. `Allocator.solve_many(W)` per wrench (one call on the whole workload);
 3. `guppy bench alloc --input FILE --passes 1 --json`, the Rust per-solve timer (median and
-   mean; solve_many is compared with the mean, being a total over all wrenches);
+   mean over the same solves in the same order; solve and solve_many are totals over the
+   workload, so they are compared with the mean);
 4. `scipy.optimize.lsq_linear(M, b, bounds, method="bvls")` on the same problem written as
    a bounded least squares (M = [W^1/2 A; sqrt(lambda) I], b = [W^1/2 s; 0]) per wrench,
    and checks its answer against ours (max |x_scipy - x_ours|, N).
-Medians over passes; prints a Markdown table.
+Each figure is the least over --passes passes (other processes' load only ever adds time,
+on both sides alike); prints a Markdown table.
 """
 
 import argparse
 import json
 import os
-import statistics
 import subprocess
 import sys
 import tempfile
@@ -63,20 +64,22 @@ def rust_bench(guppy, params_file, wrenches):
 
 
 def time_solve(allocator, wrenches):
+    """One pass of `solve` over the workload in order: the time per call (us)."""
     allocator.reset_warm_start()
     solve = allocator.solve
     rows = list(wrenches)
-    start = time.perf_counter()
+    t0 = time.perf_counter()
     for w in rows:
         solve(w)
-    return (time.perf_counter() - start) / len(rows) * 1e6
+    return (time.perf_counter() - t0) / len(rows) * 1e6
 
 
 def time_solve_many(allocator, wrenches):
+    """One `solve_many` call on the whole workload: the time per wrench (us)."""
     allocator.reset_warm_start()
-    start = time.perf_counter()
+    t0 = time.perf_counter()
     allocator.solve_many(wrenches)
-    return (time.perf_counter() - start) / len(wrenches) * 1e6
+    return (time.perf_counter() - t0) / len(wrenches) * 1e6
 
 
 def scipy_problem(params):
@@ -111,9 +114,9 @@ def main():
     args = parser.parse_args()
     print(f"load average at start: {os.getloadavg()}", file=sys.stderr)
     print("| vehicle | workload | Rust median us | Rust mean us | solve us/call | "
-          "solve_many us/wrench | solve_many / Rust mean | scipy bvls us/call | "
+          "solve_many us/wrench | solve / Rust mean | solve_many / Rust mean | scipy bvls us/call | "
           "scipy / solve | max abs diff N |")
-    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for vehicle in ["guppy", "bluerov2_heavy"]:
         params_file = ROOT / "config" / f"{vehicle}.yaml"
         params = gc.Params.from_file(params_file)
@@ -121,17 +124,17 @@ def main():
         for name in ["trajectory", "random"]:
             wrenches = workload(args.guppy, params_file, name)
             rust = [rust_bench(args.guppy, params_file, wrenches) for _ in range(args.passes)]
-            rust_median = statistics.median(r[0] for r in rust)
-            rust_mean = statistics.median(r[1] for r in rust)
-            solve = statistics.median(time_solve(allocator, wrenches) for _ in range(args.passes))
-            many = statistics.median(time_solve_many(allocator, wrenches) for _ in range(args.passes))
+            rust_median = min(r[0] for r in rust)
+            rust_mean = min(r[1] for r in rust)
+            solve = min(time_solve(allocator, wrenches) for _ in range(args.passes))
+            many = min(time_solve_many(allocator, wrenches) for _ in range(args.passes))
             count = min(args.scipy_count, len(wrenches))
             scipy_us, scipy_x = time_scipy(params, wrenches, count)
             fresh = gc.Allocator(params)
             ours = fresh.solve_many(wrenches[:count]).thrust
             diff = float(np.max(np.abs(scipy_x - ours)))
             print(f"| {vehicle} | {name} | {rust_median:.3f} | {rust_mean:.3f} | {solve:.3f} | "
-                  f"{many:.3f} | {many / rust_mean:.2f} | {scipy_us:.1f} | {scipy_us / solve:.0f}x | "
+                  f"{many:.3f} | {solve / rust_mean:.2f} | {many / rust_mean:.2f} | {scipy_us:.1f} | {scipy_us / solve:.0f}x | "
                   f"{diff:.1e} |", flush=True)
     print(f"load average at end: {os.getloadavg()}", file=sys.stderr)
 

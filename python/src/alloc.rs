@@ -121,9 +121,14 @@ impl Allocator {
             .map(|row| Vector6::from_iterator(row.iter().copied()))
             .collect();
         let inner = &mut self.inner;
-        let results: Vec<RustAllocation> =
-            py.detach(|| rows.iter().map(|w| inner.solve(w)).collect());
-        batch(py, &results, self.inner.motor_count())
+        let columns = py.detach(|| {
+            let mut columns = Columns::with_capacity(rows.len(), inner.motor_count());
+            for wrench in &rows {
+                columns.push(&inner.solve(wrench));
+            }
+            columns
+        });
+        columns.into_py(py, rows.len(), self.inner.motor_count())
     }
 
     /// Forgets the previous solve's active set: the next solve starts cold.
@@ -160,30 +165,55 @@ fn matrix<'py, T: numpy::Element>(
     Ok(PyArray1::from_vec(py, flat).reshape([rows, cols])?.unbind())
 }
 
-/// One row per allocation.
-fn batch(py: Python<'_>, results: &[RustAllocation], motors: usize) -> PyResult<Allocations> {
-    let n = results.len();
-    let axes = |f: fn(&RustAllocation) -> Vector6<f64>| -> Vec<f64> {
-        results.iter().flat_map(|r| f(r).data.0[0]).collect()
-    };
-    Ok(Allocations {
-        thrust: matrix(
-            py,
-            results.iter().flat_map(|r| r.thrust().to_vec()).collect(),
-            n,
-            motors,
-        )?,
-        achieved: matrix(py, axes(|r| r.achieved), n, 6)?,
-        residual: matrix(py, axes(|r| r.residual), n, 6)?,
-        saturated: matrix(
-            py,
-            results.iter().flat_map(saturated_mask).collect(),
-            n,
-            motors,
-        )?,
-        iterations: PyArray1::from_vec(py, results.iter().map(|r| r.iterations).collect()).unbind(),
-        status: results.iter().map(|r| status_name(r.status)).collect(),
-    })
+/// The allocations of a batch, written straight into row-major columns (no per-row
+/// allocation, so the batch costs little more than its solves).
+struct Columns {
+    thrust: Vec<f64>,
+    achieved: Vec<f64>,
+    residual: Vec<f64>,
+    saturated: Vec<bool>,
+    iterations: Vec<u32>,
+    status: Vec<&'static str>,
+}
+
+impl Columns {
+    fn with_capacity(rows: usize, motors: usize) -> Self {
+        Self {
+            thrust: Vec::with_capacity(rows * motors),
+            achieved: Vec::with_capacity(rows * 6),
+            residual: Vec::with_capacity(rows * 6),
+            saturated: Vec::with_capacity(rows * motors),
+            iterations: Vec::with_capacity(rows),
+            status: Vec::with_capacity(rows),
+        }
+    }
+
+    fn push(&mut self, allocation: &RustAllocation) {
+        let start = self.saturated.len();
+        self.thrust.extend_from_slice(allocation.thrust());
+        self.achieved
+            .extend_from_slice(allocation.achieved.as_slice());
+        self.residual
+            .extend_from_slice(allocation.residual.as_slice());
+        self.saturated
+            .resize(start + allocation.thrust().len(), false);
+        for motor in allocation.saturated() {
+            self.saturated[start + motor] = true;
+        }
+        self.iterations.push(allocation.iterations);
+        self.status.push(status_name(allocation.status));
+    }
+
+    fn into_py(self, py: Python<'_>, rows: usize, motors: usize) -> PyResult<Allocations> {
+        Ok(Allocations {
+            thrust: matrix(py, self.thrust, rows, motors)?,
+            achieved: matrix(py, self.achieved, rows, 6)?,
+            residual: matrix(py, self.residual, rows, 6)?,
+            saturated: matrix(py, self.saturated, rows, motors)?,
+            iterations: PyArray1::from_vec(py, self.iterations).unbind(),
+            status: self.status,
+        })
+    }
 }
 
 #[pymethods]
