@@ -7,6 +7,8 @@ venv, after tests/python/run.sh has built and installed the wheel:
     target/python-venv/bin/python bench/python_alloc.py [--guppy target/ci/guppy] [--passes 5]
 
 For each shipped params file and each built-in workload (`guppy bench workload`), it times
+Wall time (perf_counter) and, in brackets, this thread's CPU time (thread_time: the time
+other processes take the core away is not in it).
 1. `Allocator.solve(w)` per call from Python (a loop over the workload's numpy rows in order;
    the per-call overhead is the difference to the Rust mean);
 2. `Allocator.solve_many(W)` per wrench (one call on the whole workload);
@@ -68,18 +70,20 @@ def time_solve(allocator, wrenches):
     allocator.reset_warm_start()
     solve = allocator.solve
     rows = list(wrenches)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.thread_time()
     for w in rows:
         solve(w)
-    return (time.perf_counter() - t0) / len(rows) * 1e6
+    n = len(rows)
+    return (time.perf_counter() - t0) / n * 1e6, (time.thread_time() - c0) / n * 1e6
 
 
 def time_solve_many(allocator, wrenches):
     """One `solve_many` call on the whole workload: the time per wrench (us)."""
     allocator.reset_warm_start()
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.thread_time()
     allocator.solve_many(wrenches)
-    return (time.perf_counter() - t0) / len(wrenches) * 1e6
+    n = len(wrenches)
+    return (time.perf_counter() - t0) / n * 1e6, (time.thread_time() - c0) / n * 1e6
 
 
 def scipy_problem(params):
@@ -113,9 +117,9 @@ def main():
                         help="wrenches per workload given to scipy (it is slow)")
     args = parser.parse_args()
     print(f"load average at start: {os.getloadavg()}", file=sys.stderr)
-    print("| vehicle | workload | Rust median us | Rust mean us | solve us/call | "
-          "solve_many us/wrench | solve / Rust mean | solve_many / Rust mean | scipy bvls us/call | "
-          "scipy / solve | max abs diff N |")
+    print("| vehicle | workload | Rust median us | Rust mean us | solve us/call (CPU) | "
+          "solve_many us/wrench (CPU) | solve / Rust mean | solve_many / Rust mean | "
+          "scipy bvls us/call | scipy / solve | max abs diff N |")
     print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for vehicle in ["guppy", "bluerov2_heavy"]:
         params_file = ROOT / "config" / f"{vehicle}.yaml"
@@ -126,15 +130,17 @@ def main():
             rust = [rust_bench(args.guppy, params_file, wrenches) for _ in range(args.passes)]
             rust_median = min(r[0] for r in rust)
             rust_mean = min(r[1] for r in rust)
-            solve = min(time_solve(allocator, wrenches) for _ in range(args.passes))
-            many = min(time_solve_many(allocator, wrenches) for _ in range(args.passes))
+            solves = [time_solve(allocator, wrenches) for _ in range(args.passes)]
+            manys = [time_solve_many(allocator, wrenches) for _ in range(args.passes)]
+            solve, solve_cpu = min(x[0] for x in solves), min(x[1] for x in solves)
+            many, many_cpu = min(x[0] for x in manys), min(x[1] for x in manys)
             count = min(args.scipy_count, len(wrenches))
             scipy_us, scipy_x = time_scipy(params, wrenches, count)
             fresh = gc.Allocator(params)
             ours = fresh.solve_many(wrenches[:count]).thrust
             diff = float(np.max(np.abs(scipy_x - ours)))
-            print(f"| {vehicle} | {name} | {rust_median:.3f} | {rust_mean:.3f} | {solve:.3f} | "
-                  f"{many:.3f} | {solve / rust_mean:.2f} | {many / rust_mean:.2f} | {scipy_us:.1f} | {scipy_us / solve:.0f}x | "
+            print(f"| {vehicle} | {name} | {rust_median:.3f} | {rust_mean:.3f} | {solve:.3f} ({solve_cpu:.3f}) | "
+                  f"{many:.3f} ({many_cpu:.3f}) | {solve / rust_mean:.2f} | {many / rust_mean:.2f} | {scipy_us:.1f} | {scipy_us / solve:.0f}x | "
                   f"{diff:.1e} |", flush=True)
     print(f"load average at end: {os.getloadavg()}", file=sys.stderr)
 
