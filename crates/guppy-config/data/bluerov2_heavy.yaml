@@ -52,11 +52,14 @@ control_chassis:
     # scaled by the total mass (x0.37 linear, x0.3 angular), searched with --tune, then the
     # pose loop's linear P and I raised by a quarter against the drift of an odometry dropout in
     # a current. Velocity loops: time constant about (mass + added mass) / P = 20 kg / 110 =
-    # 0.18 s; the velocity loop's P damps the pose loops.
+    # 0.18 s; the velocity loop's P damps the pose loops. The pose loops' D (on the measured
+    # rate, so only while holding) adds damping for the models with little of their own: it
+    # took the hold steps' overshoot under 10 % on every model of the robustness set
+    # (docs/sensors.md).
     pid_gains_vel_linear: [110.0, 247.5, 15.0]  # N per m/s
     pid_gains_vel_angular: [2.4, 3.6, 0.3]      # N m per rad/s
-    pid_gains_pose_linear: [190.0, 95.0, 0.0]   # N per m
-    pid_gains_pose_angular: [5.0, 2.5, 0.0]     # N m per rad
+    pid_gains_pose_linear: [190.0, 95.0, 30.0]  # N per m
+    pid_gains_pose_angular: [5.0, 2.5, 0.8]     # N m per rad
 
     # Per axis x, y, z, roll, pitch, yaw: commanded speed (m/s, rad/s) below which the axis is
     # held by the pose loop.

@@ -149,7 +149,7 @@ fn shipped_bluerov2_heavy_config_loads() {
         params.pid_gains_vel_linear,
         PidGains::new(110.0, 247.5, 15.0)
     );
-    assert_eq!(params.pid_gains_pose_angular, PidGains::new(5.0, 2.5, 0.0));
+    assert_eq!(params.pid_gains_pose_angular, PidGains::new(5.0, 2.5, 0.8));
     // m0 front-left horizontal at (0.156, 0.111, -0.085), theta -45.
     let h = std::f64::consts::FRAC_1_SQRT_2;
     assert_column(

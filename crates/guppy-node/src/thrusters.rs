@@ -62,6 +62,35 @@ pub enum OutputChoice {
     },
 }
 
+impl OutputChoice {
+    /// The choice `guppy node`'s flags make: `--no-can` is no output whatever the params say;
+    /// `--can IFACE` names the board's interface and is refused unless `thruster_output` is
+    /// `can` (the interface would be ignored silently otherwise).
+    pub fn from_flags(
+        no_can: bool,
+        can: Option<&str>,
+        config: &NodeConfig,
+    ) -> Result<Self, NodeError> {
+        if no_can {
+            return Ok(Self::None);
+        }
+        let kind = config.pwm.output;
+        if let Some(iface) = can.filter(|_| kind != OutputKind::Can) {
+            return Err(NodeError::Parameter {
+                name: "--can".to_owned(),
+                value: iface.to_owned(),
+                rule: format!(
+                    "it names the CAN board's interface, and the params say thruster_output: {}",
+                    kind.name()
+                ),
+            });
+        }
+        Ok(Self::Configured {
+            can_interface: can.unwrap_or(&config.node.can_interface).to_owned(),
+        })
+    }
+}
+
 /// The output the control thread drives: on the vehicle over SocketCAN and Linux i2c-dev
 /// (the defaults); tests put other buses under the same output.
 // One value for the whole run, owned by the control thread: its size does not matter.
@@ -370,6 +399,28 @@ mod tests {
         out.throttle = [0.0; guppy_control::MAX_MOTORS];
         assert_eq!(reversed.of(&out), reversed.neutral());
         assert_eq!(reversed.neutral(), [1500; 8]);
+    }
+
+    /// `--no-can` is no output whatever the params say; `--can` names the board's interface
+    /// and is refused with any other output.
+    #[test]
+    fn the_flags_choose_the_output() {
+        use guppy_config::ParamValue;
+        let can = config(&[]);
+        let choice = |no_can, iface, config| OutputChoice::from_flags(no_can, iface, config);
+        assert_eq!(choice(true, None, &can).ok(), Some(OutputChoice::None));
+        let vcan1 = OutputChoice::Configured {
+            can_interface: "vcan1".into(),
+        };
+        assert_eq!(choice(false, Some("vcan1"), &can).ok(), Some(vcan1));
+        let pca = config(&[("thruster_output", ParamValue::String("pca9685".into()))]);
+        assert_eq!(choice(true, None, &pca).ok(), Some(OutputChoice::None));
+        let refused = choice(false, Some("vcan1"), &pca).expect_err("--can with pca9685");
+        assert_eq!(refused.kind(), crate::error::NodeErrorKind::Parameter);
+        assert!(
+            refused.to_string().contains("thruster_output: pca9685"),
+            "{refused}"
+        );
     }
 
     /// With the PCA9685 output the topic carries the chip's own pulse: its OFF count at

@@ -113,11 +113,7 @@ fn load(args: &NodeSetup) -> anyhow::Result<NodeConfig> {
 /// `guppy node`.
 pub fn run_node_cmd(args: NodeArgs) -> anyhow::Result<()> {
     let config = load(&args.setup)?;
-    let output = if args.no_can {
-        OutputChoice::None
-    } else {
-        output_choice(args.can.as_deref(), &config)?
-    };
+    let output = OutputChoice::from_flags(args.no_can, args.can.as_deref(), &config)?;
     let env = RosEnv::from_env()?;
     let options = NodeRunOptions {
         node_name: args.setup.node_name.clone(),
@@ -151,19 +147,6 @@ pub fn run_node_cmd(args: NodeArgs) -> anyhow::Result<()> {
 
 /// The output the params name, `--can` naming the board's interface (only with
 /// `thruster_output: can`).
-fn output_choice(can: Option<&str>, config: &NodeConfig) -> anyhow::Result<OutputChoice> {
-    let kind = config.pwm.output;
-    if can.is_some() && kind != guppy_pwm::params::OutputKind::Can {
-        anyhow::bail!(crate::InputError(format!(
-            "--can is for thruster_output: can, and the params say thruster_output: {}",
-            kind.name()
-        )));
-    }
-    Ok(OutputChoice::Configured {
-        can_interface: can.unwrap_or(&config.node.can_interface).to_owned(),
-    })
-}
-
 fn realtime(args: &NodeSetup) -> Option<RealtimeOptions> {
     args.realtime.then_some(RealtimeOptions {
         priority: args.rt_priority,
