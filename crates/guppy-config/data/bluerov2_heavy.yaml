@@ -47,8 +47,9 @@ control_chassis:
     thrust_regularization: 0.1
 
     # PID gains [P, I, D], chosen for robustness: every scenario passes on
-    # config/sim/bluerov2_heavy.yaml and on 95 of the 100 models of
-    # `guppy sim --vehicle bluerov2-heavy --robust 100` (docs/simulator.md); Guppy's gains
+    # config/sim/bluerov2_heavy.yaml and on 87 of the 100 models of
+    # `guppy sim --vehicle bluerov2-heavy --robust 100` (2026-12-22, the odometry gap in a
+    # current the most failed; docs/sensors.md, docs/simulator.md); Guppy's gains
     # scaled by the total mass (x0.37 linear, x0.3 angular), searched with --tune, then the
     # pose loop's linear P and I raised by a quarter against the drift of an odometry dropout in
     # a current. Velocity loops: time constant about (mass + added mass) / P = 20 kg / 110 =
