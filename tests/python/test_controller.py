@@ -38,21 +38,8 @@ def replay_inputs(seed, n=300):
             line["enabled"] = False
         if i == 250:
             line["twist"][0] = 1e9  # out of range: a fault, zero thrust
-        lines.append(short(line))
+        lines.append(line)
     return lines
-
-
-def short(value):
-    """Numbers rounded to 6 decimals: `guppy replay` reads JSON with serde_json's default
-    float parser, which is exact for such short decimals but may be 1 ulp off for a 17-digit
-    one, and the comparison is bit for bit."""
-    if isinstance(value, dict):
-        return {k: short(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [short(v) for v in value]
-    if isinstance(value, float):
-        return round(value, 6)
-    return value
 
 
 def tick_args(line):
