@@ -30,7 +30,7 @@ use nalgebra::Vector6;
 
 use crate::clock::{mono_ns, sleep_until_ns, wait_until_ns};
 use crate::shared::{
-    ControlCommand, ControlEnds, LoopCounters, LoopOutputs, OutputStatus, Returned,
+    ControlCommand, ControlEnds, FaultOutputs, LoopCounters, LoopOutputs, OutputStatus, Returned,
 };
 use crate::wake::Woken;
 
@@ -85,6 +85,8 @@ pub struct ControlLoop<T: NodeOutput> {
     /// The [`crate::wake::Wake`] sequence the last tick read: a tick that finds it moved is
     /// the first to use a new input.
     used_sequence: u32,
+    /// The latest thruster fault detection.
+    last_fault: Option<guppy_control::fault::Detection>,
 }
 
 impl<T: NodeOutput> ControlLoop<T> {
@@ -109,6 +111,7 @@ impl<T: NodeOutput> ControlLoop<T> {
             pending_hold: None,
             last,
             used_sequence: 0,
+            last_fault: None,
         }
     }
 
@@ -201,6 +204,15 @@ impl<T: NodeOutput> ControlLoop<T> {
         }
         self.counters.supervisor = *self.tick.supervisor().counters();
         self.counters.new_input_ticks += u64::from(new_input);
+        self.last_fault = outcome.fault.or(self.last_fault);
+        let monitor = self.tick.faults();
+        let faults = FaultOutputs {
+            detector_on: monitor.detector().is_some(),
+            threshold: monitor.detector().map_or(0.0, |d| d.settings().threshold),
+            detected: *monitor.detected(),
+            detections: monitor.detection_count(),
+            last: self.last_fault,
+        };
         self.last = LoopOutputs {
             tick: self.counters.supervisor.ticks,
             stamp_ns: now_ns,
@@ -225,6 +237,7 @@ impl<T: NodeOutput> ControlLoop<T> {
             counters: self.counters,
             output: outcome.status,
             stopped: false,
+            faults,
         };
         self.ends.outputs.write(self.last);
         if new_input {

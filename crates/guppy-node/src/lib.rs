@@ -16,6 +16,8 @@
 //!   ([`config::NodeParams`]).
 //! - [`param_bridge`]: `ros2 param set` validated and applied between ticks.
 //! - [`diagnostics`]: the 1 Hz `/diagnostics` message.
+//! - [`faults`]: thruster faults the control thread found: logged once, written into
+//!   `disabled_motors`, on `/diagnostics` and the latched `thruster_faults` topic.
 //! - [`ros_env`]: `ROS_DOMAIN_ID`, `ROS_LOCALHOST_ONLY`, `ROS_AUTOMATIC_DISCOVERY_RANGE`,
 //!   `RMW_IMPLEMENTATION`; topic and QoS helpers.
 //! - [`state_topic`]: `/state` from latching and volatile publishers alike, and the report
@@ -37,6 +39,7 @@ pub mod control;
 pub mod diagnostics;
 mod error;
 pub mod excite;
+pub mod faults;
 pub mod log_limit;
 pub mod node;
 pub mod outputs_ready;

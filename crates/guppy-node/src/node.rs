@@ -14,6 +14,7 @@
 //! | pub | `/control_chassis/thruster_pulses` | std_msgs/UInt16MultiArray: every motor's ESC pulse (us), motor order, with the motor forces ([`crate::thrusters::PulseWidths`]) | default |
 //! | pub | `/control_chassis/hold_target` | geometry_msgs/PoseStamped (odom), only while a hold target is in force | default |
 //! | pub | `/diagnostics` | diagnostic_msgs/DiagnosticArray, 1 Hz | default |
+//! | pub | `/control_chassis/thruster_faults` | diagnostic_msgs/DiagnosticArray: the thruster-health status, at start and at each detection or restore ([`crate::faults`]) | reliable, transient-local, keep last 1 |
 //! | srv | `/reset_holding_pose` | guppy_msgs/SetHoldPose | default |
 //!
 //! Shutdown (SIGINT, SIGTERM): the control thread stops and zeroes the thruster output (CAN
@@ -48,6 +49,7 @@ use crate::config::{NodeConfig, NodeParams};
 use crate::control::{ControlLoop, LoopTiming};
 use crate::diagnostics::RosCounters;
 use crate::error::{NodeError, ros};
+use crate::faults::{FaultBoard, FaultLink, THRUSTER_FAULTS_TOPIC};
 use crate::log_limit::RateLimit;
 use crate::param_bridge::{self, ParamGate};
 use crate::ros_env::{Exact, RosEnv, default_qos, latched_qos, latest_qos, ros_name, type_name};
@@ -370,6 +372,7 @@ fn advertise(
         pulses: default_publisher(node, &own(THRUSTER_PULSES_TOPIC))?,
         pulse_widths: PulseWidths::new(config),
         diagnostics: default_publisher(node, "/diagnostics")?,
+        thruster_faults: crate::faults::latched_publisher(node, &own(THRUSTER_FAULTS_TOPIC))?,
     })
 }
 
@@ -578,6 +581,13 @@ pub fn run_node(options: NodeRunOptions, env: RosEnv) -> Result<NodeSummary, Nod
         ids: Cell::new(0),
         log_limit: Cell::new(RateLimit::per_second()),
     };
+    let faults = RefCell::new(FaultBoard::default());
+    let fault_link = FaultLink {
+        node: &node,
+        publisher: &publishers.thruster_faults,
+        gate: &gate,
+        fq_name: &fq_name,
+    };
     let started = Instant::now();
 
     // Drop order at the end: the node while the spinner still runs (so the node's drop can
@@ -598,7 +608,8 @@ pub fn run_node(options: NodeRunOptions, env: RosEnv) -> Result<NodeSummary, Nod
                 &sim_publish_hz,
                 &counters
             ),
-            tasks::diagnostics(&fq_name, &publishers, &readers, &gate, &counters),
+            tasks::diagnostics(&fq_name, &publishers, &readers, &gate, &faults, &counters),
+            crate::faults::fault_reports(&fault_link, &readers.outputs, &faults, &counters),
         );
     };
     let stop_requested = || stop_requested(&options, started);

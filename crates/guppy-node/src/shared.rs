@@ -152,6 +152,24 @@ pub struct LoopOutputs {
     pub output: Option<OutputStatus>,
     /// The control thread has stopped and zeroed every output.
     pub stopped: bool,
+    /// The thruster fault detector's findings ([`crate::faults`] reports them).
+    pub faults: FaultOutputs,
+}
+
+/// What the control thread's fault monitor holds, copied out every tick.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FaultOutputs {
+    /// The detector runs (its model could be built from the parameters).
+    pub detector_on: bool,
+    /// Per motor: found faulty and held at 0 N by the monitor.
+    pub detected: [bool; MAX_MOTORS],
+    /// The detector's threshold on the CUSUM statistic (nats); 0 while it is off.
+    pub threshold: f64,
+    /// Detections since the start.
+    pub detections: u32,
+    /// The latest detection, with its evidence (times on the control thread's monotonic
+    /// clock, as [`crate::clock::mono_ns`]).
+    pub last: Option<guppy_control::fault::Detection>,
 }
 
 impl LoopOutputs {
@@ -181,6 +199,7 @@ impl LoopOutputs {
             counters: LoopCounters::default(),
             output: None,
             stopped: false,
+            faults: FaultOutputs::default(),
         }
     }
 

@@ -24,6 +24,7 @@ use ros2_client::{Publisher, Server, Subscription};
 
 use crate::clock::mono_ns;
 use crate::diagnostics::{Percentiles, RosCounters, Window, diagnostic_array};
+use crate::faults::FaultBoard;
 use crate::log_limit::{RateLimit, suppressed_note};
 use crate::node::{HOLD_SERVICE, command_from_twist, hold_from_request, odometry_from_msg};
 use crate::outputs_ready::OutputsReady;
@@ -330,6 +331,8 @@ pub(crate) struct Outputs {
     pub pulse_widths: PulseWidths,
     /// `/diagnostics`.
     pub diagnostics: Publisher<DiagnosticArray>,
+    /// `<node>/thruster_faults` (latched).
+    pub thruster_faults: Publisher<DiagnosticArray>,
 }
 
 impl Outputs {
@@ -522,6 +525,7 @@ pub(crate) async fn diagnostics(
     outputs: &Outputs,
     readers: &LoopReaders,
     gate: &Arc<Mutex<ParamGate>>,
+    faults: &RefCell<FaultBoard>,
     counters: &RefCell<RosCounters>,
 ) {
     let mut window = Window::default();
@@ -540,7 +544,8 @@ pub(crate) async fn diagnostics(
             window.params_accepted = gate.accepted;
             window.params_rejected = gate.rejected;
         }
-        let message = diagnostic_array(fq_name, &out, &window, &counters.borrow(), Time::now());
+        let mut message = diagnostic_array(fq_name, &out, &window, &counters.borrow(), Time::now());
+        message.status.push(faults.borrow().status(fq_name));
         if outputs.diagnostics.publish(message).is_err() {
             counters.borrow_mut().publish_errors += 1;
         }
