@@ -47,6 +47,7 @@
 
 mod convert;
 mod error;
+pub mod fault_model;
 mod guard;
 pub mod lines;
 mod node;

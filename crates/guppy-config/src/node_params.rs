@@ -364,6 +364,18 @@ guppy_control::parameter_table! {
         },
         rule: None,
     },
+    FAULT_MODEL_FILE = "fault_model_file" {
+        description: "The thruster fault detector's vehicle model: a simulated-vehicle or guppy identify model file, or params (the params file's figures)",
+        unit: "",
+        runtime: false,
+        why: "a file path without white space, or params",
+        value: Value::Text {
+            get: |p| p.fault_model_file.clone(),
+            set: |p, v| p.fault_model_file = v,
+            default: FAULT_MODEL_FROM_PARAMS,
+        },
+        rule: None,
+    },
 }
 
 /// The node's entry for `name`, if it is a node parameter.
@@ -420,7 +432,13 @@ pub struct NodeParams {
     pub can_heartbeat_timeout_s: f64,
     /// `can_board_state_hz` (Hz; 0 = send no board state frames).
     pub can_board_state_hz: f64,
+    /// `fault_model_file`: the file the thruster fault detector's model is read from, or
+    /// [`FAULT_MODEL_FROM_PARAMS`] for the params file's figures.
+    pub fault_model_file: String,
 }
+
+/// `fault_model_file`'s value for the params file's own figures (the default).
+pub const FAULT_MODEL_FROM_PARAMS: &str = "params";
 
 impl Default for NodeParams {
     /// Every parameter at its table default.
@@ -447,6 +465,7 @@ impl Default for NodeParams {
             can_bitrate: 0,
             can_heartbeat_timeout_s: 0.0,
             can_board_state_hz: 0.0,
+            fault_model_file: String::new(),
         };
         for spec in NODE {
             spec.reset(&mut params);

@@ -125,6 +125,12 @@ impl<T: NodeOutput> ControlLoop<T> {
         self.tick.supervisor().controller()
     }
 
+    /// Replaces the thruster fault detector (`None`: detection off); by default the tick
+    /// builds one on the params file's figures. Before the loop runs: building one allocates.
+    pub fn set_fault_detector(&mut self, detector: Option<guppy_control::fault::FaultDetector>) {
+        self.tick.set_fault_detector(detector);
+    }
+
     /// The outputs of the last tick.
     pub fn last_outputs(&self) -> &LoopOutputs {
         &self.last

@@ -19,12 +19,15 @@
 //! detected.
 
 use std::cell::RefCell;
+use std::path::Path;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use async_io::Timer;
+use guppy_config::fault_model::read_fault_model;
+use guppy_config::node_params::{FAULT_MODEL_FROM_PARAMS, NodeParams};
 use guppy_control::capability::{Direction, pure_axis_extreme};
-use guppy_control::fault::Detection;
+use guppy_control::fault::{Detection, FaultDetector, FaultSettings};
 use guppy_control::params::ChassisControllerParams;
 use guppy_control::params::names::DISABLED_MOTORS;
 use guppy_control::{AXIS_NAMES, MAX_MOTORS};
@@ -389,6 +392,27 @@ pub(crate) fn latched_publisher(
         .map_err(|e| what(&e))
 }
 
+/// The fault detector `fault_model_file` asks for: `None` for [`FAULT_MODEL_FROM_PARAMS`]
+/// (the tick builds its default from the params file's figures), else one on the file's
+/// model with the default settings. The error names the file, the parameter and the rule.
+pub fn detector_for(
+    params: &ChassisControllerParams,
+    node: &NodeParams,
+) -> Result<Option<FaultDetector>, NodeError> {
+    let file = node.fault_model_file.as_str();
+    if file == FAULT_MODEL_FROM_PARAMS {
+        return Ok(None);
+    }
+    let model = read_fault_model(Path::new(file)).map_err(|e| NodeError::Config {
+        message: e.to_string(),
+    })?;
+    FaultDetector::new(params, model, FaultSettings::default())
+        .map(Some)
+        .map_err(|e| NodeError::Config {
+            message: format!("fault_model_file {file}: the detector cannot use it: {e}"),
+        })
+}
+
 /// What the fault task works with.
 pub(crate) struct FaultLink<'a> {
     /// The node (to set its `disabled_motors` parameter).
@@ -545,6 +569,26 @@ mod tests {
         // The horizontal thrusters do not move with a vertical one out.
         let fx = |r: &[AxisReach; 6]| r[0].positive.expect("Fx reachable");
         assert!((fx(&without) - fx(&all)).abs() < 1e-6 * fx(&all));
+    }
+
+    #[test]
+    fn the_model_comes_from_the_params_file_or_the_file_named() {
+        let p = params();
+        let mut node = NodeParams::default();
+        assert_eq!(node.fault_model_file, FAULT_MODEL_FROM_PARAMS);
+        assert!(detector_for(&p, &node).expect("default").is_none());
+        node.fault_model_file =
+            concat!(env!("CARGO_MANIFEST_DIR"), "/../../config/sim/guppy.yaml").to_owned();
+        let detector = detector_for(&p, &node).expect("reads").expect("a detector");
+        assert!((detector.model().mass_inertia[0] - (35.0 + 18.81)).abs() < 1e-9);
+        assert_eq!(detector.model().linear_damping[2], 67.99);
+        node.fault_model_file = "/nonexistent/guppy_model.yaml".to_owned();
+        let error = detector_for(&p, &node).expect_err("no file");
+        assert!(matches!(error, NodeError::Config { .. }), "{error:?}");
+        assert!(
+            error.to_string().contains("/nonexistent/guppy_model.yaml"),
+            "{error}"
+        );
     }
 
     #[test]

@@ -405,16 +405,27 @@ fn eventfd_error(e: std::io::Error) -> NodeError {
     NodeError::Thread(format!("the outputs-ready eventfd: {e}"))
 }
 
-/// The control loop around `controller` (the node's supervisor settings), started on its
-/// thread ([`start_control_thread`]).
+/// The control loop around `controller` (the node's supervisor settings) and, when
+/// `fault_model_file` names one, the fault detector on its model, started on its thread
+/// ([`start_control_thread`]).
 fn start_control(
-    controller: ChassisController,
+    (controller, fault_detector): (
+        ChassisController,
+        Option<guppy_control::fault::FaultDetector>,
+    ),
     ends: ControlEnds,
     thrusters: NodeThrusters,
     options: &NodeRunOptions,
 ) -> Result<std::thread::JoinHandle<LoopOutputs>, NodeError> {
     let settings = options.config.node.supervisor_settings();
-    let control = ControlLoop::new(controller, ends, thrusters, settings);
+    let mut control = ControlLoop::new(controller, ends, thrusters, settings);
+    if fault_detector.is_some() {
+        tracing::info!(
+            "thruster fault detector on the model of {}",
+            options.config.node.fault_model_file
+        );
+        control.set_fault_detector(fault_detector);
+    }
     start_control_thread(control, options)
 }
 
@@ -537,6 +548,7 @@ fn stop_requested(options: &NodeRunOptions, started: Instant) -> bool {
 pub fn run_node(options: NodeRunOptions, env: RosEnv) -> Result<NodeSummary, NodeError> {
     let config = &options.config;
     let controller = ChassisController::new(&config.controller)?;
+    let fault_detector = crate::faults::detector_for(&config.controller, &config.node)?;
     let motors = controller.motor_count();
     let thrusters = NodeThrusters::open(&options.output, config, motors)?;
     tracing::info!("ROS 2: {}", env.describe());
@@ -570,7 +582,12 @@ pub fn run_node(options: NodeRunOptions, env: RosEnv) -> Result<NodeSummary, Nod
     } = join_graph(&context, &options, &gate, motors, &env)?;
     let spinner = node.spinner().map_err(ros("spinner"))?;
 
-    let control_handle = start_control(controller, control_ends, thrusters, &options)?;
+    let control_handle = start_control(
+        (controller, fault_detector),
+        control_ends,
+        thrusters,
+        &options,
+    )?;
     log_start(&options, &fq_name, motors);
 
     let counters = RefCell::new(RosCounters::default());

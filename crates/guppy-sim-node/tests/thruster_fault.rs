@@ -250,3 +250,43 @@ fn a_dead_thruster_is_dropped_reported_written_into_disabled_motors_and_given_ba
         .expect("Fz");
     assert!(fz_left < all_fz, "{fz_left} < {all_fz}");
 }
+
+/// With `fault_model_file` naming the simulated vehicle's own file, the detector runs on that
+/// model (the node builds it with the same function) and still names m4, with no alarm before.
+#[test]
+fn the_detector_on_the_model_file_finds_the_same_motor() {
+    let params = guppy_params();
+    let node_params = NodeParams {
+        fault_model_file: concat!(env!("CARGO_MANIFEST_DIR"), "/../../config/sim/guppy.yaml")
+            .to_owned(),
+        ..NodeParams::default()
+    };
+    let detector = guppy_node::faults::detector_for(&params, &node_params)
+        .expect("reads")
+        .expect("a detector on the file's model");
+    let config = load_builtin(SimVehicle::Guppy).expect("built-in").config;
+    let mut cl = ClosedLoop::new(&params, &config).expect("closed loop");
+    cl.vehicle().set_fault_detector(Some(detector));
+    let model = *cl.vehicle().faults().detector().expect("on").model();
+    assert_eq!(
+        model.linear_damping[2], 67.99,
+        "the file's model, not the params file's"
+    );
+    cl.run_until(1.0, |_, _| {}).expect("runs");
+    cl.request_hold(HoldCommand {
+        kind: HoldType::Global,
+        pose: Pose {
+            position: Vector3::zeros(),
+            orientation: UnitQuaternion::identity(),
+        },
+    });
+    cl.run_until(FAULT_S, |_, _| {}).expect("runs");
+    assert!(cl.detections().is_empty(), "{:?}", cl.detections());
+    cl.sim().set_thrust_fraction(MOTOR, 0.0).expect("motor 4");
+    cl.run_until(14.0, |_, _| {}).expect("runs");
+    let found: Vec<(f64, usize)> = cl.detections().iter().map(|(t, d)| (*t, d.motor)).collect();
+    eprintln!("on the file's model: {found:?}");
+    assert_eq!(found.len(), 1, "{found:?}");
+    assert_eq!(found[0].1, MOTOR);
+    assert!(found[0].0 - FAULT_S <= 2.0, "{found:?}");
+}
