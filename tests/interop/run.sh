@@ -2,7 +2,8 @@
 # The DDS interop step of scripts/test: the guppy node and sim-node against a Python Cyclone
 # DDS peer acting as a ROS 2 node (run_interop.py), and the ROS 2 parameter services against a
 # ros2-client parameter client (crates/guppy-node/tests/dds_params.rs), motor forces published
-# on each new odometry sample (dds_outputs.rs), and hostile peers
+# on each new odometry sample (dds_outputs.rs), the latched thruster-health status
+# (dds_faults.rs), and hostile peers
 # (hostile_dds.py: forged DATA_FRAGs, oversized samples, log floods, loopback-only binding),
 # then real ROS 2: rclpy with rmw_fastrtps_cpp, Kilted and Jazzy (rclpy.sh, rclpy_interop.py,
 # type_hashes.py), and the colcon-built ROS packages of ros/ (tests/ros/colcon.sh).
@@ -34,7 +35,7 @@ fi
 
 echo "-- building guppy and the parameter-service test (ci profile)"
 cargo build --profile ci -p guppy --locked
-cargo test --profile ci -p guppy-node --test dds_params --test dds_outputs --locked --no-run
+cargo test --profile ci -p guppy-node --test dds_params --test dds_outputs --test dds_faults --locked --no-run
 cargo test --profile ci -p guppy-msgs --test type_hashes --locked --no-run
 # The ROS 2 packages in ros/ (guppy_msgs, guppy_control) built with colcon against the Kilted
 # wheels; cargo's step reuses the build above.
@@ -48,7 +49,7 @@ unshare -n bash -c '
     ip link set lo multicast on
     ip route add 224.0.0.0/4 dev lo
     export RUST_LOG="${RUST_LOG:-info,rustdds=warn,ros2_client=warn}"
-    cargo test --offline --profile ci -p guppy-node --test dds_params --test dds_outputs --locked -- --ignored
+    cargo test --offline --profile ci -p guppy-node --test dds_params --test dds_outputs --test dds_faults --locked -- --ignored
     .venv/bin/python tests/interop/run_interop.py --guppy "${CARGO_TARGET_DIR:-target}/ci/guppy"
     .venv/bin/python tests/interop/hostile_dds.py --guppy "${CARGO_TARGET_DIR:-target}/ci/guppy"
     tests/interop/rclpy.sh run "${CARGO_TARGET_DIR:-target}/ci/guppy"

@@ -435,40 +435,59 @@ pub(crate) async fn fault_reports(
 ) {
     let failed =
         |result: Result<(), ()>| counters.borrow_mut().publish_errors += u64::from(result.is_err());
-    failed(publish(link, &board.borrow()));
-    loop {
+    // The first status once the control thread has ticked: until then its outputs do not say
+    // whether the detector runs.
+    while outputs.borrow_mut().read().tick == 0 {
         Timer::after(POLL_PERIOD).await;
+    }
+    let mut first = true;
+    loop {
         let faults = outputs.borrow_mut().read().faults;
         let events = board.borrow_mut().observe(&faults, mono_ns(), Time::now());
-        if events.is_empty() {
-            continue;
+        if !events.is_empty() {
+            react(link, board, &events);
         }
-        let Some(params) = link.gate.lock().ok().map(|g| g.controller().clone()) else {
-            continue;
-        };
-        board.borrow_mut().update_capability(&params);
-        for &event in &events {
-            let line = board.borrow().log_line(event);
-            match event {
-                FaultEvent::Detected(_) => tracing::warn!("{line}"),
-                FaultEvent::Restored(_) => tracing::info!("{line}"),
-            }
+        if first || !events.is_empty() {
+            failed(publish(link, &board.borrow()));
         }
-        if events.iter().any(|e| matches!(e, FaultEvent::Detected(_))) {
-            let held = board.borrow().held();
-            match write_disabled_motors(&params, &held, |name, value| {
-                link.node.set_parameter(name, value)
-            }) {
-                Ok(Some(list)) => {
-                    tracing::info!("{DISABLED_MOTORS} set to {list:?} (the detected motors held)")
-                }
-                Ok(None) => {}
-                Err(reason) => tracing::warn!(
-                    "{DISABLED_MOTORS} not updated with the detected motors: {reason}; they stay held at 0 N"
-                ),
-            }
+        first = false;
+        Timer::after(POLL_PERIOD).await;
+    }
+}
+
+/// On new events: the capability left, the log lines, and a detected motor into
+/// `disabled_motors`.
+fn react(link: &FaultLink<'_>, board: &RefCell<FaultBoard>, events: &[FaultEvent]) {
+    let params = link.gate.lock().ok().map(|g| g.controller().clone());
+    if let Some(params) = &params {
+        board.borrow_mut().update_capability(params);
+    }
+    for &event in events {
+        let line = board.borrow().log_line(event);
+        match event {
+            FaultEvent::Detected(_) => tracing::warn!("{line}"),
+            FaultEvent::Restored(_) => tracing::info!("{line}"),
         }
-        failed(publish(link, &board.borrow()));
+    }
+    if !events.iter().any(|e| matches!(e, FaultEvent::Detected(_))) {
+        return;
+    }
+    let Some(params) = params else {
+        tracing::warn!("{DISABLED_MOTORS} not updated: the parameter gate is unusable");
+        return;
+    };
+    let held = board.borrow().held();
+    match write_disabled_motors(&params, &held, |name, value| {
+        link.node.set_parameter(name, value)
+    }) {
+        Ok(Some(list)) => {
+            tracing::info!("{DISABLED_MOTORS} set to {list:?} (the detected motors held)")
+        }
+        Ok(None) => {}
+        Err(reason) => tracing::warn!(
+            "{DISABLED_MOTORS} not updated with the detected motors: {reason}; they stay held \
+             at 0 N"
+        ),
     }
 }
 
