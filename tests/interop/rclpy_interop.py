@@ -237,6 +237,7 @@ def test_graph_as_ros2_node_info_sees_it(domain):
             "/control_chassis/wrench_achieved": "geometry_msgs/msg/WrenchStamped",
             "/control_chassis/hold_target": "geometry_msgs/msg/PoseStamped",
             "/control_chassis/thruster_pulses": "std_msgs/msg/UInt16MultiArray",
+            "/control_chassis/thruster_faults": "diagnostic_msgs/msg/DiagnosticArray",
             "/diagnostics": "diagnostic_msgs/msg/DiagnosticArray",
             "/rosout": "rcl_interfaces/msg/Log",
         })
@@ -300,7 +301,7 @@ def test_every_endpoint_announces_its_type_hash(domain):
         wanted = {"rt/cmd_vel", "rt/odometry/filtered", "rt/state", "rt/diagnostics", "rt/rosout",
                   "rt/parameter_events", "rt/control_chassis/wrench_desired",
                   "rt/control_chassis/wrench_achieved", "rt/control_chassis/hold_target",
-                  "rt/control_chassis/thruster_pulses",
+                  "rt/control_chassis/thruster_pulses", "rt/control_chassis/thruster_faults",
                   "rq/reset_holding_poseRequest",
                   "rr/reset_holding_poseReply"}
         wanted.update(f"rt/sim/motor_forces/m_{i}" for i in range(MOTORS))

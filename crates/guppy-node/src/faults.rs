@@ -96,12 +96,11 @@ pub fn capability(params: &ChassisControllerParams, off: &[bool]) -> [AxisReach;
 /// The `disabled_motors` list that holds the configured motors and those in `detected`, in
 /// motor order; `None` when it is the configured list already.
 pub fn disabled_with(params: &ChassisControllerParams, detected: &[bool]) -> Option<Vec<usize>> {
-    let mut list: Vec<usize> = (0..params.motor_count())
+    let list: Vec<usize> = (0..params.motor_count())
         .filter(|&m| {
             params.disabled_motors.contains(&m) || detected.get(m).copied().unwrap_or(false)
         })
         .collect();
-    list.dedup();
     let mut configured = params.disabled_motors.clone();
     configured.sort_unstable();
     configured.dedup();
