@@ -14,6 +14,7 @@
 //! | pub | `/control_chassis/thruster_pulses` | std_msgs/UInt16MultiArray: every motor's ESC pulse (us), motor order, with the motor forces ([`crate::thrusters::PulseWidths`]) | default |
 //! | pub | `/control_chassis/hold_target` | geometry_msgs/PoseStamped (odom), only while a hold target is in force | default |
 //! | pub | `/diagnostics` | diagnostic_msgs/DiagnosticArray, 1 Hz | default |
+//! | pub | `/control_chassis/thruster_faults` | diagnostic_msgs/DiagnosticArray: the thruster-health status, at start and at each detection or restore ([`crate::faults`]) | reliable, transient-local, keep last 1 |
 //! | srv | `/reset_holding_pose` | guppy_msgs/SetHoldPose | default |
 //!
 //! Shutdown (SIGINT, SIGTERM): the control thread stops and zeroes the thruster output (CAN
@@ -48,6 +49,7 @@ use crate::config::{NodeConfig, NodeParams};
 use crate::control::{ControlLoop, LoopTiming};
 use crate::diagnostics::RosCounters;
 use crate::error::{NodeError, ros};
+use crate::faults::{FaultBoard, FaultLink, THRUSTER_FAULTS_TOPIC};
 use crate::log_limit::RateLimit;
 use crate::param_bridge::{self, ParamGate};
 use crate::ros_env::{Exact, RosEnv, default_qos, latched_qos, latest_qos, ros_name, type_name};
@@ -370,6 +372,7 @@ fn advertise(
         pulses: default_publisher(node, &own(THRUSTER_PULSES_TOPIC))?,
         pulse_widths: PulseWidths::new(config),
         diagnostics: default_publisher(node, "/diagnostics")?,
+        thruster_faults: crate::faults::latched_publisher(node, &own(THRUSTER_FAULTS_TOPIC))?,
     })
 }
 
@@ -402,16 +405,27 @@ fn eventfd_error(e: std::io::Error) -> NodeError {
     NodeError::Thread(format!("the outputs-ready eventfd: {e}"))
 }
 
-/// The control loop around `controller` (the node's supervisor settings), started on its
-/// thread ([`start_control_thread`]).
+/// The control loop around `controller` (the node's supervisor settings) and, when
+/// `fault_model_file` names one, the fault detector on its model, started on its thread
+/// ([`start_control_thread`]).
 fn start_control(
-    controller: ChassisController,
+    (controller, fault_detector): (
+        ChassisController,
+        Option<guppy_control::fault::FaultDetector>,
+    ),
     ends: ControlEnds,
     thrusters: NodeThrusters,
     options: &NodeRunOptions,
 ) -> Result<std::thread::JoinHandle<LoopOutputs>, NodeError> {
     let settings = options.config.node.supervisor_settings();
-    let control = ControlLoop::new(controller, ends, thrusters, settings);
+    let mut control = ControlLoop::new(controller, ends, thrusters, settings);
+    if fault_detector.is_some() {
+        tracing::info!(
+            "thruster fault detector on the model of {}",
+            options.config.node.fault_model_file
+        );
+        control.set_fault_detector(fault_detector);
+    }
     start_control_thread(control, options)
 }
 
@@ -534,6 +548,7 @@ fn stop_requested(options: &NodeRunOptions, started: Instant) -> bool {
 pub fn run_node(options: NodeRunOptions, env: RosEnv) -> Result<NodeSummary, NodeError> {
     let config = &options.config;
     let controller = ChassisController::new(&config.controller)?;
+    let fault_detector = crate::faults::detector_for(&config.controller, &config.node)?;
     let motors = controller.motor_count();
     let thrusters = NodeThrusters::open(&options.output, config, motors)?;
     tracing::info!("ROS 2: {}", env.describe());
@@ -567,7 +582,12 @@ pub fn run_node(options: NodeRunOptions, env: RosEnv) -> Result<NodeSummary, Nod
     } = join_graph(&context, &options, &gate, motors, &env)?;
     let spinner = node.spinner().map_err(ros("spinner"))?;
 
-    let control_handle = start_control(controller, control_ends, thrusters, &options)?;
+    let control_handle = start_control(
+        (controller, fault_detector),
+        control_ends,
+        thrusters,
+        &options,
+    )?;
     log_start(&options, &fq_name, motors);
 
     let counters = RefCell::new(RosCounters::default());
@@ -577,6 +597,13 @@ pub fn run_node(options: NodeRunOptions, env: RosEnv) -> Result<NodeSummary, Nod
         acks: &acks,
         ids: Cell::new(0),
         log_limit: Cell::new(RateLimit::per_second()),
+    };
+    let faults = RefCell::new(FaultBoard::default());
+    let fault_link = FaultLink {
+        node: &node,
+        publisher: &publishers.thruster_faults,
+        gate: &gate,
+        fq_name: &fq_name,
     };
     let started = Instant::now();
 
@@ -598,7 +625,8 @@ pub fn run_node(options: NodeRunOptions, env: RosEnv) -> Result<NodeSummary, Nod
                 &sim_publish_hz,
                 &counters
             ),
-            tasks::diagnostics(&fq_name, &publishers, &readers, &gate, &counters),
+            tasks::diagnostics(&fq_name, &publishers, &readers, &gate, &faults, &counters),
+            crate::faults::fault_reports(&fault_link, &readers.outputs, &faults, &counters),
         );
     };
     let stop_requested = || stop_requested(&options, started);
