@@ -162,6 +162,15 @@ pub struct TwistWithCovariance {
     pub covariance: Covariance,
 }
 
+/// `geometry_msgs/msg/TwistWithCovarianceStamped`: a DVL's velocity in its own frame.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct TwistWithCovarianceStamped {
+    /// Stamp and the frame the twist is in.
+    pub header: Header,
+    /// The twist (m/s, rad/s) and its covariance.
+    pub twist: TwistWithCovariance,
+}
+
 ros_message!(
     Vector3,
     "geometry_msgs",
@@ -221,6 +230,12 @@ ros_message!(
     "geometry_msgs",
     "TwistWithCovariance",
     "RIHS01_49f574f033f095d8b6cd1beaca5ca7925e296e84af1716d16c89d38b059c8c18"
+);
+ros_message!(
+    TwistWithCovarianceStamped,
+    "geometry_msgs",
+    "TwistWithCovarianceStamped",
+    "RIHS01_77b67434531e6529b7a0091357b186b6ebdb17fd9ffd3e0c7ce9d3fb11a44563"
 );
 
 #[cfg(test)]

@@ -8,9 +8,11 @@
 //! - [`builtin_interfaces::Time`], [`std_msgs::Header`], [`std_msgs::Float32`],
 //!   [`std_msgs::UInt16MultiArray`] (with its layout types);
 //! - [`geometry_msgs`]: `Vector3`, `Point`, `Quaternion` (ROS order x, y, z, w), `Pose`,
-//!   `PoseStamped`, `Twist`, `Wrench`, `WrenchStamped`, with-covariance variants;
+//!   `PoseStamped`, `Twist`, `Wrench`, `WrenchStamped`, with-covariance variants (and
+//!   `TwistWithCovarianceStamped`, a DVL's velocity);
 //! - [`nav_msgs::Odometry`] (pose in the world frame `odom`, twist in the body frame
 //!   `base_link`);
+//! - [`sensor_msgs`]: `Imu` and `FluidPressure` (the node's sensors besides odometry);
 //! - [`diagnostic_msgs`]: `DiagnosticArray`, `DiagnosticStatus`, `KeyValue`;
 //! - [`guppy_msgs`]: `State` and the `SetHoldPose` service;
 //! - [`topics`]: the node's name and topic names;
@@ -29,6 +31,7 @@ pub mod geometry_msgs;
 pub mod guppy_msgs;
 pub mod nav_msgs;
 pub mod printable;
+pub mod sensor_msgs;
 pub mod std_msgs;
 pub mod topics;
 pub mod type_hashes;

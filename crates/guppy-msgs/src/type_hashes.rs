@@ -10,11 +10,12 @@
 use crate::builtin_interfaces::Time;
 use crate::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
 use crate::geometry_msgs::{
-    Point, Pose, PoseStamped, PoseWithCovariance, Quaternion, Twist, TwistWithCovariance, Vector3,
-    Wrench, WrenchStamped,
+    Point, Pose, PoseStamped, PoseWithCovariance, Quaternion, Twist, TwistWithCovariance,
+    TwistWithCovarianceStamped, Vector3, Wrench, WrenchStamped,
 };
 use crate::guppy_msgs::{SetHoldPose, State};
 use crate::nav_msgs::Odometry;
+use crate::sensor_msgs::{FluidPressure, Imu};
 use crate::std_msgs::{Float32, Header, MultiArrayDimension, MultiArrayLayout, UInt16MultiArray};
 use crate::{RosMessage, RosService};
 
@@ -115,7 +116,10 @@ pub fn all() -> Vec<(String, &'static str)> {
         message::<PoseStamped>(),
         message::<PoseWithCovariance>(),
         message::<TwistWithCovariance>(),
+        message::<TwistWithCovarianceStamped>(),
         message::<Odometry>(),
+        message::<Imu>(),
+        message::<FluidPressure>(),
         message::<KeyValue>(),
         message::<DiagnosticStatus>(),
         message::<DiagnosticArray>(),
