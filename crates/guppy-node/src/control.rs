@@ -23,6 +23,7 @@ use std::sync::atomic::Ordering;
 
 use guppy_control::MAX_MOTORS;
 use guppy_control::controller::ChassisController;
+use guppy_control::sources::{SensorInputs, SensorSettings};
 use guppy_control::station_keeping::HoldCommand;
 use guppy_control::supervisor::{BoardStatus, SupervisorSettings};
 use guppy_control::tick::{OutputCommand, ThrusterOutput, TickInputs, VehicleTick};
@@ -117,6 +118,12 @@ impl<T: NodeOutput> ControlLoop<T> {
         self.tick.supervisor().period_ns()
     }
 
+    /// The sensors' timeouts and conversions (from the node's parameters), from the next tick
+    /// on.
+    pub fn set_sensor_settings(&mut self, settings: SensorSettings) {
+        self.tick.supervisor_mut().set_sensor_settings(settings);
+    }
+
     /// The controller.
     pub fn controller(&self) -> &ChassisController {
         self.tick.supervisor().controller()
@@ -192,7 +199,7 @@ impl<T: NodeOutput> ControlLoop<T> {
             state: state_msg.value,
             hold_request: self.pending_hold.map(|(_, command)| command),
             new_input,
-            sensors: Default::default(),
+            sensors: *self.ends.sensors.read(),
         };
         let outcome = self.tick.step(now_ns, &inputs);
         let d = outcome.decision;
@@ -224,6 +231,8 @@ impl<T: NodeOutput> ControlLoop<T> {
             period_ns: self.period_ns(),
             counters: self.counters,
             output: outcome.status,
+            axes: d.axes,
+            sensor_age_ns: sensor_ages(&inputs.sensors, now_ns),
             stopped: false,
         };
         self.ends.outputs.write(self.last);
@@ -315,4 +324,13 @@ impl<T: NodeOutput> ControlLoop<T> {
         self.counters.skipped_deadlines += behind;
         next + behind * period
     }
+}
+
+/// The age (ns) of each sensor's latest sample at `now_ns`, in IMU, pressure, DVL order.
+fn sensor_ages(sensors: &SensorInputs, now_ns: u64) -> [Option<u64>; 3] {
+    [
+        sensors.imu.age_ns(now_ns),
+        sensors.pressure_pa.age_ns(now_ns),
+        sensors.dvl_velocity.age_ns(now_ns),
+    ]
 }

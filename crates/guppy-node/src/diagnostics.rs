@@ -56,8 +56,11 @@ pub struct RosCounters {
     /// `/state` messages accepted.
     pub state_received: u64,
     /// Messages dropped for NaN, infinities, absurd values or a quaternion that cannot be
-    /// normalised, by topic: cmd_vel, odometry, state.
-    pub rejected: [u64; 3],
+    /// normalised, by topic: cmd_vel, odometry, state, IMU, pressure, DVL
+    /// ([`crate::sensors::SampleRefusal`] for the last three).
+    pub rejected: [u64; 6],
+    /// IMU, pressure and DVL samples accepted.
+    pub sensor_received: [u64; 3],
     /// Of those, messages whose CDR length does not fit their type (bytes after the message,
     /// or an over-long frame name); counted in `rejected` too.
     pub rejected_size: u64,
@@ -258,12 +261,19 @@ fn publication_values(window: &Window, ros: &RosCounters) -> Vec<KeyValue> {
     ]
 }
 
-/// The control status's level and message: the first of stopped, odometry missing, inputs
+/// The control status's level and message: the first of stopped, degraded (odometry missing,
+/// driven from the IMU and pressure), odometry missing, inputs
 /// refused, thrust off, saturated, controlling.
 fn control_verdict(out: &LoopOutputs) -> (u8, String) {
     let odometry_missing = out.state.drives() && !out.odom_fresh;
     if out.stopped {
         (DiagnosticStatus::STALE, "stopped: zero thrust".to_owned())
+    } else if odometry_missing && out.active {
+        // odom_loss DEGRADE with a fresh IMU: driven from the other sensors (see sources).
+        (
+            DiagnosticStatus::WARN,
+            "no fresh odometry: degraded to the IMU and pressure sensor".to_owned(),
+        )
     } else if odometry_missing {
         let why = if out.odom_age_ns.is_none() {
             "no odometry received"
@@ -470,6 +480,7 @@ pub fn diagnostic_array(
             loop_status(node_name, out, window),
             control_status(node_name, out, window, ros),
             output_status(node_name, out),
+            crate::sensors::sources_status(node_name, out, ros),
         ],
     }
 }

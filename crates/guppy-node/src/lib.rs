@@ -16,6 +16,7 @@
 //!   ([`config::NodeParams`]).
 //! - [`param_bridge`]: `ros2 param set` validated and applied between ticks.
 //! - [`diagnostics`]: the 1 Hz `/diagnostics` message.
+//! - [`sensors`]: the IMU, pressure and DVL subscriptions, their checks, the sources' diagnostics.
 //! - [`ros_env`]: `ROS_DOMAIN_ID`, `ROS_LOCALHOST_ONLY`, `ROS_AUTOMATIC_DISCOVERY_RANGE`,
 //!   `RMW_IMPLEMENTATION`; topic and QoS helpers.
 //! - [`state_topic`]: `/state` from latching and volatile publishers alike, and the report
@@ -42,6 +43,7 @@ pub mod node;
 pub mod outputs_ready;
 pub mod param_bridge;
 pub mod ros_env;
+pub mod sensors;
 pub mod shared;
 pub mod state_pub;
 pub mod state_topic;

@@ -7,6 +7,9 @@
 //! |---|---|---|---|
 //! | sub | `/cmd_vel` | geometry_msgs/Twist (body FLU) | best effort, keep last 10 |
 //! | sub | `odom_topic` (`/odometry/filtered`) | nav_msgs/Odometry | best effort, keep last 10 |
+//! | sub | `imu_topic` (`/imu/data`) | sensor_msgs/Imu (REP-145) | best effort, keep last 10 |
+//! | sub | `pressure_topic` (`/pressure`) | sensor_msgs/FluidPressure (absolute Pa) | best effort, keep last 10 |
+//! | sub | `dvl_topic` (`/dvl/twist`) | geometry_msgs/TwistWithCovarianceStamped (the DVL's frame) | best effort, keep last 10 |
 //! | sub | `/state` | guppy_msgs/State | two readers: reliable transient-local keep last 1, and best effort volatile keep last 10 ([`crate::state_topic`]) |
 //! | pub | `/sim/motor_forces/m_0..m_{N-1}` | std_msgs/Float32 (N) | reliable, volatile, 10 |
 //! | pub | `/control_chassis/wrench_desired` | geometry_msgs/WrenchStamped (base_link) | default |
@@ -290,9 +293,11 @@ struct Inputs {
     cmd: Subscription<Exact<Twist>>,
     odom: Subscription<Exact<nav_msgs::Odometry>>,
     state: tasks::StateReaders,
+    sensors: crate::sensors::SensorSubscriptions,
 }
 
-fn subscribe(node: &mut ros2_client::Node, odom_topic: &str) -> Result<Inputs, NodeError> {
+fn subscribe(node: &mut ros2_client::Node, params: &NodeParams) -> Result<Inputs, NodeError> {
+    let odom_topic = params.odom_topic.as_str();
     let cmd_topic = node
         .create_topic(
             &ros_name(guppy_msgs::topics::CMD_VEL_TOPIC)?,
@@ -329,6 +334,7 @@ fn subscribe(node: &mut ros2_client::Node, odom_topic: &str) -> Result<Inputs, N
                 .create_subscription(&state_topic, Some(latest_qos()))
                 .map_err(ros("/state subscription"))?,
         },
+        sensors: crate::sensors::subscribe(node, params)?,
     })
 }
 
@@ -411,7 +417,8 @@ fn start_control(
     options: &NodeRunOptions,
 ) -> Result<std::thread::JoinHandle<LoopOutputs>, NodeError> {
     let settings = options.config.node.supervisor_settings();
-    let control = ControlLoop::new(controller, ends, thrusters, settings);
+    let mut control = ControlLoop::new(controller, ends, thrusters, settings);
+    control.set_sensor_settings(options.config.node.sensor_settings());
     start_control_thread(control, options)
 }
 
@@ -506,7 +513,7 @@ fn join_graph(
         .new_node(node_name, node_options(gate, env)?)
         .map_err(ros("node"))?;
     let fq_name = node.fully_qualified_name();
-    let inputs = subscribe(&mut node, &options.config.node.odom_topic)?;
+    let inputs = subscribe(&mut node, &options.config.node)?;
     let publishers = advertise(&mut node, &options.config, motors, &fq_name)?;
     let server = hold_server(&mut node, env)?;
     Ok(Graph {
@@ -544,6 +551,7 @@ pub fn run_node(options: NodeRunOptions, env: RosEnv) -> Result<NodeSummary, Nod
         mut cmd,
         mut odom,
         mut state,
+        sensors,
         commands,
         returned,
         outputs,
@@ -571,6 +579,12 @@ pub fn run_node(options: NodeRunOptions, env: RosEnv) -> Result<NodeSummary, Nod
     log_start(&options, &fq_name, motors);
 
     let counters = RefCell::new(RosCounters::default());
+    let sensor_cell = RefCell::new(crate::sensors::SensorCell::new(sensors));
+    let pressure_check = crate::sensors::PressureCheck::new(
+        &config.node,
+        config.controller.water_density,
+        config.controller.gravity,
+    );
     let readers = LoopReaders::new(outputs, lateness, returned);
     let link = HoldLink {
         commands: &commands,
@@ -589,6 +603,8 @@ pub fn run_node(options: NodeRunOptions, env: RosEnv) -> Result<NodeSummary, Nod
             tasks::cmd_input(&inputs.cmd, &mut cmd, &wake, &counters),
             tasks::odom_input(&inputs.odom, &mut odom, &wake, &counters),
             tasks::state_input(&inputs.state, &mut state, &counters),
+            crate::sensors::inputs(&inputs.sensors, &sensor_cell, &pressure_check, &counters),
+            crate::sensors::mode_log(&readers.outputs),
             tasks::state_publishers(&context, &counters),
             tasks::hold_service(&server, &link, &counters),
             tasks::publisher(

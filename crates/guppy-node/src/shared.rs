@@ -1,5 +1,6 @@
 //! What passes between the ROS side and the control thread, without locks:
-//! - latest-value cells ([`triple_buffer`]) for each input (`/cmd_vel`, odometry, `/state`)
+//! - latest-value cells ([`triple_buffer`]) for each input (`/cmd_vel`, odometry, `/state`,
+//!   the IMU, pressure and DVL samples together)
 //!   and for the loop's outputs: the writer never waits for the reader and vice versa;
 //! - bounded wait-free queues ([`rtrb`]) for commands to the control thread (hold-pose
 //!   requests, parameter updates) and for what it hands back (parameter sets to free on the
@@ -11,6 +12,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use guppy_control::MAX_MOTORS;
 use guppy_control::controller::{ChassisController, Fault, Odometry};
+use guppy_control::sources::{AxisSource, SensorInputs};
 use guppy_control::station_keeping::{HoldCommand, Pose};
 use nalgebra::Vector6;
 use triple_buffer::triple_buffer;
@@ -150,6 +152,11 @@ pub struct LoopOutputs {
     pub counters: LoopCounters,
     /// The thruster output's status (CAN or PCA9685), when one is in use.
     pub output: Option<OutputStatus>,
+    /// Each axis's mode and source `[x, y, z, roll, pitch, yaw]` in the tick.
+    pub axes: [AxisSource; 6],
+    /// Age at the tick (ns) of the latest IMU, pressure and DVL sample ([`crate::sensors::Sensor`]
+    /// order), `None` if none arrived.
+    pub sensor_age_ns: [Option<u64>; 3],
     /// The control thread has stopped and zeroed every output.
     pub stopped: bool,
 }
@@ -180,6 +187,8 @@ impl LoopOutputs {
             period_ns,
             counters: LoopCounters::default(),
             output: None,
+            axes: [AxisSource::default(); 6],
+            sensor_age_ns: [None; 3],
             stopped: false,
         }
     }
@@ -198,6 +207,8 @@ pub struct RosEnds {
     pub odom: triple_buffer::Input<Stamped<Odometry>>,
     /// Latest `/state`.
     pub state: triple_buffer::Input<Stamped<Option<VehicleState>>>,
+    /// Latest IMU, pressure and DVL samples ([`crate::sensors::SensorCell`]).
+    pub sensors: triple_buffer::Input<SensorInputs>,
     /// Commands to the control thread.
     pub commands: rtrb::Producer<ControlCommand>,
     /// What the control thread hands back.
@@ -224,6 +235,8 @@ pub struct ControlEnds {
     pub odom: triple_buffer::Output<Stamped<Odometry>>,
     /// Latest `/state`.
     pub state: triple_buffer::Output<Stamped<Option<VehicleState>>>,
+    /// Latest IMU, pressure and DVL samples.
+    pub sensors: triple_buffer::Output<SensorInputs>,
     /// Commands.
     pub commands: rtrb::Consumer<ControlCommand>,
     /// Hand-backs.
@@ -248,6 +261,7 @@ pub fn channels(initial: LoopOutputs) -> std::io::Result<(RosEnds, ControlEnds)>
     let (cmd_in, cmd_out) = triple_buffer(&Stamped::default());
     let (odom_in, odom_out) = triple_buffer(&Stamped::default());
     let (state_in, state_out) = triple_buffer(&Stamped::default());
+    let (sensors_in, sensors_out) = triple_buffer(&SensorInputs::default());
     let (out_in, out_out) = triple_buffer(&initial);
     let (commands_tx, commands_rx) = rtrb::RingBuffer::new(COMMAND_QUEUE);
     let (returned_tx, returned_rx) = rtrb::RingBuffer::new(COMMAND_QUEUE * 2);
@@ -261,6 +275,7 @@ pub fn channels(initial: LoopOutputs) -> std::io::Result<(RosEnds, ControlEnds)>
             cmd: cmd_in,
             odom: odom_in,
             state: state_in,
+            sensors: sensors_in,
             commands: commands_tx,
             returned: returned_rx,
             outputs: out_out,
@@ -274,6 +289,7 @@ pub fn channels(initial: LoopOutputs) -> std::io::Result<(RosEnds, ControlEnds)>
             cmd: cmd_out,
             odom: odom_out,
             state: state_out,
+            sensors: sensors_out,
             commands: commands_rx,
             returned: returned_tx,
             outputs: out_in,
