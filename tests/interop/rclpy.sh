@@ -14,11 +14,14 @@ set -euo pipefail
 cd "$(dirname "$0")/../.."
 
 VENVS=target/ros-venv
-# Pinned per distribution (issue 12): rclpy, rmw_fastrtps_cpp and the message packages.
+# Pinned per distribution (issue 12): rclpy, rmw_fastrtps_cpp and the message packages
+# (sensor_msgs for the IMU and pressure of issue 21).
 KILTED=(ros-rclpy==9.1.2 ros-rmw-fastrtps-cpp==9.3.3 ros-geometry-msgs==5.5.1
-        ros-nav-msgs==5.5.1 ros-std-msgs==5.5.1 ros-diagnostic-msgs==5.5.1 ros-rcl-interfaces==2.3.0)
+        ros-nav-msgs==5.5.1 ros-std-msgs==5.5.1 ros-diagnostic-msgs==5.5.1 ros-rcl-interfaces==2.3.0
+        ros-sensor-msgs==5.5.1)
 JAZZY=(ros-rclpy==7.1.6 ros-rmw-fastrtps-cpp==8.4.3 ros-geometry-msgs==5.3.6
-       ros-nav-msgs==5.3.6 ros-std-msgs==5.3.6 ros-diagnostic-msgs==5.3.6 ros-rcl-interfaces==2.0.3)
+       ros-nav-msgs==5.3.6 ros-std-msgs==5.3.6 ros-diagnostic-msgs==5.3.6 ros-rcl-interfaces==2.0.3
+       ros-sensor-msgs==5.3.6)
 
 python311() {
     for candidate in python3.11 "${PYTHON311:-}"; do

@@ -39,6 +39,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import QoSProfile
+from sensor_msgs.msg import FluidPressure, Imu
 from std_msgs.msg import Float32, UInt16MultiArray
 
 try:  # built from ros/guppy_msgs by tests/ros/colcon.sh (Kilted) and sourced by rclpy.sh
@@ -244,6 +245,9 @@ def test_graph_as_ros2_node_info_sees_it(domain):
             "/cmd_vel": "geometry_msgs/msg/Twist",
             "/odometry/filtered": "nav_msgs/msg/Odometry",
             "/state": "guppy_msgs/msg/State",
+            "/imu/data": "sensor_msgs/msg/Imu",
+            "/pressure": "sensor_msgs/msg/FluidPressure",
+            "/dvl/twist": "geometry_msgs/msg/TwistWithCovarianceStamped",
         }
         expected_srvs = {"/reset_holding_pose": "guppy_msgs/srv/SetHoldPose"}
         expected_srvs.update({f"{NODE}/{s}": f"rcl_interfaces/srv/{t}" for s, t in (
@@ -301,6 +305,7 @@ def test_every_endpoint_announces_its_type_hash(domain):
                   "rt/parameter_events", "rt/control_chassis/wrench_desired",
                   "rt/control_chassis/wrench_achieved", "rt/control_chassis/hold_target",
                   "rt/control_chassis/thruster_pulses",
+                  "rt/imu/data", "rt/pressure", "rt/dvl/twist",
                   "rq/reset_holding_poseRequest",
                   "rr/reset_holding_poseReply"}
         wanted.update(f"rt/sim/motor_forces/m_{i}" for i in range(MOTORS))
@@ -618,6 +623,124 @@ def test_odometry_loss_zeroes_every_force(domain):
         peer.close()
 
 
+class SimNode:
+    """`guppy sim-node` (the plant), stopped with SIGTERM (then SIGKILL)."""
+
+    def __init__(self, name, domain, *extra):
+        env = dict(os.environ)
+        env.update(ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", NO_COLOR="1",
+                   RUST_LOG=os.environ.get("RUST_LOG", "info,rustdds=warn,ros2_client=warn"))
+        self.log_path = LOG_DIR / f"rclpy_{DISTRO}_{name}_sim.log"
+        self.log = open(self.log_path, "w")
+        self.proc = subprocess.Popen([GUPPY, "sim-node", *extra], cwd=REPO, env=env, stdout=self.log,
+                                     stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+
+    terminate = GuppyNode.terminate
+
+
+def config_value(name, default):
+    """A number from config/guppy.yaml (`name: value`), or `default`."""
+    match = re.search(rf"^\s*{name}:\s*([-0-9.eE+]+)", (REPO / "config" / "guppy.yaml").read_text(), re.M)
+    return float(match.group(1)) if match else default
+
+
+class SensorFeed:
+    """An IMU and a pressure sensor on the simulated vehicle, in rclpy: each true state the
+    sim-node publishes (50 Hz) becomes a real sensor_msgs/Imu (its orientation and body rates,
+    frame imu_link) and a sensor_msgs/FluidPressure (absolute Pa at a depth of SURFACE_Z - z,
+    with the node's water density and gravity)."""
+
+    SURFACE_Z = 2.0
+    SURFACE_PA = 101325.0
+
+    def __init__(self, peer):
+        self.imu = peer.node.create_publisher(Imu, "/imu/data", 10)
+        self.pressure = peer.node.create_publisher(FluidPressure, "/pressure", 10)
+        self.rho_g = config_value("water_density", 1000.0) * config_value("gravity", 9.80665)
+        self.running = True
+        self.sent = 0
+        peer.node.create_subscription(Odometry, "/sim/ground_truth", self.on_truth, QoSProfile(depth=10))
+
+    def on_truth(self, truth):
+        if not self.running:
+            return
+        imu = Imu()
+        imu.header.stamp = truth.header.stamp
+        imu.header.frame_id = "imu_link"
+        imu.orientation = truth.pose.pose.orientation
+        imu.angular_velocity = truth.twist.twist.angular
+        imu.linear_acceleration_covariance[0] = -1.0  # not given
+        pressure = FluidPressure()
+        pressure.header.stamp = truth.header.stamp
+        pressure.header.frame_id = "pressure_link"
+        depth = self.SURFACE_Z - truth.pose.pose.position.z
+        pressure.fluid_pressure = self.SURFACE_PA + self.rho_g * depth
+        self.imu.publish(imu)
+        self.pressure.publish(pressure)
+        self.sent += 1
+
+
+def test_imu_and_pressure_hold_depth_without_odometry(domain):
+    """Issue 21: no odometry at all (sim-node --no-odometry is the plant), only a real
+    sensor_msgs/Imu and sensor_msgs/FluidPressure from rclpy: the node drives, /diagnostics
+    says z is held from the pressure and the attitude from the IMU, and the buoyant Guppy keeps
+    its depth (true z within 5 cm over 10 s; it is 45 N buoyant, so without thrust it rises). When the
+    sensors stop, thrust stops. A REP-145 "no orientation" sample is refused and counted."""
+    peer = Peer(domain)
+    subscribe_forces(peer)
+    peer.subscribe("/diagnostics", DiagnosticArray)
+    peer.subscribe("/sim/ground_truth", Odometry)
+    feed = SensorFeed(peer)
+    sim = SimNode("sensors", domain, "--vehicle", "guppy", "--no-odometry", "--seed", "3")
+    node = GuppyNode("sensors", domain)
+    try:
+        check(wait_until(lambda: thrusting(peer), 30.0), f"no thrust from the IMU and pressure ({feed.sent} sent)")
+
+        def sources():
+            latest = peer.latest("/diagnostics")
+            return diagnostics_values(latest) if latest else {}
+
+        def held():
+            v = sources()
+            return v.get("source_z") == "pressure" and v.get("mode_z") == "full" and \
+                v.get("source_yaw") == "imu"
+        check(wait_until(held, 10.0), f"/diagnostics sources: {sources()}")
+        time.sleep(2.0)  # the depth loop settles from the start
+        peer.clear("/sim/ground_truth")
+        time.sleep(10.0)
+        zs = [m.pose.pose.position.z for _, m in peer.samples("/sim/ground_truth")]
+        check(len(zs) > 100, f"{len(zs)} true states in 10 s")
+        spread = max(zs) - min(zs)
+        check(spread < 0.05, f"true z spread {spread:.3f} m over 10 s (from {min(zs):.3f} to {max(zs):.3f})")
+        v = sources()
+        check(v.get("odom_fresh") == "false", f"odom_fresh {v.get('odom_fresh')}")
+        check(int(v.get("imu_received", 0)) > 100 and int(v.get("pressure_received", 0)) > 100,
+              f"received imu {v.get('imu_received')}, pressure {v.get('pressure_received')}")
+        check(v.get("rejected_imu") == "0" and v.get("rejected_pressure") == "0",
+              f"refused imu {v.get('rejected_imu')}, pressure {v.get('rejected_pressure')}")
+        check(v.get(f"{NODE}: sources.level") == 1, f"sources level {v.get(f'{NODE}: sources.level')}")
+        bad = Imu()
+        bad.orientation.w = 1.0
+        bad.orientation_covariance[0] = -1.0
+        for _ in range(5):
+            feed.imu.publish(bad)
+            time.sleep(0.01)
+
+        def refused():
+            return int(sources().get("rejected_imu", 0)) >= 1
+        check(wait_until(refused, 5.0), f"the no-orientation IMU samples not counted: {sources().get('rejected_imu')}")
+        feed.running = False
+        check(wait_until(lambda: all(m is not None and m.data == 0.0 for m in forces(peer)), 5.0),
+              f"forces not zero 5 s after the sensors stopped: {forces(peer)}")
+        print(f"    (true z held within {spread * 100:.1f} cm over 10 s from {feed.sent} IMU + pressure "
+              f"samples; {sources().get('rejected_imu')} bad IMU samples refused)")
+    finally:
+        feed.running = False
+        node.terminate()
+        sim.terminate()
+        peer.close()
+
+
 def test_sigterm_zeroes_and_leaves_the_graph(domain):
     """SIGTERM: exit status 0, the last force on every motor topic is zero, and the node is
     gone from rclpy's graph."""
@@ -773,6 +896,7 @@ TESTS = [
     test_parameter_descriptors,
     test_a_ten_thousand_parameter_request_is_answered,
     test_odometry_loss_zeroes_every_force,
+    test_imu_and_pressure_hold_depth_without_odometry,
     test_sigterm_zeroes_and_leaves_the_graph,
     test_latency_figures,
 ] + ([test_state_and_hold_pose_with_generated_types] if State is not None else [])

@@ -11,7 +11,8 @@ rosidl_parser and rosidl_generator_type_description come with rclpy's wheels):
 2. rosidl_generator_type_description computes their RIHS01 type hashes (REP 2011) with
    geometry_msgs from the venv; they are printed (docs/ros2.md lists them).
 With `--expected FILE` also 3.: FILE gets every hash these and the venv's ROS 2 wheels give
-(share/<pkg>/msg|srv/*.json), as JSON {"pkg/msg/Name": "RIHS01_..."}: what the guppy-msgs
+(share/<pkg>/msg|srv/*.json), as JSON {"pkg/msg/Name": "RIHS01_..."} (the wheels' must include
+the sensor types the node subscribes, WHEEL_TYPES): what the guppy-msgs
 test `tests/type_hashes.rs` compares the embedded hashes with, and what rclpy_interop.py
 expects the node's endpoints to announce.
 Prints `N passed, M failed` last.
@@ -39,6 +40,9 @@ RUST = REPO / "crates" / "guppy-msgs" / "src" / "guppy_msgs.rs"
 # Rust field type -> the .msg type it encodes as (CDR: u8 is uint8; Pose is geometry_msgs/Pose).
 RUST_TO_ROS = {"u8": "uint8", "Pose": "geometry_msgs/Pose"}
 # The Rust struct of each ROS message of the package.
+# Types of the node's endpoints whose hashes come from the wheels alone: missing, a pin is missing.
+WHEEL_TYPES = ("sensor_msgs/msg/Imu", "sensor_msgs/msg/FluidPressure",
+               "geometry_msgs/msg/TwistWithCovarianceStamped", "nav_msgs/msg/Odometry")
 RUST_STRUCTS = {"State": "State", "SetHoldPose_Request": "SetHoldPoseRequest",
                 "SetHoldPose_Response": "SetHoldPoseResponse"}
 
@@ -141,6 +145,13 @@ def main():
             print(f"FAIL rosidl type hash {name}: {hashes.get(name)}")
     if args.expected:
         wheels = wheel_hashes()
+        for name in WHEEL_TYPES:
+            if re.fullmatch(r"RIHS01_[0-9a-f]{64}", wheels.get(name, "")):
+                passed += 1
+                print(f"PASS wheel type hash {name} {wheels[name]}")
+            else:
+                failed += 1
+                print(f"FAIL no wheel type hash for {name} (is its package pinned in rclpy.sh?)")
         expected = {**wheels, **hashes}
         out = Path(args.expected)
         out.parent.mkdir(parents=True, exist_ok=True)
