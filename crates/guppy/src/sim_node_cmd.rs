@@ -1,5 +1,5 @@
-//! `guppy sim-node`: the simulated vehicle over ROS 2 (motor forces in, odometry out), playing
-//! Gazebo's part.
+//! `guppy sim-node`: the simulated vehicle over ROS 2 (motor forces in, odometry and the
+//! sensors the vehicle file switches on out), playing Gazebo's part.
 
 use std::path::PathBuf;
 
@@ -37,6 +37,22 @@ pub struct SimNodeArgs {
     /// Ground-truth topic (nav_msgs/Odometry of the true state).
     #[arg(long, default_value = guppy_msgs::topics::GROUND_TRUTH_TOPIC)]
     truth_topic: String,
+    /// Publish no odometry: the node then has only the IMU, pressure and DVL the vehicle file
+    /// (or --sensor) switches on.
+    #[arg(long)]
+    no_odometry: bool,
+    /// Switch a simulated sensor on over the vehicle file: imu, pressure or dvl (repeatable).
+    #[arg(long, value_name = "NAME", value_parser = ["imu", "pressure", "dvl"])]
+    sensor: Vec<String>,
+    /// IMU topic (sensor_msgs/Imu).
+    #[arg(long, default_value = guppy_msgs::topics::DEFAULT_IMU_TOPIC)]
+    imu_topic: String,
+    /// Pressure topic (sensor_msgs/FluidPressure).
+    #[arg(long, default_value = guppy_msgs::topics::DEFAULT_PRESSURE_TOPIC)]
+    pressure_topic: String,
+    /// DVL topic (geometry_msgs/TwistWithCovarianceStamped).
+    #[arg(long, default_value = guppy_msgs::topics::DEFAULT_DVL_TOPIC)]
+    dvl_topic: String,
     /// Seed of the noise and current.
     #[arg(long)]
     seed: Option<u64>,
@@ -63,6 +79,18 @@ pub fn run_sim_node_cmd(args: SimNodeArgs) -> anyhow::Result<()> {
     if args.noiseless {
         sim.odometry = sim.odometry.noiseless();
     }
+    for name in &args.sensor {
+        match name.as_str() {
+            "imu" => sim.sensors.imu.enabled = true,
+            "pressure" => sim.sensors.pressure.enabled = true,
+            "dvl" => sim.sensors.dvl.enabled = true,
+            other => {
+                return Err(
+                    InputError(format!("--sensor {other}: not imu, pressure or dvl")).into(),
+                );
+            }
+        }
+    }
     let env = RosEnv::from_env()?;
     let summary = run_sim_node(
         SimNodeOptions {
@@ -71,16 +99,23 @@ pub fn run_sim_node_cmd(args: SimNodeArgs) -> anyhow::Result<()> {
             sim,
             odom_topic: args.odom_topic,
             truth_topic: args.truth_topic,
+            publish_odometry: !args.no_odometry,
+            imu_topic: args.imu_topic,
+            pressure_topic: args.pressure_topic,
+            dvl_topic: args.dvl_topic,
             run_for: seconds(args.run_for, "--run-for")?,
             stop: crate::stop_on_signals()?,
         },
         env,
     )?;
     tracing::info!(
-        "sim-node stopped at {:.2} s simulated: {} odometry messages, {} force messages ({} \
-         rejected), {:.3} s dropped",
+        "sim-node stopped at {:.2} s simulated: {} odometry, {} IMU, {} pressure, {} DVL \
+         messages, {} force messages ({} rejected), {:.3} s dropped",
         summary.sim_time_s,
         summary.odometry_published,
+        summary.sensors_published[0],
+        summary.sensors_published[1],
+        summary.sensors_published[2],
         summary.forces_received,
         summary.forces_rejected,
         summary.dropped_s
