@@ -18,6 +18,7 @@
 //! - [`diagnostics`]: the 1 Hz `/diagnostics` message.
 //! - [`faults`]: thruster faults the control thread found: logged once, written into
 //!   `disabled_motors`, on `/diagnostics` and the latched `thruster_faults` topic.
+//! - [`sensors`]: the IMU, pressure and DVL subscriptions, their checks, the sources' diagnostics.
 //! - [`ros_env`]: `ROS_DOMAIN_ID`, `ROS_LOCALHOST_ONLY`, `ROS_AUTOMATIC_DISCOVERY_RANGE`,
 //!   `RMW_IMPLEMENTATION`; topic and QoS helpers.
 //! - [`state_topic`]: `/state` from latching and volatile publishers alike, and the report
@@ -45,6 +46,7 @@ pub mod node;
 pub mod outputs_ready;
 pub mod param_bridge;
 pub mod ros_env;
+pub mod sensors;
 pub mod shared;
 pub mod state_pub;
 pub mod state_topic;
