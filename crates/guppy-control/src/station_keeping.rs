@@ -157,6 +157,12 @@ pub struct StationKeeper {
     recapture: [bool; 6],
     /// Free axes whose target a hold request set: kept when the measurement returns.
     requested: [bool; 6],
+    /// Each pose integral low-passed over [`LEARNED_TIME_CONSTANT_S`] while its axis has held
+    /// one target for [`LEARNED_AFTER_S`]: the steady disturbance, without the transients of
+    /// a new target (in a waypoint run the integral also holds the lag behind each leg).
+    learned: [f64; 6],
+    /// How long (s) each axis has held its present target.
+    held_for_s: [f64; 6],
 }
 
 /// A held axis faster than this many times its capture speed is moving toward its target
@@ -164,6 +170,14 @@ pub struct StationKeeper {
 /// capture speed keeps the measurement noise of an axis at rest (about half of it) from
 /// stopping the integral that holds a steady current.
 pub const MOVING_FACTOR: f64 = 2.0;
+
+/// Time constant (s) of the learned disturbance ([`StationKeeper::learned`]): long against a
+/// hold step's settling (a few seconds), short against a current's changes.
+pub const LEARNED_TIME_CONSTANT_S: f64 = 10.0;
+
+/// How long (s) an axis holds one target before its integral counts as the steady
+/// disturbance: a hold step settles in a few seconds.
+pub const LEARNED_AFTER_S: f64 = 5.0;
 
 const ROLL: usize = 3;
 const PITCH: usize = 4;
@@ -222,6 +236,7 @@ impl StationKeeper {
     /// not commanded (commanded axes keep following the vehicle).
     pub fn apply(&mut self, command: &HoldCommand, current: &Pose) {
         self.target = command.target(current);
+        self.held_for_s = [0.0; 6];
         self.requested = self.free;
         for (mode, pid) in self.modes.iter_mut().zip(self.pids.iter_mut()) {
             if *mode != AxisMode::Holding {
@@ -326,7 +341,15 @@ impl StationKeeper {
                 rotation_error[k - 3]
             };
             if !locked[k] {
-                self.pids[k].reset();
+                if self.free[k] && self.modes[k] == AxisMode::Holding {
+                    // No pose measurement: nothing to hold, but what holding learned of the
+                    // steady disturbances (a current, a buoyancy error) still acts, held
+                    // still until the measurement returns.
+                    output.wrench[k] = self.learned[k];
+                } else {
+                    self.pids[k].reset();
+                    self.learned[k] = 0.0;
+                }
                 continue;
             }
             let gains = if k < 3 {
@@ -358,6 +381,15 @@ impl StationKeeper {
                     saturation,
                 )
                 .output();
+            self.held_for_s[k] = if follow[k] {
+                0.0
+            } else {
+                self.held_for_s[k] + dt_s
+            };
+            if self.held_for_s[k] >= LEARNED_AFTER_S && !moving {
+                let gain = (dt_s / LEARNED_TIME_CONSTANT_S).min(1.0);
+                self.learned[k] += gain * (self.pids[k].integral() - self.learned[k]);
+            }
         }
         output
     }
@@ -469,6 +501,55 @@ mod tests {
 
     /// An axis without a pose measurement holds nothing; when the measurement returns its
     /// target is where the vehicle is then, unless a hold request set it meanwhile.
+    /// Without a pose measurement a holding axis keeps pushing with what its integral had
+    /// learned once it had held one target for LEARNED_AFTER_S: here the integral sits at its
+    /// limit of 10 N, low-passed over 10 s for the last 15 s of 20 (10 (1 - e^-1.5) = 7.8 N).
+    /// Learned earlier than that, nothing: the first seconds after a target are its transient.
+    #[test]
+    fn a_free_axis_keeps_the_disturbance_its_hold_learned() {
+        let mut s = settings();
+        s.linear_gains = PidGains::new(100.0, 50.0, 0.0);
+        let start = |keeper: &mut StationKeeper| {
+            keeper.reset(&Pose {
+                position: Vector3::new(1.0, 0.0, 0.0),
+                orientation: UnitQuaternion::identity(),
+            })
+        };
+        let here = Pose::default();
+        let run = |keeper: &mut StationKeeper, ticks: usize| {
+            let mut out = HoldOutput::default();
+            for _ in 0..ticks {
+                out = keeper.update(
+                    &s,
+                    &Vector6::zeros(),
+                    &here,
+                    &Vector6::zeros(),
+                    0.01,
+                    &NO_SATURATION,
+                );
+            }
+            out
+        };
+        let mut keeper = StationKeeper::default();
+        start(&mut keeper);
+        run(&mut keeper, 2000);
+        keeper.set_pose_free([true, false, false, false, false, false]);
+        let free = run(&mut keeper, 1);
+        assert!((7.5..8.0).contains(&free.wrench[0]), "{}", free.wrench[0]);
+        assert_eq!(
+            run(&mut keeper, 100).wrench[0],
+            free.wrench[0],
+            "held still"
+        );
+        assert_eq!(keeper.integrals()[0], 10.0, "the integral is kept");
+
+        let mut early = StationKeeper::default();
+        start(&mut early);
+        run(&mut early, 400);
+        early.set_pose_free([true, false, false, false, false, false]);
+        assert_eq!(run(&mut early, 1).wrench[0], 0.0);
+    }
+
     #[test]
     fn free_axes_are_taken_afresh_unless_a_request_set_them() {
         let s = settings();
