@@ -17,6 +17,7 @@
 pub mod evaluate;
 mod job;
 mod knobs;
+pub mod plan;
 pub mod seeds;
 
 use guppy_control::params::ChassisControllerParams;

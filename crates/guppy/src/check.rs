@@ -183,7 +183,7 @@ fn margins_section(
     let mut text = margins_table(&name, &axes);
     // The worst of the set guppy tune ranks gains by (drawn as guppy sim --robust draws it,
     // seed 0): what the nominal margins leave out.
-    let (spread, spread_source) = crate::tune_cmd::spread(plant.file())?;
+    let (spread, spread_source) = guppy_lab::tune::plan::spread(plant.file())?;
     if let Some((index, worst)) =
         worst_set_model(params, &config, &spread, 0, SET_MODELS, node.can_tx_hz)
     {

@@ -1,5 +1,6 @@
 //! `guppy tune (--model MODEL.yaml | --vehicle V) --params FILE --out TUNED.yaml [--robust N |
-//! --single-model] [--seeds K] [--budget EVALS]`: the gain search of [`guppy_lab::tune`].
+//! --single-model] [--seeds K] [--budget EVALS]`: the gain search of [`guppy_lab::tune`], set up by
+//! [`guppy_lab::tune::plan`].
 //! By default its objective is the model and N models drawn around it ([`guppy_lab::robust`],
 //! as `guppy sim --robust`), from what `guppy identify` left uncertain when
 //! `MODEL.uncertainty.json` is beside the model ([`guppy_lab::robust::uncertainty`]), else
@@ -11,32 +12,19 @@
 //! model.
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::Context;
 use guppy_config::DEFAULT_NODE_NAME;
 use guppy_config::output_file::OutputFile;
 use guppy_control::params::ChassisControllerParams;
-use guppy_lab::robust::{RobustRun, Spread, Uncertainty, uncertainty_path};
-use guppy_lab::tune::seeds::{self, DEFAULT_MARGIN, SeedsRun};
-use guppy_lab::tune::{KNOBS, SearchSettings, TuneJob, Tuned, seeds_score, tune};
+use guppy_lab::tune::Tuned;
+use guppy_lab::tune::plan::{self, DEFAULT_MODELS, DEFAULT_SEEDS, TuneOptions, TunePlan};
+use guppy_lab::tune::seeds::{self, DEFAULT_MARGIN};
 use guppy_sim::SimVehicle;
-use guppy_sim::scenario::ScenarioKind;
 
 use crate::InputError;
-
-/// The most seeds accepted (each costs a run of every scenario per evaluation).
-const MAX_SEEDS: u64 = 100;
-/// The most perturbed models accepted with --robust.
-const MAX_MODELS: u64 = 1000;
-/// Models of the set the default search ranks gains by: enough that a gain passing all of
-/// them passes about 95 % of a fresh set (the chance that a model failing 1 in 20 of sets is
-/// missed by all 20 is 36 %; failing 1 in 10, 12 %), few enough for 15 minutes on two cores.
-const DEFAULT_MODELS: u64 = 20;
-/// Evaluations the set search spends by default (`--single-model`:
-/// [`SearchSettings::DEFAULT_BUDGET`]).
-const DEFAULT_SET_BUDGET: usize = 60;
 
 /// Options of `guppy tune`.
 #[derive(clap::Args, Debug)]
@@ -59,7 +47,7 @@ pub struct Args {
     out: PathBuf,
     /// Seeds (sensor noise, current variation) of the before/after table, and every
     /// evaluation's with --single-model (the screening before the set search runs the first).
-    #[arg(long, value_name = "K", default_value_t = 3)]
+    #[arg(long, value_name = "K", default_value_t = DEFAULT_SEEDS)]
     seeds: u64,
     /// First seed (the others follow it), also the set's seed; default the model's own seed.
     #[arg(long, value_name = "S")]
@@ -83,29 +71,19 @@ pub struct Args {
     single_model: bool,
 }
 
-fn check_args(args: &Args) -> Result<(), InputError> {
-    if !(1..=MAX_SEEDS).contains(&args.seeds) {
-        return Err(InputError(format!(
-            "--seeds {}: must be 1 to {MAX_SEEDS}",
-            args.seeds
-        )));
+impl Args {
+    /// The search options of the flags, on every core.
+    fn options(&self) -> TuneOptions {
+        TuneOptions {
+            seeds: self.seeds,
+            seed: self.seed,
+            budget: self.budget,
+            margin: self.margin,
+            robust: self.robust,
+            single_model: self.single_model,
+            ..TuneOptions::default()
+        }
     }
-    if !(1..=MAX_MODELS).contains(&args.robust) {
-        return Err(InputError(format!(
-            "--robust {}: must be 1 to {MAX_MODELS}",
-            args.robust
-        )));
-    }
-    if args.budget == Some(0) {
-        return Err(InputError("--budget 0: must be at least 1".to_owned()));
-    }
-    if !(args.margin > 0.0 && args.margin <= 1.0) {
-        return Err(InputError(format!(
-            "--margin {}: must be in (0, 1]",
-            args.margin
-        )));
-    }
-    Ok(())
 }
 
 /// `--out`, checked before the search: writable, and neither the params file nor the model
@@ -123,34 +101,14 @@ fn check_before_the_search(args: &Args, output: &OutputFile, text: &str) -> anyh
     output
         .reserve(2 * text.len())
         .with_context(|| format!("--out {}", args.out.display()))?;
-    let tuned = KNOBS
-        .iter()
-        .flat_map(|knob| knob.parameters.iter().map(|(name, _)| *name));
-    guppy_config::rewrite::check_replaceable(
-        text,
-        &args.node_name,
-        &args.params.display().to_string(),
-        tuned,
-    )?;
+    plan::check_replaceable(text, &args.node_name, &args.params.display().to_string())?;
     Ok(())
-}
-
-/// The spread the set is drawn with, and where it came from: `MODEL.uncertainty.json` beside
-/// `model` if there is one, else the robustness set's.
-pub fn spread(model: Option<&Path>) -> anyhow::Result<(Spread, String)> {
-    let Some(path) = model.map(uncertainty_path).filter(|p| p.exists()) else {
-        return Ok((Spread::default(), "the robustness set's spreads".to_owned()));
-    };
-    let uncertainty = Uncertainty::read(&path)?;
-    Ok((
-        uncertainty.spread(),
-        format!("spreads from {}", path.display()),
-    ))
 }
 
 /// Runs `guppy tune`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    check_args(&args)?;
+    let options = args.options();
+    options.check().map_err(|e| InputError(format!("--{e}")))?;
     let output = output_file(&args)?;
     let started = Instant::now();
     let text = guppy_config::read_yaml_file(&args.params)?;
@@ -160,63 +118,25 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let settings = crate::vehicles::loop_settings(&node, start.motor_count())?;
     let (vehicle_name, model) =
         crate::sim_cmd::vehicle_config(args.model.as_deref(), args.vehicle)?;
-    let first = args.seed.unwrap_or(model.seed);
-    let seed_list: Vec<u64> = (0..args.seeds).map(|k| first.wrapping_add(k)).collect();
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let seeds = SeedsRun {
-        model: &model,
-        settings: &settings,
-        kinds: &ScenarioKind::ALL,
-        seeds: &seed_list,
-        margin: args.margin,
-        threads,
-    };
-    let (spread, spread_source) = spread(args.model.as_deref())?;
-    let set = (!args.single_model).then(|| {
-        let run = RobustRun {
-            params: &start,
-            nominal: &model,
-            settings: &settings,
-            kinds: &ScenarioKind::ALL,
-            spread,
-            seed: first,
-            threads,
-        };
-        (run, args.robust)
-    });
-    let budget = args.budget.unwrap_or(if args.single_model {
-        SearchSettings::DEFAULT_BUDGET
-    } else {
-        DEFAULT_SET_BUDGET
-    });
-    let objective = if args.single_model {
-        format!(
-            "{} scenarios x {} seeds ({first}..), margin {}",
-            seeds.kinds.len(),
-            args.seeds,
-            args.margin
-        )
-    } else {
-        format!(
-            "{} scenarios on the model and {} models (set seed {first}, {spread_source})",
-            seeds.kinds.len(),
-            args.robust
-        )
-    };
+    let spread = plan::spread(args.model.as_deref())?;
+    let plan = TunePlan::new(start, settings, model, spread, options)
+        .map_err(|e| InputError(format!("--{e}")))?;
     eprintln!(
-        "tuning {} on {vehicle_name}: {objective} per evaluation, at most {budget} evaluations, \
-         {threads} threads",
+        "tuning {} on {vehicle_name}: {} per evaluation, at most {} evaluations, {} threads",
         args.params.display(),
+        plan.objective(),
+        options.budget(),
+        options.threads,
     );
-    let job = TuneJob { seeds, set, budget };
-    let tuned = tune(&job, &start, |step| eprintln!("{step}"))?;
-    report(&args, &output, &text, &tuned, started)
+    let tuned = plan.run(|step| eprintln!("{step}"))?;
+    report(&args, &plan, &output, &text, &tuned, started)
 }
 
 /// The before/after table, the set's fractions, the file written and the verdict (an error,
 /// hence exit status 1, if the tuned gains still fail a threshold).
 fn report(
     args: &Args,
+    plan: &TunePlan,
     output: &OutputFile,
     text: &str,
     tuned: &Tuned,
@@ -237,7 +157,7 @@ fn report(
         )?;
     }
     write_tuned(args, output, text, &tuned.params, &mut out)?;
-    let score = seeds_score(&tuned.after, args.margin);
+    let score = plan.verdict(tuned);
     writeln!(
         out,
         "tuned: every scenario passes on {} of {} seeds, with the margin on {}; {} evaluations, \
@@ -266,7 +186,7 @@ fn write_tuned(
     out: &mut impl Write,
 ) -> anyhow::Result<()> {
     let source = args.params.display().to_string();
-    let rewritten = guppy_config::rewrite::rewrite_params(text, &args.node_name, &source, tuned)?;
+    let rewritten = plan::tuned_text(text, &args.node_name, &source, tuned)?;
     output.write(rewritten.text.as_bytes())?;
     let lines: Vec<String> = rewritten
         .lines
@@ -280,12 +200,8 @@ fn write_tuned(
     };
     writeln!(out, "wrote {}: {changed}", args.out.display())?;
     // The same values for a running node (validated there as a whole, applied between ticks).
-    let values = guppy_config::ParamMapExt::to_param_map(tuned);
-    let node = format!("/{}", args.node_name.trim_start_matches('/'));
-    for (name, _) in &rewritten.lines {
-        if let Some(value) = values.get(name) {
-            writeln!(out, "ros2 param set {node} {name} \"{value}\"")?;
-        }
+    for line in plan::param_set_lines(&args.node_name, &rewritten, tuned) {
+        writeln!(out, "{line}")?;
     }
     Ok(())
 }

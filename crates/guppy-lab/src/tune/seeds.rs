@@ -166,6 +166,56 @@ fn verdict(threshold: Threshold, value: f64, margin: f64) -> &'static str {
     }
 }
 
+/// A row of the before/after table: a judged metric over the seeds with the start and the
+/// tuned gains.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ComparisonRow {
+    /// The scenario.
+    pub scenario: ScenarioKind,
+    /// The metric's name.
+    pub metric: String,
+    /// Its threshold.
+    pub threshold: Threshold,
+    /// The threshold with the margin ([`with_margin`]), limits to 4 significant digits.
+    pub with_margin: Threshold,
+    /// The worst value over the seeds with the start gains (the metric's unit).
+    pub before: f64,
+    /// Its verdict: `ok` within the margin, `thin` within the threshold only, `FAIL`.
+    pub before_verdict: &'static str,
+    /// The worst value over the seeds with the tuned gains.
+    pub after: f64,
+    /// Its verdict.
+    pub after_verdict: &'static str,
+}
+
+/// The before/after table's rows: per judged metric, its worst value over the seeds (`before`
+/// and `after`, per seed the scenarios in the same order) judged with `margin`.
+pub fn comparison_rows(
+    before: &[Vec<ScenarioResult>],
+    after: &[Vec<ScenarioResult>],
+    margin: f64,
+) -> Vec<ComparisonRow> {
+    let slices = |runs: &[Vec<ScenarioResult>]| -> Vec<MetricSummary> {
+        let runs: Vec<&[ScenarioResult]> = runs.iter().map(Vec::as_slice).collect();
+        summarise(&runs)
+    };
+    let (before, after) = (slices(before), slices(after));
+    before
+        .into_iter()
+        .zip(after)
+        .map(|(b, a)| ComparisonRow {
+            scenario: b.scenario,
+            with_margin: rounded_threshold(with_margin(b.threshold, margin)),
+            before_verdict: verdict(b.threshold, b.worst, margin),
+            after_verdict: verdict(a.threshold, a.worst, margin),
+            metric: b.metric,
+            threshold: b.threshold,
+            before: b.worst,
+            after: a.worst,
+        })
+        .collect()
+}
+
 /// The before/after table: per judged metric its scenario, name, threshold, the threshold with
 /// the margin, and the worst value over the seeds before and after, each with its verdict
 /// (`ok` within the margin, `thin` within the threshold only, `FAIL`).
@@ -175,28 +225,23 @@ pub fn write_comparison(
     after: &[Vec<ScenarioResult>],
     margin: f64,
 ) -> std::io::Result<()> {
-    let slices = |runs: &[Vec<ScenarioResult>]| -> Vec<MetricSummary> {
-        let runs: Vec<&[ScenarioResult]> = runs.iter().map(Vec::as_slice).collect();
-        summarise(&runs)
-    };
-    let (before, after) = (slices(before), slices(after));
     writeln!(
         out,
         "{:<13} {:<34} {:>13} {:>13} {:>11} {:<4} {:>11} {:<4}",
         "scenario", "metric", "threshold", "with margin", "before", "", "after", ""
     )?;
-    for (b, a) in before.iter().zip(&after) {
+    for row in comparison_rows(before, after, margin) {
         writeln!(
             out,
             "{:<13} {:<34} {:>13} {:>13} {:>11.4} {:<4} {:>11.4} {:<4}",
-            b.scenario.name(),
-            b.metric,
-            b.threshold.to_string(),
-            rounded_threshold(with_margin(b.threshold, margin)).to_string(),
-            b.worst,
-            verdict(b.threshold, b.worst, margin),
-            a.worst,
-            verdict(a.threshold, a.worst, margin),
+            row.scenario.name(),
+            row.metric,
+            row.threshold.to_string(),
+            row.with_margin.to_string(),
+            row.before,
+            row.before_verdict,
+            row.after,
+            row.after_verdict,
         )?;
     }
     Ok(())
