@@ -250,3 +250,59 @@ def identify(
     odom_topic: str = "/odometry/filtered",
 ) -> dict[str, Any]:
     """The vehicle model fitted to a recording: {"report", "model" (YAML text), "uncertainty"}."""
+
+class Tuning:
+    """What `tune` found: the data of `guppy tune`'s output."""
+
+    gains: dict[str, Union[float, list[float]]]
+    """Every parameter the search may change, tuned (as written to the file)."""
+    start_gains: dict[str, Union[float, list[float]]]
+    """The same parameters in the params file the search started from."""
+    text: str
+    """The params file's text with only the tuned lines rewritten (`guppy tune --out`'s file)."""
+    changed: list[Tuple[str, int]]
+    """Each rewritten parameter and its line (1-based), in file order."""
+    param_set: list[str]
+    """The `ros2 param set` line of each rewritten parameter."""
+    table: list[dict[str, Any]]
+    """Before/after over the seeds, one dict per judged metric: scenario, metric, threshold,
+    with_margin (str), before, after (the worst value over the seeds, the metric's unit),
+    before_verdict, after_verdict ("ok", "thin" or "FAIL")."""
+    set_table: Optional[list[dict[str, Any]]]
+    """With the model set: scenario, metric, threshold, worst_before, pass_before, worst_after,
+    pass_after (fractions 0 to 1) per judged metric; None with single_model."""
+    set_models: Optional[int]
+    set_pass: Optional[Tuple[float, float]]
+    """Fractions of the set passing every scenario, before and after (0 to 1)."""
+    passes: bool
+    """Every scenario passes on every seed with the tuned gains (`guppy tune` exits 1 if not)."""
+    passed_with_margin: int
+    """Seeds on which every metric passes with the margin."""
+    seeds: list[int]
+    evaluations: int
+    """Evaluations the searches made, each start included."""
+    runs: int
+    """Cases the search ran (each every scenario on one model or seed)."""
+    objective: str
+    """What one evaluation ran, in words."""
+    steps: list[str]
+    """Each evaluation's line, as `guppy tune` prints them on stderr."""
+
+def tune(
+    params: Path,
+    vehicle: str = "guppy",
+    model: Optional[Path] = None,
+    node_name: str = "control_chassis",
+    seeds: int = 3,
+    seed: Optional[int] = None,
+    budget: Optional[int] = None,
+    margin: float = 0.85,
+    robust: int = 20,
+    single_model: bool = False,
+    threads: Optional[int] = None,
+) -> Tuning:
+    """`guppy tune`'s gain search from params file `params` on the built-in `vehicle` or the
+    model file `model` (its set drawn from `MODEL.uncertainty.json` beside it if there is one).
+    The keywords are the command's flags: `seeds` 1 to 100, `budget` evaluations (default 60,
+    with single_model 200), `margin` in (0, 1], `robust` models 1 to 1000. Nothing is written:
+    the tuned file is `Tuning.text`. GIL released (minutes with the defaults)."""

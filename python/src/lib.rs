@@ -11,6 +11,7 @@ mod lab;
 mod params;
 mod sim;
 mod thruster;
+mod tune;
 
 use pyo3::prelude::*;
 
@@ -33,5 +34,7 @@ fn guppy_control_module(module: &Bound<'_, PyModule>) -> PyResult<()> {
     module.add_function(wrap_pyfunction!(sim::robust, module)?)?;
     module.add_function(wrap_pyfunction!(lab::analyze, module)?)?;
     module.add_function(wrap_pyfunction!(lab::identify, module)?)?;
+    module.add_class::<tune::Tuning>()?;
+    module.add_function(wrap_pyfunction!(tune::tune, module)?)?;
     Ok(())
 }
