@@ -1,6 +1,8 @@
 """tune against `guppy tune` on the same input: from the Guppy team's own gains (which fail
 most scenarios, as in crates/guppy/tests/tune_cli.rs) a short search must find the same gains,
-write the same file and print the same table and evaluations."""
+write the same file and print the same table and evaluations. On the model alone: with a set
+the search first screens on the model for 100 evaluations (minutes even from gains that
+pass), which crates/guppy/tests/tune_cli.rs runs; both share guppy_lab::tune::plan."""
 
 import re
 
@@ -72,14 +74,16 @@ def check_same_as_cli(tuning, stdout, stderr, out):
     # The table, every row.
     assert "\n".join(table_lines(tuning)) in stdout
     # The same evaluations, in order, with the same scores.
-    steps = [l for l in stderr.splitlines() if not l.startswith("tuning ")]
-    assert tuning.steps == steps
+    # (after the first line, "tuning FILE on VEHICLE: ...", which warnings may come before)
+    lines = stderr.splitlines()
+    header = next(k for k, l in enumerate(lines) if l.startswith("tuning "))
+    assert tuning.steps == lines[header + 1 :]
+    assert f": {tuning.objective} per evaluation" in lines[header]
     summary = re.search(r"with the margin on (\d+); (\d+) evaluations, (\d+) model runs", stdout)
     assert summary, stdout
     assert (tuning.passed_with_margin, tuning.evaluations, tuning.runs) == tuple(
         int(x) for x in summary.groups()
     )
-    assert tuning.objective in stderr.splitlines()[0]
 
 
 def test_single_model_tune_is_guppy_tune(tmp_path, team_params):
@@ -97,24 +101,6 @@ def test_single_model_tune_is_guppy_tune(tmp_path, team_params):
     written = tmp_path / "from_python.yaml"
     written.write_text(tuning.text)
     gc.Params.from_file(written)
-
-
-def test_set_tune_is_guppy_tune(tmp_path, team_params):
-    out = tmp_path / "tuned.yaml"
-    flags = ["--robust", "1", "--seeds", "1", "--seed", "0", "--budget", "2"]
-    stdout, stderr = cli_tune(team_params, out, flags)
-    tuning = gc.tune(team_params, robust=1, seeds=1, seed=0, budget=2)
-    check_same_as_cli(tuning, stdout, stderr, out)
-    assert tuning.set_models == 1
-    before, after = tuning.set_pass
-    assert f"{before * 100:.0f} % of 1 models pass every scenario before, {after * 100:.0f} % after" in stdout
-    for row in tuning.set_table:
-        line = (
-            f"{row['scenario']:<13} {row['metric']:<34} {row['threshold']:>13} "
-            f"{row['worst_before']:>11.4f} {row['pass_before'] * 100:>7.1f} "
-            f"{row['worst_after']:>11.4f} {row['pass_after'] * 100:>7.1f}"
-        )
-        assert line in stdout
 
 
 @pytest.mark.parametrize(
