@@ -38,10 +38,10 @@ def team_params(tmp_path):
 
 
 def cli_tune(params, out, flags):
-    """`guppy tune` (exit status 0, or 1 when the gains still fail): stdout, stderr."""
+    """`guppy tune` (exit status 0, or 1 when the gains still fail): status, stdout, stderr."""
     result = run_cli(["tune", "--params", str(params), "--out", str(out), *flags], check=False)
     assert result.returncode in (0, 1), result.stderr
-    return result.stdout, result.stderr
+    return result.returncode, result.stdout, result.stderr
 
 
 def table_lines(tuning):
@@ -61,7 +61,7 @@ def parsed_value(text):
     return float(text)
 
 
-def check_same_as_cli(tuning, stdout, stderr, out):
+def check_same_as_cli(tuning, status, stdout, stderr, out):
     # The same file, byte for byte: the same gains, rounded as written.
     assert tuning.text == out.read_text()
     assert tuning.changed, "the search changed the team's gains"
@@ -77,7 +77,10 @@ def check_same_as_cli(tuning, stdout, stderr, out):
     # (after the first line, "tuning FILE on VEHICLE: ...", which warnings may come before)
     lines = stderr.splitlines()
     header = next(k for k, l in enumerate(lines) if l.startswith("tuning "))
-    assert tuning.steps == lines[header + 1 :]
+    # (and before its last, the error when the tuned gains still fail: exit status 1)
+    assert tuning.passes == (status == 0)
+    failed = ["error: the tuned gains still fail a threshold (see the table)"]
+    assert tuning.steps + ([] if tuning.passes else failed) == lines[header + 1 :]
     assert f": {tuning.objective} per evaluation" in lines[header]
     summary = re.search(r"with the margin on (\d+); (\d+) evaluations, (\d+) model runs", stdout)
     assert summary, stdout
@@ -88,11 +91,11 @@ def check_same_as_cli(tuning, stdout, stderr, out):
 
 def test_single_model_tune_is_guppy_tune(tmp_path, team_params):
     out = tmp_path / "tuned.yaml"
-    stdout, stderr = cli_tune(
+    status, stdout, stderr = cli_tune(
         team_params, out, ["--vehicle", "guppy", "--single-model", "--seeds", "1", "--budget", "4"]
     )
     tuning = gc.tune(team_params, vehicle="guppy", single_model=True, seeds=1, budget=4)
-    check_same_as_cli(tuning, stdout, stderr, out)
+    check_same_as_cli(tuning, status, stdout, stderr, out)
     assert tuning.evaluations == 4
     assert tuning.set_table is None and tuning.set_models is None
     assert tuning.start_gains["pid_gains_vel_linear"] == [20000.0, 0.0, 0.0]
