@@ -8,30 +8,13 @@ set -euo pipefail
 cd "$(dirname "$0")/../.."
 
 PACKAGES=("maturin==1.16.0" "numpy==2.4.6" "pytest==9.2.0" "scipy==1.17.1" "matplotlib==3.11.2")
-PYTHON=${PYTHON:-python3}
 TARGET="${CARGO_TARGET_DIR:-target}"
 VENV="$TARGET/python-venv"
 guppy_bin=${1:-"$TARGET/ci/guppy"}
 shift || true
 
-installed() {
-    "$VENV/bin/python" - "${PACKAGES[@]}" <<'PY' 2>/dev/null
-import importlib.metadata as metadata, sys
-for pin in sys.argv[1:]:
-    name, version = pin.split("==")
-    if metadata.version(name) != version:
-        sys.exit(1)
-PY
-}
-
-if ! installed; then
-    echo "-- installing ${PACKAGES[*]} into $VENV"
-    if ! "$PYTHON" -m venv "$VENV" 2>/dev/null; then
-        apt-get update -qq && apt-get install -y -qq --no-install-recommends python3-venv
-        "$PYTHON" -m venv "$VENV"
-    fi
-    "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check "${PACKAGES[@]}"
-fi
+source tests/pinned_venv.sh
+pinned_venv "$VENV" "${PACKAGES[@]}"
 
 # The wheel, built in the ci profile (sharing the workspace's compiled crates), reinstalled
 # every run so the tests see this tree's code.

@@ -8,27 +8,10 @@ set -euo pipefail
 cd "$(dirname "$0")/../.."
 
 PACKAGES=("mcap==1.6.0" "mcap-ros2-support==0.6.0" "rosbags==0.11.9")
-PYTHON=${PYTHON:-python3}
 VENV="${CARGO_TARGET_DIR:-target}/record-venv"
 guppy_bin=${1:-"${CARGO_TARGET_DIR:-target}/ci/guppy"}
 
-installed() {
-    "$VENV/bin/python" - "${PACKAGES[@]}" <<'PY' 2>/dev/null
-import importlib.metadata as metadata, sys
-for pin in sys.argv[1:]:
-    name, version = pin.split("==")
-    if metadata.version(name) != version:
-        sys.exit(1)
-PY
-}
-
-if ! installed; then
-    echo "-- installing ${PACKAGES[*]} into $VENV"
-    if ! "$PYTHON" -m venv "$VENV" 2>/dev/null; then
-        apt-get update -qq && apt-get install -y -qq --no-install-recommends python3-venv
-        "$PYTHON" -m venv "$VENV"
-    fi
-    "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check "${PACKAGES[@]}"
-fi
+source tests/pinned_venv.sh
+pinned_venv "$VENV" "${PACKAGES[@]}"
 [[ -x "$guppy_bin" ]] || cargo build --profile ci --locked -p guppy --bin guppy
 "$VENV/bin/python" tests/record/check_mcap.py --guppy "$guppy_bin"
